@@ -31,6 +31,12 @@ DEFAULTS: dict[str, Any] = {
         # same minute from earlier stages and values of minute k-1 from its own or later stages.
         # A fully parallel schedule is: stages = [["building_pool", "pv", "grid", "controller"]].
         "stages": [["building_pool", "pv"], ["grid"], ["controller"]],
+        # How many minutes beyond the last fully reported one the orchestrator releases. Each
+        # simulator steps minute k once k is released and its inputs of k (or k-1) are in, so
+        # the data dependencies order the steps exactly as the stages; a release ahead only
+        # takes the orchestrator's round trip off the critical path. 0 is strict lockstep (k+1
+        # released only after every simulator reported k); results are identical for any value.
+        "lookahead_min": 1,
     },
     "weather": {
         "source": "synthetic",
@@ -129,6 +135,7 @@ _NON_NEGATIVE = {
     "houses.min_on_min",
     "houses.min_off_min",
     "grid.svr.delay_min",
+    "schedule.lookahead_min",
 }
 _UNIT_INTERVAL = {"houses.peak_share_of_bus", "pv.penetration", "pv.eta_tref"}
 

@@ -626,3 +626,33 @@ def test_a_feeder_file_with_a_thousand_buses_runs_end_to_end(tmp_path, router_en
     assert bus.bus.nunique() == 1000 and len(bus) == 5000
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["n_houses"] == 300 and metrics["monitored_bus"] == 1000
+
+
+def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_endpoint):
+    """schedule.lookahead_min only takes the orchestrator's round trip off the critical path:
+    the data dependencies (commands of k applied at k+1) order the steps, so strict lockstep
+    (0) and a release 3 minutes ahead give identical tables. Case 3: commands and setpoints
+    active, so a step taken on the wrong minute's commands would show."""
+    case3 = ROOT / "deploy" / "scenarios" / "case3.toml"
+    tables = {}
+    for ahead in (0, 3):
+        scenario = variant(
+            tmp_path / f"ahead{ahead}.toml",
+            case3,
+            ("[run]", f"[schedule]\nlookahead_min = {ahead}\n\n[run]"),
+            ("minutes = 1440", "minutes = 1440\nstart_minute = 1080"),  # evening: support on
+        )
+        out = tmp_path / f"ahead{ahead}"
+        res = cli(
+            "run", str(scenario), "--out", str(out), "--houses", "30", "--pools", "2",
+            "--minutes", "40", "--router", router_endpoint, "--quiet",
+            timeout=180,
+        )  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        tables[ahead] = {
+            t: pd.read_parquet(out / f"{t}.parquet") for t in ("bus", "house", "system")
+        }
+    used = tables[0]["system"][["used_hvac_up_kw", "used_hvac_down_kw"]].to_numpy()
+    assert used.sum() > 0, "the controller never acted: the comparison would prove little"
+    for t in ("bus", "house", "system"):
+        assert_frame_equal(tables[0][t], tables[3][t], check_exact=True)

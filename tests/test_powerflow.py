@@ -17,9 +17,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pvcosim.physics import powerflow
 from pvcosim.physics.feeders import Feeder, ieee33, synthetic_radial
 from pvcosim.physics.powerflow import (
     PowerFlowError,
+    PowerFlowModel,
     PowerFlowResult,
     build_ybus,
     newton_raphson,
@@ -297,6 +299,34 @@ def test_synthetic_1000_bus_feeder_solves():
     # and with reverse flow
     res2 = newton_raphson(f, -1.5 * f.p_kw, 0 * f.q_kvar).raise_if_failed("synthetic reverse")
     assert res2.v_pu.max() > 1.0 and res2.p_slack_kw < 0
+
+
+def test_prepared_model_repeats_the_one_shot_solve(feeder, standard):
+    """A PowerFlowModel reused minute after minute gives what newton_raphson gives."""
+    model = PowerFlowModel(feeder, {(5, 6): svr_ratio(3)})
+    v0, th0 = None, None
+    for scale in (1.0, 1.1, 0.4, -0.8, 1.0):  # reverse flow included
+        p, q = scale * feeder.p_kw, abs(scale) * feeder.q_kvar
+        got = model.solve(p, q, v0=v0, theta0=th0, tol_kva=TOL_KVA)
+        ref = newton_raphson(
+            feeder, p, q, v0=v0, theta0=th0, ratio={(5, 6): svr_ratio(3)}, tol_kva=TOL_KVA
+        )
+        assert got.converged and got.iterations == ref.iterations
+        np.testing.assert_array_equal(got.v_pu, ref.v_pu)
+        assert got.p_loss_kw == ref.p_loss_kw and got.p_slack_kw == ref.p_slack_kw
+        v0, th0 = got.v_pu, got.theta_rad
+
+
+def test_dense_and_sparse_jacobian_solves_agree(feeder, standard, monkeypatch):
+    """33 buses take the dense LAPACK path; forcing SuperLU gives the same solution
+    (tolerance: 1e-12 p.u., round-off of two factorisations of the same matrix)."""
+    assert 2 * 32 <= powerflow.DENSE_MAX
+    dense = newton_raphson(feeder, feeder.p_kw, feeder.q_kvar, tol_kva=TOL_KVA)
+    monkeypatch.setattr(powerflow, "DENSE_MAX", 0)
+    sparse = newton_raphson(feeder, feeder.p_kw, feeder.q_kvar, tol_kva=TOL_KVA)
+    assert sparse.iterations == dense.iterations
+    np.testing.assert_allclose(sparse.v_pu, dense.v_pu, atol=1e-12)
+    np.testing.assert_allclose(sparse.v_pu, standard.v_pu, atol=1e-9)
 
 
 # ---------------------------------------------------------------------- SVR

@@ -1,12 +1,14 @@
 """The participant loop every pvcosim service runs, and the queue-backed bus it talks through.
 
 A participant declares its subscriptions, then its liveliness token (the join signal the
-orchestrator waits for; host and pid ride in the token's key). For each tick ``(minute k, stage
-s)`` of its own stage it waits until it holds every input it needs for minute k, calls the
-model's ``step``, publishes the outputs stamped with k, and reports. Which minute of an input is
-needed follows the stage schedule: an input produced in an earlier stage is taken from minute
-k, one produced in the same or a later stage from minute k-1 (the paper's loose coupling, where
-the controller's commands of minute k take effect at minute k+1).
+orchestrator waits for; host and pid ride in the token's key). The orchestrator releases
+minutes on ``ctl/tick``; a participant steps minute k once k is released and it holds every
+input it needs for minute k, calls the model's ``step``, publishes the outputs stamped with k,
+and reports. Which minute of an input is needed follows the stage schedule: an input produced
+in an earlier stage is taken from minute k, one produced in the same or a later stage from
+minute k-1 (the paper's loose coupling, where the controller's commands of minute k take effect
+at minute k+1). So the stages order the steps through their data: the grid's step of k waits
+for the pools' and PV's outputs of k, the pools' step of k+1 for the controller's commands of k.
 
 Callbacks from Zenoh only put decoded messages on one queue; the service's main thread does
 all the work. Sessions are always closed (``with`` block, SIGTERM turned into SystemExit), so a
@@ -180,16 +182,27 @@ def topic_and_sender(key: str) -> tuple[str, str]:
 
 
 class ParticipantLoop:
-    """Drives one :class:`Participant` through the lockstep."""
+    """Drives one :class:`Participant` through the lockstep.
+
+    The orchestrator releases minutes on ``ctl/tick``; the loop steps minute k once k is
+    released and every input it needs for k (:func:`inputs_at`) has arrived, then the next one.
+    No per-stage tick: a later stage starts when the earlier stage's outputs arrive, so a minute
+    costs one bus hop per stage instead of a report-and-tick round trip through the
+    orchestrator, and the steps run in the same order on the same inputs as a staged lockstep.
+    Naming a silent peer is the orchestrator's job (it knows every participant's last report);
+    the loop's own input deadline, twice the timeout, is only a backstop.
+    """
 
     def __init__(self, bus: Bus, plan: Plan, model: Participant, timeout_s: float):
         self.bus = bus
         self.plan = plan
         self.model = model
         self.timeout_s = timeout_s
-        self.stage = plan.stage_of(model.kind)
         self.store: dict[tuple[str, str], dict[int, Any]] = {}
         self.lags = input_lags(plan, model.kind)
+        self.released = plan.first_minute - 1
+        self.next_minute = plan.first_minute
+        self.last_minute = plan.first_minute + plan.minutes - 1
 
     def wire(self) -> None:
         run = self.plan.run_id
@@ -204,53 +217,40 @@ class ParticipantLoop:
         )
         self.bus.announce()
 
-    def _handle(self, tag: str, key: str, msg: Any) -> tuple[int, int] | None:
-        """Process one queued item; returns a tick ``(minute, stage)`` addressed to us."""
+    def _handle(self, tag: str, key: str, msg: Any) -> None:
+        """Process one queued item."""
         if tag == "data":
             topic, sender = topic_and_sender(key)
             self.store.setdefault((topic, sender), {})[msg["minute"]] = msg
         elif tag == "tick":
-            if msg["stage"] == self.stage:
-                return int(msg["minute"]), int(msg["stage"])
+            self.released = max(self.released, int(msg["minute"]))
         elif tag == "stop":
             raise RunStopped(msg)
         elif tag == "orch" and msg == "leave":
             raise BusError("the orchestrator left the run")
-        return None
 
-    def _collect(self, minute: int) -> dict[str, dict[str, Any]]:
+    def _missing(self, minute: int) -> list[tuple[str, str, int]]:
         need = inputs_at(self.lags, minute, self.plan.first_minute)
-        deadline = time.monotonic() + self.timeout_s
-        while True:
-            missing = [
-                (t, s, m)
-                for t, s, m in need
-                if m is not None and m not in self.store.get((t, s), {})
-            ]
-            if not missing:
-                break
-            left = deadline - time.monotonic()
-            if left <= 0:
-                what = ", ".join(f"{t} from {s} (minute {m})" for t, s, m in missing)
-                raise BusError(
-                    f"{self.model.name}: no input within {self.timeout_s:g} s "
-                    f"at minute {minute}: {what}"
-                )
-            try:
-                item = self.bus.get(timeout=left)
-            except queue.Empty:
-                continue
-            tick = self._handle(*item)
-            if tick is not None:
-                raise BusError(f"{self.model.name}: tick {tick} arrived while minute {minute} ran")
-        inputs: dict[str, dict[str, Any]] = {}
-        for t, s, m in need:
-            inputs.setdefault(t, {})[s] = None if m is None else self.store[(t, s)][m]
-        # Keep only what a later minute can still ask for.
-        for series in self.store.values():
-            for old in [m for m in series if m < minute - 1]:
-                del series[old]
-        return inputs
+        return [
+            (t, s, m) for t, s, m in need if m is not None and m not in self.store.get((t, s), {})
+        ]
+
+    def _advance(self) -> bool:
+        """Step every released minute whose inputs are all in; True if any was stepped."""
+        stepped = False
+        while self.next_minute <= self.released and not self._missing(self.next_minute):
+            k = self.next_minute
+            inputs: dict[str, dict[str, Any]] = {}
+            for t, s, m in inputs_at(self.lags, k, self.plan.first_minute):
+                inputs.setdefault(t, {})[s] = None if m is None else self.store[(t, s)][m]
+            self._step(k, inputs)
+            # Keep only what a later minute can still ask for (lags are 0 or 1).
+            for series in self.store.values():
+                for old in [m for m in series if m < k]:
+                    del series[old]
+            self.next_minute = k + 1
+            stepped = True
+        return stepped
 
     def _await_stop(self, seconds: float) -> None:
         """Stay on the bus until the orchestrator answers with ``ctl/stop`` (or ``seconds``).
@@ -268,9 +268,8 @@ class ParticipantLoop:
             if tag == "stop" or (tag == "orch" and msg == "leave"):
                 return
 
-    def _run_tick(self, minute: int, stage: int) -> None:
+    def _step(self, minute: int, inputs: dict[str, dict[str, Any]]) -> None:
         run = self.plan.run_id
-        inputs = self._collect(minute)
         t0 = time.perf_counter()
         try:
             outputs = self.model.step(minute, inputs)
@@ -280,7 +279,7 @@ class ParticipantLoop:
             self.bus.publish(
                 topics.report(run, self.model.name),
                 minute,
-                {"stage": stage, "status": "error", "error": detail},
+                {"status": "error", "error": detail},
             )
             self._await_stop(min(self.timeout_s, 10.0))
             raise BusError(detail) from exc
@@ -290,26 +289,38 @@ class ParticipantLoop:
         self.bus.publish(
             topics.report(run, self.model.name),
             minute,
-            {"stage": stage, "status": "ok", "compute_s": compute_s},
+            {"status": "ok", "compute_s": compute_s},
         )
 
     def run(self) -> dict[str, Any]:
-        """Serve ticks until the orchestrator stops the run; returns the stop message."""
+        """Step released minutes until the orchestrator stops the run; returns the stop message."""
         self.wire()
-        idle = max(3 * self.timeout_s, 30.0)
+        idle_s = max(3 * self.timeout_s, 30.0)
+        backstop_s = 2 * self.timeout_s
+        since = time.monotonic()  # start of the present wait
         while True:
+            waiting_for_inputs = self.next_minute <= self.released
+            limit = backstop_s if waiting_for_inputs else idle_s
             try:
-                item = self.bus.get(timeout=idle)
+                item = self.bus.get(timeout=max(0.0, since + limit - time.monotonic()))
             except queue.Empty:
+                if waiting_for_inputs:
+                    what = ", ".join(
+                        f"{t} from {s} (minute {m})" for t, s, m in self._missing(self.next_minute)
+                    )
+                    raise BusError(
+                        f"{self.model.name}: no input within {backstop_s:g} s "
+                        f"at minute {self.next_minute}: {what}"
+                    ) from None
                 raise BusError(
-                    f"{self.model.name}: nothing from the orchestrator for {idle:g} s"
+                    f"{self.model.name}: nothing from the orchestrator for {idle_s:g} s"
                 ) from None
             try:
-                tick = self._handle(*item)
-                if tick is not None:
-                    self._run_tick(*tick)
+                self._handle(*item)
             except RunStopped as stop:
                 return stop.message
+            if self._advance() or (not waiting_for_inputs and self.next_minute <= self.released):
+                since = time.monotonic()
 
 
 def common_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:

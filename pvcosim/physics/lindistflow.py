@@ -294,9 +294,20 @@ class LinDistFlow:
         each minute (the control bus) at a cost independent of ``n_bus**2``.
         """
         idx = np.atleast_1d(np.asarray(rows, dtype=np.int64))
-        tw_rows = self._path_csc[:, idx].multiply(self.gain[idx][None, :])  # (n_branch, k)
-        a_r, a_x = self._weighted_paths
-        return (a_r @ tw_rows).T.toarray(), (a_x @ tw_rows).T.toarray()
+        key = tuple(idx.tolist())
+        hit = self._rows_cache.get(key)
+        if hit is None:  # constant for the instance: computed once per set of rows
+            tw_rows = self._path_csc[:, idx].multiply(self.gain[idx][None, :])  # (n_branch, k)
+            a_r, a_x = self._weighted_paths
+            hit = ((a_r @ tw_rows).T.toarray(), (a_x @ tw_rows).T.toarray())
+            for arr in hit:
+                arr.setflags(write=False)
+            self._rows_cache[key] = hit
+        return hit
+
+    @functools.cached_property
+    def _rows_cache(self) -> dict:
+        return {}
 
     @functools.cached_property
     def _weighted_paths(self):

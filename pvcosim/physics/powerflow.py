@@ -31,6 +31,7 @@ from pvcosim.physics.feeders import Feeder
 
 __all__ = [
     "PowerFlowError",
+    "PowerFlowModel",
     "PowerFlowResult",
     "branch_ratio_array",
     "build_ybus",
@@ -234,96 +235,247 @@ def _as_bus_array(x, n: int, name: str) -> np.ndarray:
     return arr
 
 
-def _solve(ybus, s_spec, vm, va, slack, pq, tol_pu, max_iter):
-    """Newton iterations; returns ``(V, converged, iterations, mismatch, worst, reason)``.
+# Largest Jacobian (2 x PQ buses) solved with dense LU: below it numpy's LAPACK call is faster
+# than assembling and factorising a sparse matrix (33 buses: 64 x 64, ~20 us).
+DENSE_MAX = 200
 
-    The Jacobian is filled entry by entry from the nonzeros of ``Y`` (vectorised): for
-    ``Y_ik`` with ``i, k`` both PQ, ``w_ik = V_i conj(Y_ik V_k)`` gives
-    ``dS_i/dtheta_k = -j w_ik + [i == k] j V_i conj(I_i)`` and
-    ``dS_i/d|V_k| = w_ik / |V_k| + [i == k] conj(I_i) V_i / |V_i|``.
+
+class _NewtonStructure:
+    """Everything of a Newton solve that depends on the network only, built once.
+
+    ``Y``, the PQ index set, the order of the unknowns and the position of every Jacobian
+    entry (duplicates summed by ``np.bincount``), so an iteration only computes values.
     """
-    n = vm.size
-    npq = pq.size
-    coo = ybus.tocoo()
-    r, c, y = coo.row, coo.col, coo.data
-    # Unknown ordering: buses leaves-first (reverse breadth-first order from the slack), theta
-    # and |V| of a bus adjacent. For a radial feeder LU then eliminates a tree of 2x2 blocks
-    # without fill-in, so the natural column order is the best one.
-    graph = sp.csr_matrix((np.ones(r.size), (r, c)), shape=(n, n))
-    bfs = breadth_first_order(graph, slack, directed=False, return_predecessors=False)
-    rest = np.setdiff1d(np.arange(n), bfs, assume_unique=True)  # islanded buses (J singular)
-    elim = np.concatenate([bfs[::-1], rest])
-    elim = elim[elim != slack]
-    rank = np.full(n, -1, dtype=np.int64)
-    rank[elim] = np.arange(npq)
-    keep = (rank[r] >= 0) & (rank[c] >= 0)
-    r, c, y = r[keep], c[keep], y[keep]
-    ir, ic = 2 * rank[r], 2 * rank[c]
-    d = 2 * rank[pq]
-    jr = np.concatenate([ir, ir, ir + 1, ir + 1, d, d, d + 1, d + 1])
-    jc = np.concatenate([ic, ic + 1, ic, ic + 1, d, d + 1, d, d + 1])
-    # rows of F: [P mismatch of pq..., Q mismatch of pq...] -> interleaved positions
-    f_pos = np.concatenate([d, d + 1])
-    ybus_pq = ybus[pq, :]
 
-    def mismatch(v):
-        mis = v[pq] * np.conj(ybus_pq @ v) - s_spec[pq]
-        return np.concatenate([mis.real, mis.imag])
+    def __init__(self, ybus: sp.csr_matrix, slack: int):
+        n = ybus.shape[0]
+        self.ybus = ybus
+        self.slack = slack
+        self.pq = np.flatnonzero(np.arange(n) != slack)
+        npq = self.pq.size
+        self.m = m = 2 * npq
+        coo = ybus.tocoo()
+        r, c, y = coo.row, coo.col, coo.data
+        # Unknown ordering: buses leaves-first (reverse breadth-first order from the slack),
+        # theta and |V| of a bus adjacent. For a radial feeder LU then eliminates a tree of 2x2
+        # blocks without fill-in, so the natural column order is the best one.
+        graph = sp.csr_matrix((np.ones(r.size), (r, c)), shape=(n, n))
+        bfs = breadth_first_order(graph, slack, directed=False, return_predecessors=False)
+        rest = np.setdiff1d(np.arange(n), bfs, assume_unique=True)  # islanded buses (J singular)
+        elim = np.concatenate([bfs[::-1], rest])
+        elim = elim[elim != slack]
+        rank = np.full(n, -1, dtype=np.int64)
+        rank[elim] = np.arange(npq)
+        keep = (rank[r] >= 0) & (rank[c] >= 0)
+        self.r, self.c, self.y = r[keep], c[keep], y[keep]
+        ir, ic = 2 * rank[self.r], 2 * rank[self.c]
+        self.d = d = 2 * rank[self.pq]
+        jr = np.concatenate([ir, ir, ir + 1, ir + 1, d, d, d + 1, d + 1])
+        jc = np.concatenate([ic, ic + 1, ic, ic + 1, d, d + 1, d, d + 1])
+        # rows of F: [P mismatch of pq..., Q mismatch of pq...] -> interleaved positions
+        self.f_pos = np.concatenate([d, d + 1])
+        self.ybus_pq = ybus[self.pq, :].tocsr()
+        self.dense = m <= DENSE_MAX
+        if self.dense:
+            self.slot = jr * m + jc  # row-major position in the dense m x m Jacobian
+            self.n_slot = m * m
+        else:
+            # CSC pattern: one slot per distinct (row, column), column-major.
+            uniq, self.slot = np.unique(jc * m + jr, return_inverse=True)
+            self.n_slot = uniq.size
+            self.indices = (uniq % m).astype(np.int32)
+            self.indptr = np.searchsorted(uniq // m, np.arange(m + 1)).astype(np.int32)
 
-    v = vm * np.exp(1j * va)
-    f = mismatch(v)
-    it = 0
-    with np.errstate(all="ignore"):
-        while True:
-            absf = np.abs(f)
-            if not np.all(np.isfinite(absf)):
-                return v, False, it, np.inf, -1, "iteration diverged (non-finite mismatch)"
-            k = int(np.argmax(absf)) if absf.size else 0
-            worst = float(absf[k]) if absf.size else 0.0
-            worst_idx = int(pq[k % npq]) if npq else -1
-            if worst <= tol_pu:
-                if np.any(vm <= 0.0):
-                    return v, False, it, worst, worst_idx, "non-physical solution (|V| <= 0)"
-                return v, True, it, worst, worst_idx, "converged"
-            if it >= max_iter:
-                return v, False, it, worst, worst_idx, f"max_iter={max_iter} reached"
-            if worst > 1e8:
-                return v, False, it, worst, worst_idx, "iteration diverged (mismatch > 1e8 p.u.)"
-            # Jacobian (MATPOWER dSbus_dV in polar form), PQ rows and columns only
-            ibus = ybus @ v
-            w = v[r] * np.conj(y * v[c])
-            ds_dva = -1j * w
-            ds_dvm = w / np.abs(v[c])
-            vp = v[pq]
-            dg_va = 1j * vp * np.conj(ibus[pq])
-            dg_vm = np.conj(ibus[pq]) * vp / np.abs(vp)
-            vals = np.concatenate(
-                [
-                    ds_dva.real,
-                    ds_dvm.real,
-                    ds_dva.imag,
-                    ds_dvm.imag,
-                    dg_va.real,
-                    dg_vm.real,
-                    dg_va.imag,
-                    dg_vm.imag,
-                ]
+    def jacobian_solve(self, vals: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """Solve ``J dx = rhs`` with ``J`` given by its entry values in pattern order."""
+        data = np.bincount(self.slot, weights=vals, minlength=self.n_slot)
+        if self.dense:
+            return np.linalg.solve(data.reshape(self.m, self.m), rhs)
+        jac = sp.csc_matrix((data, self.indices, self.indptr), shape=(self.m, self.m))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return splu(jac, permc_spec="NATURAL", diag_pivot_thresh=0.1).solve(rhs)
+
+    def solve(self, s_spec, vm, va, tol_pu, max_iter):
+        """Newton iterations; returns ``(V, converged, iterations, mismatch, worst, reason)``.
+
+        The Jacobian is filled entry by entry from the nonzeros of ``Y`` (vectorised): for
+        ``Y_ik`` with ``i, k`` both PQ, ``w_ik = V_i conj(Y_ik V_k)`` gives
+        ``dS_i/dtheta_k = -j w_ik + [i == k] j V_i conj(I_i)`` and
+        ``dS_i/d|V_k| = w_ik / |V_k| + [i == k] conj(I_i) V_i / |V_i|``.
+        """
+        pq, d, r, c, y, ybus = self.pq, self.d, self.r, self.c, self.y, self.ybus
+        npq = pq.size
+        s_pq = s_spec[pq]
+
+        def mismatch(v):
+            mis = v[pq] * np.conj(self.ybus_pq @ v) - s_pq
+            return np.concatenate([mis.real, mis.imag])
+
+        v = vm * np.exp(1j * va)
+        f = mismatch(v)
+        it = 0
+        rhs = np.empty(self.m)
+        with np.errstate(all="ignore"):
+            while True:
+                absf = np.abs(f)
+                if not np.all(np.isfinite(absf)):
+                    return v, False, it, np.inf, -1, "iteration diverged (non-finite mismatch)"
+                k = int(np.argmax(absf)) if absf.size else 0
+                worst = float(absf[k]) if absf.size else 0.0
+                worst_idx = int(pq[k % npq]) if npq else -1
+                if worst <= tol_pu:
+                    if np.any(vm <= 0.0):
+                        return v, False, it, worst, worst_idx, "non-physical solution (|V| <= 0)"
+                    return v, True, it, worst, worst_idx, "converged"
+                if it >= max_iter:
+                    return v, False, it, worst, worst_idx, f"max_iter={max_iter} reached"
+                if worst > 1e8:
+                    return v, False, it, worst, worst_idx, "iteration diverged (mismatch > 1e8)"
+                # Jacobian (MATPOWER dSbus_dV in polar form), PQ rows and columns only
+                ibus = ybus @ v
+                w = v[r] * np.conj(y * v[c])
+                ds_dva = -1j * w
+                ds_dvm = w / np.abs(v[c])
+                vp = v[pq]
+                dg_va = 1j * vp * np.conj(ibus[pq])
+                dg_vm = np.conj(ibus[pq]) * vp / np.abs(vp)
+                vals = np.concatenate(
+                    [
+                        ds_dva.real,
+                        ds_dvm.real,
+                        ds_dva.imag,
+                        ds_dvm.imag,
+                        dg_va.real,
+                        dg_vm.real,
+                        dg_va.imag,
+                        dg_vm.imag,
+                    ]
+                )
+                rhs[self.f_pos] = -f
+                try:
+                    dx = self.jacobian_solve(vals, rhs)
+                except (RuntimeError, np.linalg.LinAlgError) as exc:  # singular Jacobian
+                    return v, False, it, worst, worst_idx, f"singular Jacobian ({exc})"
+                if not np.all(np.isfinite(dx)):
+                    return v, False, it, worst, worst_idx, "singular Jacobian (non-finite step)"
+                va[pq] += dx[d]
+                vm[pq] += dx[d + 1]
+                v = vm * np.exp(1j * va)
+                it += 1
+                f = mismatch(v)
+
+
+class PowerFlowModel:
+    """A feeder with fixed branch ratios, prepared for repeated Newton-Raphson solves.
+
+    Builds ``Y``, the ordering of the unknowns and the Jacobian's sparsity pattern once, so
+    that a warm-started solve every minute only computes values (pandapower's ``recycle``
+    and power-grid-model's model object do the same). :func:`newton_raphson` is the
+    one-shot form; the result is the same for the same inputs.
+
+    Parameters
+    ----------
+    feeder : Feeder
+    ratio : see :func:`branch_ratio_array`
+    """
+
+    def __init__(self, feeder: Feeder, ratio=None):
+        self.feeder = feeder
+        self.a = branch_ratio_array(feeder, ratio)
+        self.ybus = build_ybus(feeder, self.a)
+        self.structure = _NewtonStructure(self.ybus, feeder.slack_index)
+        self.branch = _branch_admittances(feeder, self.a)
+        self.ybus_slack = self.ybus[feeder.slack_index, :]
+
+    def solve(
+        self,
+        p_kw,
+        q_kvar,
+        *,
+        v0=None,
+        theta0=None,
+        v_slack_pu: float = 1.0,
+        tol_kva: float = 1e-6,
+        max_iter: int = 20,
+        retry_flat_start: bool = True,
+    ) -> PowerFlowResult:
+        """Solve for the given bus loads; the arguments are those of :func:`newton_raphson`."""
+        feeder = self.feeder
+        n = feeder.n_bus
+        p = _as_bus_array(p_kw, n, "p_kw")
+        q = _as_bus_array(q_kvar, n, "q_kvar")
+        if not (np.isfinite(v_slack_pu) and v_slack_pu > 0):
+            raise ValueError(f"v_slack_pu must be positive, got {v_slack_pu}")
+        if not (tol_kva > 0):
+            raise ValueError(f"tol_kva must be positive, got {tol_kva}")
+        s_base_kva = feeder.base_mva * 1e3
+        tol_pu = tol_kva / s_base_kva
+        s_spec = -(p + 1j * q) / s_base_kva
+        slack = feeder.slack_index
+
+        flat = v0 is None and theta0 is None
+        vm = np.ones(n) if v0 is None else _as_bus_array(v0, n, "v0").copy()
+        va = np.zeros(n) if theta0 is None else _as_bus_array(theta0, n, "theta0").copy()
+        vm[slack] = v_slack_pu
+        va[slack] = 0.0
+
+        solve = self.structure.solve
+        v, ok, it, worst, worst_idx, reason = solve(s_spec, vm, va, tol_pu, max_iter)
+        if not ok and not flat and retry_flat_start:
+            vm = np.ones(n)
+            vm[slack] = v_slack_pu
+            va = np.zeros(n)
+            v, ok, it2, worst, worst_idx, reason = solve(s_spec, vm, va, tol_pu, max_iter)
+            it += it2
+            reason = f"{reason} (also after a flat-start retry)" if not ok else reason
+        worst_bus = int(feeder.bus[worst_idx]) if worst_idx >= 0 else -1
+
+        if not ok:
+            nan_v = np.full(n, np.nan)
+            nan_v.setflags(write=False)
+            return PowerFlowResult(
+                bus=feeder.bus,
+                v_pu=nan_v,
+                theta_rad=nan_v,
+                converged=False,
+                iterations=it,
+                max_mismatch_pu=float(worst),
+                worst_bus=worst_bus,
+                p_loss_kw=np.nan,
+                q_loss_kvar=np.nan,
+                p_slack_kw=np.nan,
+                q_slack_kvar=np.nan,
+                base_mva=feeder.base_mva,
+                reason=reason,
             )
-            jac = sp.csc_matrix((vals, (jr, jc)), shape=(2 * npq, 2 * npq))
-            rhs = np.empty(2 * npq)
-            rhs[f_pos] = -f
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    lu = splu(jac, permc_spec="NATURAL", diag_pivot_thresh=0.1)
-                    dx = lu.solve(rhs)
-            except RuntimeError as exc:  # exactly singular Jacobian
-                return v, False, it, worst, worst_idx, f"singular Jacobian ({exc})"
-            va[pq] += dx[d]
-            vm[pq] += dx[d + 1]
-            v = vm * np.exp(1j * va)
-            it += 1
-            f = mismatch(v)
+
+        yff, yft, ytf, ytt, f, t = self.branch
+        s_from = v[f] * np.conj(yff * v[f] + yft * v[t])
+        s_to = v[t] * np.conj(ytf * v[f] + ytt * v[t])
+        s_loss = np.sum(s_from + s_to) * s_base_kva
+        s_slack = v[slack] * np.conj(self.ybus_slack @ v)[0] * s_base_kva + (
+            p[slack] + 1j * q[slack]
+        )
+        vm_out = np.abs(v)
+        va_out = np.angle(v)
+        vm_out.setflags(write=False)
+        va_out.setflags(write=False)
+        return PowerFlowResult(
+            bus=feeder.bus,
+            v_pu=vm_out,
+            theta_rad=va_out,
+            converged=True,
+            iterations=it,
+            max_mismatch_pu=float(worst),
+            worst_bus=worst_bus,
+            p_loss_kw=float(s_loss.real),
+            q_loss_kvar=float(s_loss.imag),
+            p_slack_kw=float(s_slack.real),
+            q_slack_kvar=float(s_slack.imag),
+            base_mva=feeder.base_mva,
+            reason=reason,
+        )
 
 
 def newton_raphson(
@@ -403,8 +555,10 @@ def newton_raphson(
         S_{|V|} = \mathrm{diag}(V) \overline{Y \mathrm{diag}(V/|V|)}
                   + \overline{\mathrm{diag}(I)} \mathrm{diag}(V/|V|).
 
-    ``J`` is assembled sparse and factorised with SuperLU (``scipy.sparse.linalg.splu``); no
-    Python loop runs over buses. The unknowns are ordered leaves-first (reverse breadth-first
+    ``J`` is assembled from a pattern computed once per network (:class:`PowerFlowModel`) and
+    factorised with LAPACK when it has at most ``DENSE_MAX`` rows (the 33- and 69-bus
+    feeders), otherwise with SuperLU (``scipy.sparse.linalg.splu``); no Python loop runs over
+    buses. The unknowns are ordered leaves-first (reverse breadth-first
     order from the slack) with ``theta_i`` and ``|V_i|`` adjacent, so that on a radial feeder
     the factorisation has no fill-in (meshed networks also work, with some fill).
     Branch flows at the solution are
@@ -418,80 +572,13 @@ def newton_raphson(
        PAS-86(11), 1967, pp. 1449-1460.
     .. [2] R. D. Zimmerman et al., "MATPOWER," IEEE Trans. Power Systems 26(1), 2011.
     """
-    n = feeder.n_bus
-    p = _as_bus_array(p_kw, n, "p_kw")
-    q = _as_bus_array(q_kvar, n, "q_kvar")
-    if not (np.isfinite(v_slack_pu) and v_slack_pu > 0):
-        raise ValueError(f"v_slack_pu must be positive, got {v_slack_pu}")
-    if not (tol_kva > 0):
-        raise ValueError(f"tol_kva must be positive, got {tol_kva}")
-    s_base_kva = feeder.base_mva * 1e3
-    tol_pu = tol_kva / s_base_kva
-
-    a = branch_ratio_array(feeder, ratio)
-    ybus = build_ybus(feeder, a)
-    s_spec = -(p + 1j * q) / s_base_kva
-    slack = feeder.slack_index
-    pq = np.flatnonzero(np.arange(n) != slack)
-
-    flat = v0 is None and theta0 is None
-    vm = np.ones(n) if v0 is None else _as_bus_array(v0, n, "v0").copy()
-    va = np.zeros(n) if theta0 is None else _as_bus_array(theta0, n, "theta0").copy()
-    vm[slack] = v_slack_pu
-    va[slack] = 0.0
-
-    v, ok, it, worst, worst_idx, reason = _solve(ybus, s_spec, vm, va, slack, pq, tol_pu, max_iter)
-    if not ok and not flat and retry_flat_start:
-        vm = np.ones(n)
-        vm[slack] = v_slack_pu
-        va = np.zeros(n)
-        v, ok, it2, worst, worst_idx, reason = _solve(
-            ybus, s_spec, vm, va, slack, pq, tol_pu, max_iter
-        )
-        it += it2
-        reason = f"{reason} (also after a flat-start retry)" if not ok else reason
-    worst_bus = int(feeder.bus[worst_idx]) if worst_idx >= 0 else -1
-
-    if not ok:
-        nan_v = np.full(n, np.nan)
-        nan_v.setflags(write=False)
-        return PowerFlowResult(
-            bus=feeder.bus,
-            v_pu=nan_v,
-            theta_rad=nan_v,
-            converged=False,
-            iterations=it,
-            max_mismatch_pu=float(worst),
-            worst_bus=worst_bus,
-            p_loss_kw=np.nan,
-            q_loss_kvar=np.nan,
-            p_slack_kw=np.nan,
-            q_slack_kvar=np.nan,
-            base_mva=feeder.base_mva,
-            reason=reason,
-        )
-
-    yff, yft, ytf, ytt, f, t = _branch_admittances(feeder, a)
-    s_from = v[f] * np.conj(yff * v[f] + yft * v[t])
-    s_to = v[t] * np.conj(ytf * v[f] + ytt * v[t])
-    s_loss = np.sum(s_from + s_to) * s_base_kva
-    s_slack = v[slack] * np.conj(ybus[slack, :] @ v)[0] * s_base_kva + (p[slack] + 1j * q[slack])
-    vm_out = np.abs(v)
-    va_out = np.angle(v)
-    vm_out.setflags(write=False)
-    va_out.setflags(write=False)
-    return PowerFlowResult(
-        bus=feeder.bus,
-        v_pu=vm_out,
-        theta_rad=va_out,
-        converged=True,
-        iterations=it,
-        max_mismatch_pu=float(worst),
-        worst_bus=worst_bus,
-        p_loss_kw=float(s_loss.real),
-        q_loss_kvar=float(s_loss.imag),
-        p_slack_kw=float(s_slack.real),
-        q_slack_kvar=float(s_slack.imag),
-        base_mva=feeder.base_mva,
-        reason=reason,
+    return PowerFlowModel(feeder, ratio).solve(
+        p_kw,
+        q_kvar,
+        v0=v0,
+        theta0=theta0,
+        v_slack_pu=v_slack_pu,
+        tol_kva=tol_kva,
+        max_iter=max_iter,
+        retry_flat_start=retry_flat_start,
     )

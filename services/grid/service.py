@@ -17,7 +17,7 @@ import numpy as np
 from pvcosim.bus.participant import Participant, service_main
 from pvcosim.physics import placement
 from pvcosim.physics.lindistflow import LinDistFlow, surrogate_error
-from pvcosim.physics.powerflow import newton_raphson
+from pvcosim.physics.powerflow import PowerFlowModel
 from pvcosim.physics.svr import svr_ratio, svr_step
 from pvcosim.plan import feeder_of
 
@@ -53,31 +53,29 @@ class GridService(Participant):
         self.monitored = self.index[int(self.cfg["monitored_bus"])]
         self.control_bus = int(s["controller"]["control_bus"])
         self.control = self.index[self.control_bus]
-        self.lin = None
-        self.lin_tap = None
+        # Newton-Raphson model and LinDistFlow surrogate of each tap position met so far
+        # (the network is fixed but for the SVR's ratio; 33 positions at most).
+        self.models: dict[int | None, tuple[PowerFlowModel, LinDistFlow]] = {}
 
-    def _ratio(self):
-        return {self.branch: svr_ratio(self.tap)} if self.svr else None
+    def _models(self) -> tuple[PowerFlowModel, LinDistFlow]:
+        got = self.models.get(self.tap)
+        if got is None:
+            ratio = {self.branch: svr_ratio(self.tap)} if self.svr else None
+            got = (PowerFlowModel(self.feeder, ratio), LinDistFlow(self.feeder, ratio=ratio))
+            self.models[self.tap] = got
+        return got
 
     def _solve(self, p_net, q_net, minute):
-        res = newton_raphson(
-            self.feeder,
+        res = self._models()[0].solve(
             p_net,
             q_net,
             v0=self.v0,
             theta0=self.theta0,
-            ratio=self._ratio(),
             tol_kva=self.cfg["tolerance_kva"],
             max_iter=self.cfg["max_iterations"],
         )
         res.raise_if_failed(f"grid power flow at minute {minute}")
         return res
-
-    def _surrogate(self) -> LinDistFlow:
-        if self.lin is None or self.lin_tap != self.tap:  # a new tap, a new surrogate
-            self.lin = LinDistFlow(self.feeder, ratio=self._ratio())
-            self.lin_tap = self.tap
-        return self.lin
 
     def step(self, minute, inputs):
         # A lagged input (fully parallel schedule) is None at the first minute: no load yet.
@@ -108,7 +106,7 @@ class GridService(Participant):
                 self.tap = new_tap
                 res = self._solve(p_net, q_load, minute)
         self.v0, self.theta0 = res.v_pu, res.theta_rad
-        lin = self._surrogate()
+        lin = self._models()[1]
         err = surrogate_error(res.v_pu, lin.voltages(p_net, q_load), bus=self.feeder.bus)
         dv_dp, dv_dq = lin.sensitivities(v_pu=res.v_pu, rows=[self.control])
         return {

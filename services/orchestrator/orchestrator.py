@@ -1,12 +1,18 @@
 """The lockstep orchestrator: the paper's master algorithm as a process on the bus.
 
 It knows the expected participants from the plan and waits for every one to join (liveliness
-tokens, with history, so a join cannot be missed). For each minute k it publishes the weather of
-k, then releases the stages of the schedule in order and waits until every participant of a
-stage has reported k before it releases the next; minute k+1 starts only when all reported k.
+tokens, with history, so a join cannot be missed). It then releases minutes: for minute k it
+publishes the weather of k and ``ctl/tick {minute: k}``. Each simulator steps k once k is
+released and its inputs have arrived (the stage schedule fixes which inputs are of k and which
+of k-1, so the grid's step of k follows the pools' and PV's, and the pools' step of k+1 follows
+the controller's commands of k). The orchestrator keeps the release at most
+``schedule.lookahead_min`` minutes beyond the last minute every simulator has reported, and
+the recorder at most ``recorder_window`` minutes behind.
+
 A participant that reports an error, whose token vanishes (process died, host lost) or that
 stays silent past the timeout stops the run: the orchestrator publishes ``ctl/stop`` with a
-reason naming the participant and the minute, and exits non-zero.
+reason naming the participant and the minute, and exits non-zero. Of the silent simulators it
+names the ones of the earliest stage (the others are waiting on them).
 """
 
 from __future__ import annotations
@@ -78,6 +84,17 @@ class Orchestrator:
             }
         }
         self.gone: set[str] = set()
+        self.lookahead = int(plan.scenario["schedule"]["lookahead_min"])
+        # Simulators (everyone with a stage); the recorder is an observer.
+        self.stage_of = {
+            n: plan.stage_of(self.kind_of[n])
+            for n in self.expected
+            if plan.stage_of(self.kind_of[n]) is not None
+        }
+        self.simulators = list(self.stage_of)
+        self.reported = {n: plan.first_minute - 1 for n in self.simulators}
+        self.compute_s: dict[int, dict[str, float]] = {}
+        self.released = plan.first_minute - 1
         self.recorded = plan.first_minute - 1
         self.minute: int | None = None
         self.t_start = time.monotonic()
@@ -86,7 +103,7 @@ class Orchestrator:
     def _where(self) -> str:
         return "before minute 0" if self.minute is None else f"at minute {self.minute}"
 
-    def _event(self, tag: str, key: str, msg: Any, reports: dict[str, dict]) -> None:
+    def _event(self, tag: str, key: str, msg: Any) -> None:
         if tag == "alive":
             name, host, pid = topics.parse_alive(key)
             if name not in self.kind_of or name == "orchestrator":
@@ -110,12 +127,19 @@ class Orchestrator:
             sender = msg.get("sender")
             if msg.get("status") == "error":
                 raise RunAborted(f"participant {sender} failed {self._where()}: {msg.get('error')}")
+            minute = int(msg["minute"])
             if self.kind_of.get(sender) == "recorder":
-                self.recorded = max(self.recorded, int(msg["minute"]))
-            else:
-                reports[sender] = msg
+                self.recorded = max(self.recorded, minute)
+            elif sender in self.reported:
+                if minute != self.reported[sender] + 1:
+                    raise RunAborted(
+                        f"participant {sender} reported minute {minute} after "
+                        f"{self.reported[sender]} {self._where()}"
+                    )
+                self.reported[sender] = minute
+                self.compute_s.setdefault(minute, {})[sender] = float(msg.get("compute_s", 0.0))
 
-    def _wait(self, done, what: str, timeout_s: float, reports: dict[str, dict]) -> None:
+    def _wait(self, done, what, timeout_s: float) -> None:
         """Process events until ``done()``; abort naming ``what()`` after ``timeout_s``."""
         deadline = time.monotonic() + timeout_s
         while not done():
@@ -126,7 +150,7 @@ class Orchestrator:
                 tag, key, msg = self.bus.get(timeout=left)
             except queue.Empty:
                 continue
-            self._event(tag, key, msg, reports)
+            self._event(tag, key, msg)
 
     # -- phases -----------------------------------------------------------------------------
     def wire(self) -> None:
@@ -143,7 +167,6 @@ class Orchestrator:
             lambda: not missing(),
             lambda: "no join from " + ", ".join(missing()),
             self.join_timeout_s,
-            {},
         )
         roster = [self.members[self.bus.name]] + [self.members[n] for n in self.expected]
         self.bus.publish(
@@ -152,41 +175,41 @@ class Orchestrator:
             {"event": "start", "roster": roster, "weather_source": self.weather.source},
         )
 
-    def step_minute(self, k: int) -> dict[str, float]:
+    def release(self, upto: int) -> None:
+        """Publish the weather and the release of every minute up to ``upto``."""
         run = self.plan.run_id
+        for k in range(self.released + 1, upto + 1):
+            w = {f: float(getattr(self.weather, f)[k]) for f in WEATHER_FIELDS}
+            self.bus.publish(topics.data(run, "weather", "orchestrator"), k, w)
+            self.bus.publish(topics.tick(run), k, {})
+            self.released = k
+
+    def silent(self, k: int) -> str:
+        """Who has not reported minute ``k``: the earliest stage's, the rest wait on them."""
+        quiet = [n for n in self.simulators if self.reported[n] < k]
+        first = min(self.stage_of[n] for n in quiet)
+        culprits = [n for n in quiet if self.stage_of[n] == first]
+        waiting = [n for n in quiet if self.stage_of[n] != first]
+        text = f"no report from {', '.join(culprits)} for minute {k}"
+        if waiting:
+            text += f" (waiting on it: {', '.join(waiting)})"
+        return text
+
+    def await_minute(self, k: int) -> dict[str, float]:
+        """Wait until every simulator reported ``k``; returns their compute times [s]."""
         self.minute = k
-        w = {f: float(getattr(self.weather, f)[k]) for f in WEATHER_FIELDS}
-        self.bus.publish(topics.data(run, "weather", "orchestrator"), k, w)
-        timing: dict[str, float] = {}
-        for s, kinds in enumerate(self.plan.stages):
-            names = [n for kind in kinds for n in self.plan.names_of(kind)]
-            reports: dict[str, dict] = {}
-            t0 = time.monotonic()
-            self.bus.publish(topics.tick(run), k, {"stage": s})
-
-            def complete(names=names, reports=reports, s=s) -> bool:
-                return all(
-                    n in reports and reports[n]["minute"] == k and reports[n]["stage"] == s
-                    for n in names
-                )
-
-            def silent(names=names, reports=reports, s=s) -> str:
-                quiet = [n for n in names if n not in reports]
-                return f"no report from {', '.join(quiet)} for stage {s}"
-
-            self._wait(complete, silent, self.timeout_s, reports)
-            dt = time.monotonic() - t0
-            for n in names:
-                timing[n] = float(reports[n].get("compute_s", 0.0))
-            timing[f"stage{s}"] = dt
+        self._wait(
+            lambda: all(self.reported[n] >= k for n in self.simulators),
+            lambda: self.silent(k),
+            self.timeout_s,
+        )
         # The recorder may lag, but only so far.
         self._wait(
             lambda: self.recorded >= k - self.recorder_window,
             lambda: f"recorder fell behind (last recorded minute {self.recorded}) and sent nothing",
             self.timeout_s,
-            {},
         )
-        return timing
+        return self.compute_s.pop(k, {})
 
     def run(self) -> float:
         """Run every minute of the plan; returns the wall time of the minutes [s]."""
@@ -194,27 +217,30 @@ class Orchestrator:
         self.join()
         t0 = time.monotonic()
         last = self.plan.first_minute + self.plan.minutes - 1
+        self.release(min(self.plan.first_minute + self.lookahead, last))
+        t_prev = t0
         for k in self.plan.minute_range():
-            timing = self.step_minute(k)
-            slowest = max(
-                (n for n in timing if not n.startswith("stage")), key=timing.get, default=""
-            )
+            timing = self.await_minute(k)
+            self.release(min(k + 1 + self.lookahead, last))
+            now = time.monotonic()
+            slowest = max(timing, key=timing.get, default="")
             self.bus.publish(
                 topics.status(self.plan.run_id),
                 k,
                 {
                     "event": "minute",
                     "last_minute": last,
-                    "wall_s": time.monotonic() - t0,
+                    "wall_s": now - t0,
+                    "minute_s": now - t_prev,
                     "timing_s": timing,
                     "slowest": slowest,
                 },
             )
+            t_prev = now
         self._wait(
             lambda: self.recorded >= last,
             lambda: f"recorder did not confirm the last minute {last} (at {self.recorded})",
             self.timeout_s,
-            {},
         )
         return time.monotonic() - t0
 

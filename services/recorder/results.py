@@ -1,9 +1,11 @@
-"""Result files: Parquet tables written in parts as minutes complete, and the run metrics.
+"""Result files: tables streamed to disk minute by minute, merged into Parquet at the end.
 
-Rows are buffered for a few minutes, then written as one Parquet part file
-(``DIR/parts/<table>/part-<minute>.parquet``), so a crash loses at most the buffered minutes.
-:func:`finalize_tables` merges the parts into ``DIR/<table>.parquet``; it also runs on the parts
-a crashed recorder left behind.
+Each minute's rows are appended as one record batch to an Arrow IPC stream
+(``DIR/parts/<table>.arrows``) and the file is flushed, so a crash loses nothing already
+recorded: a stream cut short mid-batch still yields every complete batch.
+:func:`finalize_tables` converts the streams into ``DIR/<table>.parquet``; it also runs on the
+streams a crashed recorder left behind. (Appending a batch costs tens of microseconds; writing
+a Parquet part file costs milliseconds, so parts were buffered for several minutes.)
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.ipc  # noqa: F401 - imported here, not lazily at the first minute
 import pyarrow.parquet as pq
 
 TABLES = ("bus", "house", "system")
@@ -25,46 +28,58 @@ ANSI_HIGH_PU = 1.05
 
 
 class TableWriter:
-    """Buffers rows of one table and writes a part file every ``flush_minutes`` minutes."""
+    """Appends the rows of one table, one record batch per minute, to an Arrow IPC stream."""
 
-    def __init__(self, out_dir: Path, table: str, flush_minutes: int):
-        self.dir = out_dir / "parts" / table
+    def __init__(self, out_dir: Path, table: str):
+        self.dir = out_dir / "parts"
         self.dir.mkdir(parents=True, exist_ok=True)
-        self.flush_minutes = flush_minutes
-        self.chunks: list[dict[str, np.ndarray]] = []
-        self.first_minute: int | None = None
-        self.minutes_buffered = 0
+        self.path = self.dir / f"{table}.arrows"
+        self.sink = None
+        self.writer = None
 
-    def append(self, minute: int, columns: dict[str, np.ndarray]) -> None:
-        if self.first_minute is None:
-            self.first_minute = minute
-        self.chunks.append(columns)
-        self.minutes_buffered += 1
-        if self.minutes_buffered >= self.flush_minutes:
-            self.flush()
+    def append(self, columns: dict[str, np.ndarray]) -> None:
+        batch = pa.record_batch({n: np.atleast_1d(v) for n, v in columns.items()})
+        if self.writer is None:
+            self.sink = pa.OSFile(str(self.path), "wb")
+            self.writer = pa.ipc.new_stream(self.sink, batch.schema)
+        self.writer.write_batch(batch)
+        self.sink.flush()
 
-    def flush(self) -> None:
-        if not self.chunks:
-            return
-        names = list(self.chunks[0])
-        cols = {n: np.concatenate([np.atleast_1d(c[n]) for c in self.chunks]) for n in names}
-        table = pa.table({n: pa.array(v) for n, v in cols.items()})
-        tmp = self.dir / f".part-{self.first_minute:06d}.tmp"
-        pq.write_table(table, tmp)
-        tmp.replace(self.dir / f"part-{self.first_minute:06d}.parquet")
-        self.chunks, self.first_minute, self.minutes_buffered = [], None, 0
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            self.sink.close()
+            self.writer = self.sink = None
+
+
+def read_stream(path: Path) -> pa.Table | None:
+    """Every complete record batch of an IPC stream (a crash may have cut the last one)."""
+    batches = []
+    try:
+        with pa.OSFile(str(path), "rb") as src:
+            reader = pa.ipc.open_stream(src)
+            schema = reader.schema
+            while True:
+                try:
+                    batches.append(reader.read_next_batch())
+                except StopIteration:
+                    break
+    except (pa.ArrowInvalid, OSError):  # truncated mid-batch (or before the schema)
+        if not batches:
+            return None
+        schema = batches[0].schema
+    return pa.Table.from_batches(batches, schema=schema)
 
 
 def finalize_tables(out_dir: str | Path) -> dict[str, int]:
-    """Merge ``parts/<table>/*.parquet`` into ``<table>.parquet``; returns rows per table."""
+    """Merge ``parts/<table>.arrows`` into ``<table>.parquet``; returns rows per table."""
     out_dir = Path(out_dir)
     rows = {}
     for table in TABLES:
-        part_dir = out_dir / "parts" / table
-        parts = sorted(part_dir.glob("part-*.parquet")) if part_dir.exists() else []
-        if not parts:
+        stream = out_dir / "parts" / f"{table}.arrows"
+        merged = read_stream(stream) if stream.exists() else None
+        if merged is None:
             continue
-        merged = pa.concat_tables([pq.read_table(p) for p in parts])
         tmp = out_dir / f".{table}.parquet.tmp"
         pq.write_table(merged, tmp)
         tmp.replace(out_dir / f"{table}.parquet")

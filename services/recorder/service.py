@@ -85,8 +85,31 @@ def package_versions() -> dict[str, str | None]:
     return out
 
 
+class DeferredExit:
+    """A ``with`` block that a SIGTERM/SIGINT does not cut short: the signal's SystemExit is
+    raised when the block ends (the service's handlers raise SystemExit at any bytecode)."""
+
+    def __init__(self):
+        self.signum: int | None = None
+        self.previous: dict[int, Any] = {}
+
+    def _defer(self, signum: int, _frame: Any) -> None:
+        self.signum = signum
+
+    def __enter__(self) -> DeferredExit:
+        self.previous = {s: signal.signal(s, self._defer) for s in (signal.SIGTERM, signal.SIGINT)}
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for s, handler in self.previous.items():
+            signal.signal(s, handler)
+        if self.signum is not None and exc[0] is None:
+            signum, self.signum = self.signum, None
+            raise SystemExit(128 + signum)
+
+
 class Recorder:
-    def __init__(self, bus: Bus, plan: Plan, out_dir: Path, flush_minutes: int = 10):
+    def __init__(self, bus: Bus, plan: Plan, out_dir: Path):
         self.bus = bus
         self.plan = plan
         self.out = out_dir
@@ -94,9 +117,8 @@ class Recorder:
         self.expected = {(t, s) for t, kind in INPUTS["recorder"] for s in plan.names_of(kind)}
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
         self.next_minute = plan.first_minute
-        self.writers = {
-            t: TableWriter(self.out, t, flush_minutes) for t in ("bus", "house", "system")
-        }
+        self.whole_minute = DeferredExit()
+        self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
         sc = plan.scenario
         self.metrics = Metrics(
             plan.n_houses,
@@ -138,7 +160,6 @@ class Recorder:
         houses = gather_houses(by_topic["houses"])
         nb = len(grid["bus"])
         self.writers["bus"].append(
-            k,
             {
                 "minute": np.full(nb, k, dtype=np.int64),
                 "bus": np.asarray(grid["bus"], dtype=np.int64),
@@ -152,7 +173,7 @@ class Recorder:
         cols = {"minute": np.full(nh, k, dtype=np.int64), "house": houses["house"].astype(np.int64)}
         for c in HOUSE_COLUMNS:
             cols[c] = np.asarray(houses[c])
-        self.writers["house"].append(k, cols)
+        self.writers["house"].append(cols)
         tap = grid.get("tap")
         sys_cols = {
             "minute": np.array([k], dtype=np.int64),
@@ -165,18 +186,29 @@ class Recorder:
             sys_cols[c] = np.array([flex[c]], dtype=float)
         sys_cols["ghi_w_m2"] = np.array([weather["ghi_w_m2"]], dtype=float)
         sys_cols["t_out_c"] = np.array([weather["t_out_c"]], dtype=float)
-        self.writers["system"].append(k, sys_cols)
+        self.writers["system"].append(sys_cols)
         self.metrics.add(k, grid, houses)
 
-    def _drain(self) -> None:
+    def _drain(self, report: bool = True) -> None:
+        """Record every complete minute in order. A SIGTERM waits until the minute in hand is
+        written whole (a minute half in the tables would be worse than one missing)."""
         while True:
             got = self.pending.get(self.next_minute)
             if got is None or not self.expected <= set(got):
                 return
             k = self.next_minute
-            self._record(k, self.pending.pop(k))
-            self.bus.publish(topics.report(self.plan.run_id, self.bus.name), k, {"status": "ok"})
-            self.next_minute += 1
+            with self.whole_minute:
+                self._record(k, got)
+                del self.pending[k]
+                self.next_minute += 1
+            if report:
+                self.bus.publish(
+                    topics.report(self.plan.run_id, self.bus.name), k, {"status": "ok"}
+                )
+
+    def _take(self, key: str, msg: dict[str, Any]) -> None:
+        topic, sender = topic_and_sender(key)
+        self.pending.setdefault(int(msg["minute"]), {})[(topic, sender)] = msg
 
     def run(self, idle_s: float) -> dict[str, Any]:
         self.wire()
@@ -186,8 +218,7 @@ class Recorder:
             except queue.Empty:
                 raise BusError(f"{self.bus.name}: nothing on the bus for {idle_s:g} s") from None
             if tag == "data":
-                topic, sender = topic_and_sender(key)
-                self.pending.setdefault(int(msg["minute"]), {})[(topic, sender)] = msg
+                self._take(key, msg)
                 self._drain()
             elif tag == "status" and msg.get("event") == "start":
                 self.manifest["services"] = msg.get("roster")
@@ -204,8 +235,17 @@ class Recorder:
         # (Ignored, not blocked: Zenoh's threads would take a blocked process-wide signal.)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        # Whatever has arrived is recorded: complete minutes still queued or pending.
+        while True:
+            try:
+                tag, key, msg = self.bus.inbox.get_nowait()
+            except queue.Empty:
+                break
+            if tag == "data":
+                self._take(key, msg)
+        self._drain(report=False)
         for w in self.writers.values():
-            w.flush()
+            w.close()
         rows = finalize_tables(self.out)
         ok = bool(stop and stop.get("ok"))
         self.manifest["status"] = "completed" if ok else "aborted"
@@ -222,7 +262,6 @@ class Recorder:
 
 def main(argv: list[str] | None = None) -> int:
     parser = common_arguments(argparse.ArgumentParser(prog="pvcosim-recorder"))
-    parser.add_argument("--flush-minutes", type=int, default=10, help="minutes per Parquet part")
     args = parser.parse_args(argv)
     setup_logging(args.log_level, args.name)
     install_signal_handlers()
@@ -231,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     conf = zenoh_config("client", connect=[args.router], connect_timeout_s=args.timeout)
     stop = None
     with open_session(conf) as session:
-        rec = Recorder(Bus(session, plan.run_id, args.name), plan, out, args.flush_minutes)
+        rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
         try:
             stop = rec.run(idle_s=max(3 * args.timeout, 30.0))
         except BusError as exc:
