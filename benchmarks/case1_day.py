@@ -2,8 +2,10 @@
 
 Runs ``pvcosim run deploy/scenarios/case1.toml`` (every service its own process, Zenoh on
 loopback) for the given house counts and pool counts, and records the lockstep wall time
-(``metrics.json: wall_s``), the whole command's time (start-up and shut-down included) and the
-time per simulated minute. Writes ``benchmarks/results/case1_day.json`` and prints a table.
+(``metrics.json: wall_s``), the whole command's time (start-up and shut-down included), the
+time per simulated minute and the CPU time of every process of the run (user + system, read
+from /proc while it runs; start-up included), which shows where a 2-core machine's time goes.
+Writes ``benchmarks/results/case1_day.json`` and prints a table.
 
     python benchmarks/case1_day.py [--houses 100] [--pools 1 2] [--repeat 1]
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import socket
 import subprocess
@@ -27,6 +30,28 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    try:
+        for task in Path(f"/proc/{pid}/task").iterdir():
+            for c in (task / "children").read_text().split():
+                out += [int(c), *_children(int(c))]
+    except (FileNotFoundError, ProcessLookupError):
+        pass
+    return out
+
+
+def _cpu_s(pid: int) -> tuple[str, float] | None:
+    """(service name, user + system CPU seconds) of a process, from /proc."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        argv = Path(f"/proc/{pid}/cmdline").read_text().split("\0")
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    name = argv[argv.index("--name") + 1] if "--name" in argv else "launcher (router)"
+    return name, (int(stat[11]) + int(stat[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def one_run(houses: int, pools: int, minutes: int) -> dict:
@@ -51,8 +76,20 @@ def one_run(houses: int, pools: int, minutes: int) -> dict:
             "--quiet",
         ]
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        err_path = Path(tmp) / "stderr.txt"
+        err_file = err_path.open("wb")  # a file, not a pipe: a full pipe would block the run
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err_file)
+        cpu: dict[int, tuple[str, float]] = {}
+        while proc.poll() is None:  # the last sample before each process ends counts
+            for pid in [proc.pid, *_children(proc.pid)]:
+                got = _cpu_s(pid)
+                if got is not None:
+                    cpu[pid] = got
+            time.sleep(0.1)
         total = time.perf_counter() - t0
+        err_file.close()
+        if proc.returncode != 0:
+            raise RuntimeError(err_path.read_text()[-2000:])
         m = json.loads((out / "metrics.json").read_text())
     return {
         "houses": houses,
@@ -61,6 +98,8 @@ def one_run(houses: int, pools: int, minutes: int) -> dict:
         "lockstep_wall_s": m["wall_s"],
         "command_s": total,
         "ms_per_minute": 1000.0 * m["wall_s"] / minutes,
+        "cpu_s": {name: round(sec, 2) for name, sec in sorted(cpu.values())},
+        "cpu_total_s": round(sum(sec for _, sec in cpu.values()), 2),
     }
 
 

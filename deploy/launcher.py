@@ -172,7 +172,8 @@ def supervise(
     try:
         with session_cm as session:
             bus = Bus(session, plan.run_id, "launcher")
-            bus.subscribe(topics.status(plan.run_id), "status")
+            if progress:  # the per-minute status only feeds the progress bar
+                bus.subscribe(topics.status(plan.run_id), "status")
             bus.subscribe(topics.stop(plan.run_id), "stop")
             for spec in specs:
                 children.append(spawn(plan_path, spec, router, log_dir, log_level, timeout_s))

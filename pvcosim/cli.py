@@ -146,7 +146,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cases)
 
     mo = sub.add_parser("monitor", help="watch a running co-simulation (a line per minute)")
-    mo.add_argument("keyexpr", nargs="?", default="pvcosim/**", help="key expression to watch")
+    mo.add_argument(
+        "keyexpr",
+        nargs="?",
+        default=None,
+        help="also print every message on this key expression, e.g. "
+        "'pvcosim/case1/data/houses/**' (default: the minute lines only)",
+    )
     mo.add_argument("--connect", default=DEFAULT_ROUTER, help="router endpoint to attach to")
     mo.add_argument("--minutes", type=int, default=None, help="stop after this many minutes")
     mo.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")

@@ -2,8 +2,11 @@
 
 A plain Zenoh client on the router (it declares only subscribers, so attaching or detaching
 never changes a run): one line per simulated minute with the feeder's lowest and highest
-voltage, the monitored bus, the SVR tap, the available and procured HVAC flexibility, the
-minute's wall time and the participant that held up the lockstep the longest.
+voltage, the monitored bus, the SVR tap, the available and procured HVAC flexibility and the
+participant that held up the lockstep the longest. By default it subscribes only to what that
+line needs (the grid, flexibility, status and stop topics of every run), so the router does
+not forward it the house arrays. A key expression (``pvcosim/case1/data/houses/**``) adds a
+line per message on it: its scalars, and each array's mean and range.
 """
 
 from __future__ import annotations
@@ -44,21 +47,46 @@ def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> st
     return "  ".join(out)
 
 
+# What the minute line needs, in every run: grid, flexibility, status and stop.
+MINUTE_KEYS = (
+    "pvcosim/*/data/grid/*",
+    "pvcosim/*/data/flex/*",
+    "pvcosim/*/ctl/status",
+    "pvcosim/*/ctl/stop",
+)
+SHOWN = ("grid", "flex", "status")
+
+
+def format_message(key: str, msg: dict[str, Any]) -> str:
+    """One line for any bus message: scalars as they are, arrays as mean [min..max] (n)."""
+    out = [f"{key} minute {msg.get('minute', '?')}"]
+    for name, value in msg.items():
+        if name in ("run", "minute", "sender"):
+            continue
+        if isinstance(value, np.ndarray) and value.size and value.dtype.kind in "biuf":
+            v = value.astype(float)
+            out.append(f"{name} {v.mean():.4g} [{v.min():.4g}..{v.max():.4g}] ({v.size})")
+        elif isinstance(value, bool | int | float | str) or value is None:
+            out.append(f"{name} {value}")
+    return "  ".join(out)
+
+
 def monitor(
     connect: str = DEFAULT_ROUTER,
-    key_expr: str = "pvcosim/**",
+    key_expr: str | None = None,
     *,
     minutes: int | None = None,
     seconds: float | None = None,
     stream: TextIO = sys.stdout,
 ) -> int:
     """Print a line per minute until ``minutes`` lines, ``seconds`` elapsed, the run's stop or
-    Ctrl-C; returns the number of minute lines printed."""
+    Ctrl-C; returns the number of minute lines printed. ``key_expr`` adds a line for every
+    message on it."""
     inbox: queue.Queue = queue.Queue()
 
-    def on_sample(sample: zenoh.Sample) -> None:
+    def on_sample(sample: zenoh.Sample, extra: bool = False) -> None:
         try:
-            inbox.put((str(sample.key_expr), decode(sample.payload.to_bytes())))
+            inbox.put((str(sample.key_expr), decode(sample.payload.to_bytes()), extra))
         except Exception:  # noqa: BLE001 - not a pvcosim payload: ignore it
             pass
 
@@ -67,23 +95,29 @@ def monitor(
     deadline = None if seconds is None else time.monotonic() + seconds
     conf = zenoh_config("client", connect=[connect], connect_timeout_s=10)
     with open_session(conf) as session:
-        session.declare_subscriber(key_expr, on_sample)
+        for key in MINUTE_KEYS:
+            session.declare_subscriber(key, on_sample)
+        if key_expr is not None:
+            session.declare_subscriber(key_expr, lambda s: on_sample(s, extra=True))
         try:
             while minutes is None or printed < minutes:
                 if deadline is not None and time.monotonic() > deadline:
                     break
                 try:
-                    key, msg = inbox.get(timeout=0.2)
+                    key, msg, extra = inbox.get(timeout=0.2)
                 except queue.Empty:
                     continue
                 parts = key.split("/")
                 if len(parts) < 4 or not isinstance(msg, dict) or "minute" not in msg:
                     continue
                 run, what = parts[1], parts[3]  # data/<topic>/<sender> or ctl/<what>[/...]
+                if extra:  # the user's key expression (it may also match a minute topic)
+                    stream.write(format_message(key, msg) + "\n")
+                    continue
                 if parts[2] == "ctl" and parts[3] == "stop":
                     stream.write(f"{run} stopped: {msg.get('reason')}\n")
                     break
-                if what not in ("grid", "flex", "status"):
+                if what not in SHOWN:
                     continue
                 if what == "status" and msg.get("event") != "minute":
                     continue

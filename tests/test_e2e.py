@@ -591,11 +591,16 @@ def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, r
     for name in ("alone", "watched"):
         out = tmp_path / name
         proc = launch(out, router_endpoint, "--houses", "20", "--minutes", "600")
-        mon = None
+        mon = houses = None
         if name == "watched":
             mon = subprocess.Popen(
                 [sys.executable, "-m", "pvcosim", "monitor", "--connect", router_endpoint,
                  "--seconds", "60"],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            )  # fmt: skip
+            houses = subprocess.Popen(  # a key expression: a line per house-state message
+                [sys.executable, "-m", "pvcosim", "monitor", "--connect", router_endpoint,
+                 "--seconds", "60", "pvcosim/*/data/houses/*"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
         _, err = proc.communicate(timeout=300)
@@ -606,6 +611,10 @@ def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, r
             lines = [ln for ln in mon_out.splitlines() if " minute " in ln]
             assert len(lines) > 10 and "slowest" in lines[-1] and "HVAC flex" in lines[-1]
             assert "stopped: completed" in mon_out
+            h_out, h_err = houses.communicate(timeout=90)
+            assert houses.returncode == 0, h_err
+            h_lines = [ln for ln in h_out.splitlines() if "/data/houses/" in ln]
+            assert len(h_lines) > 10 and "t_zone_c" in h_lines[-1] and "(20)" in h_lines[-1]
         outs[name] = out
     for table in ("bus", "house", "system"):
         assert_frame_equal(

@@ -72,8 +72,9 @@ class Bus:
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._token = None
 
-    def subscribe(self, key: str, tag: str) -> None:
-        """Queue every sample on ``key`` as ``(tag, key, message)``."""
+    def subscribe(self, key: str, tag: str) -> zenoh.Subscriber:
+        """Queue every sample on ``key`` as ``(tag, key, message)``; returns the subscriber
+        (``undeclare()`` it to stop early; the session's close undeclares the rest)."""
 
         def callback(sample: zenoh.Sample, tag: str = tag) -> None:
             try:
@@ -82,7 +83,9 @@ class Bus:
                 msg = {"_decode_error": repr(exc)}
             self.inbox.put((tag, str(sample.key_expr), msg))
 
-        self._subscribers.append(self.session.declare_subscriber(key, callback))
+        sub = self.session.declare_subscriber(key, callback)
+        self._subscribers.append(sub)
+        return sub
 
     def watch_liveliness(self, key: str, tag: str, history: bool) -> None:
         """Queue ``(tag, key, "join"|"leave")`` for liveliness tokens matching ``key``."""
@@ -162,6 +165,18 @@ def input_lags(plan: Plan, kind: str) -> list[tuple[str, str, int]]:
     return out
 
 
+def needs_release(plan: Plan, kind: str) -> bool:
+    """Whether a simulator ``kind`` must wait for ``ctl/tick`` before stepping a minute.
+
+    One with an input of the same minute (lag 0) cannot step k before that input's producer
+    has, and every chain of same-minute inputs starts at the orchestrator's weather of k
+    (published only when k is released) or at a simulator that waits for the release. So only
+    a simulator whose inputs are all of minute k-1 (the fully parallel schedule) needs the
+    tick; in the default schedule nobody does, and the orchestrator sends none.
+    """
+    return not any(lag == 0 for _, _, lag in input_lags(plan, kind))
+
+
 def inputs_at(
     lags: list[tuple[str, str, int]], minute: int, first_minute: int
 ) -> list[tuple[str, str, int | None]]:
@@ -200,9 +215,11 @@ class ParticipantLoop:
         self.timeout_s = timeout_s
         self.store: dict[tuple[str, str], dict[int, Any]] = {}
         self.lags = input_lags(plan, model.kind)
-        self.released = plan.first_minute - 1
         self.next_minute = plan.first_minute
         self.last_minute = plan.first_minute + plan.minutes - 1
+        self.wants_tick = needs_release(plan, model.kind)
+        # Without ticks the same-minute inputs do the releasing (see needs_release).
+        self.released = plan.first_minute - 1 if self.wants_tick else self.last_minute
 
     def wire(self) -> None:
         run = self.plan.run_id
@@ -210,7 +227,8 @@ class ParticipantLoop:
 
         for topic in sorted({t for t, _ in registry.INPUTS[self.model.kind]}):
             self.bus.subscribe(topics.data_all(run, topic), "data")
-        self.bus.subscribe(topics.tick(run), "tick")
+        if self.wants_tick:
+            self.bus.subscribe(topics.tick(run), "tick")
         self.bus.subscribe(topics.stop(run), "stop")
         self.bus.watch_liveliness(
             f"{topics.base(run)}/alive/orchestrator/**", "orch", history=False
@@ -299,7 +317,9 @@ class ParticipantLoop:
         backstop_s = 2 * self.timeout_s
         since = time.monotonic()  # start of the present wait
         while True:
-            waiting_for_inputs = self.next_minute <= self.released
+            # Before the first input of the run arrives, the others may still be joining.
+            started = self.next_minute > self.plan.first_minute or bool(self.store)
+            waiting_for_inputs = started and self.next_minute <= self.released
             limit = backstop_s if waiting_for_inputs else idle_s
             try:
                 item = self.bus.get(timeout=max(0.0, since + limit - time.monotonic()))

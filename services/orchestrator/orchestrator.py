@@ -2,8 +2,9 @@
 
 It knows the expected participants from the plan and waits for every one to join (liveliness
 tokens, with history, so a join cannot be missed). It then releases minutes: for minute k it
-publishes the weather of k and ``ctl/tick {minute: k}``. Each simulator steps k once k is
-released and its inputs have arrived (the stage schedule fixes which inputs are of k and which
+publishes the weather of k and ``ctl/tick {minute: k}`` (the tick only if some simulator has no
+same-minute input, see ``needs_release``). Each simulator steps k once k is released and its
+inputs have arrived (the stage schedule fixes which inputs are of k and which
 of k-1, so the grid's step of k follows the pools' and PV's, and the pools' step of k+1 follows
 the controller's commands of k). The orchestrator keeps the release at most
 ``schedule.lookahead_min`` minutes beyond the last minute every simulator has reported, and
@@ -25,7 +26,7 @@ import time
 from typing import Any
 
 from pvcosim.bus import topics
-from pvcosim.bus.participant import Bus, BusError
+from pvcosim.bus.participant import Bus, BusError, needs_release
 from pvcosim.physics.weather import Weather
 from pvcosim.plan import Plan
 
@@ -92,6 +93,8 @@ class Orchestrator:
             if plan.stage_of(self.kind_of[n]) is not None
         }
         self.simulators = list(self.stage_of)
+        # ctl/tick only when a simulator has no same-minute input to release it.
+        self.send_ticks = any(needs_release(plan, self.kind_of[n]) for n in self.simulators)
         self.reported = {n: plan.first_minute - 1 for n in self.simulators}
         self.compute_s: dict[int, dict[str, float]] = {}
         self.released = plan.first_minute - 1
@@ -181,7 +184,8 @@ class Orchestrator:
         for k in range(self.released + 1, upto + 1):
             w = {f: float(getattr(self.weather, f)[k]) for f in WEATHER_FIELDS}
             self.bus.publish(topics.data(run, "weather", "orchestrator"), k, w)
-            self.bus.publish(topics.tick(run), k, {})
+            if self.send_ticks:
+                self.bus.publish(topics.tick(run), k, {})
             self.released = k
 
     def silent(self, k: int) -> str:

@@ -118,6 +118,7 @@ class Recorder:
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
         self.next_minute = plan.first_minute
         self.whole_minute = DeferredExit()
+        self.status_sub = None
         self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
         sc = plan.scenario
         self.metrics = Metrics(
@@ -143,7 +144,9 @@ class Recorder:
         run = self.plan.run_id
         for topic in sorted({t for t, _ in INPUTS["recorder"]}):
             self.bus.subscribe(topics.data_all(run, topic), "data")
-        self.bus.subscribe(topics.status(run), "status")
+        # Only for the start event (the roster); dropped once it came, so the per-minute status
+        # is not delivered here for nothing.
+        self.status_sub = self.bus.subscribe(topics.status(run), "status")
         self.bus.subscribe(topics.stop(run), "stop")
         self.bus.watch_liveliness(
             f"{topics.base(run)}/alive/orchestrator/**", "orch", history=False
@@ -224,6 +227,9 @@ class Recorder:
                 self.manifest["services"] = msg.get("roster")
                 self.manifest["weather_source"] = msg.get("weather_source")
                 write_json(self.out / "manifest.json", self.manifest)
+                if self.status_sub is not None:
+                    self.status_sub.undeclare()
+                    self.status_sub = None
             elif tag == "stop":
                 return msg
             elif tag == "orch" and msg == "leave":

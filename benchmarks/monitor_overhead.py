@@ -1,0 +1,114 @@
+"""Benchmark: how much a live monitor slows a running co-simulation.
+
+Runs the Case 1 day (100 houses by default) through ``pvcosim run`` with nothing attached,
+with ``pvcosim monitor`` (the minute line: grid, flexibility, status) and with a monitor that
+also prints every house-state message (``pvcosim/*/data/houses/*``), interleaved over
+``--repeat`` rounds so that drift of the shared machine hits every variant alike. Each monitor
+is started right after the launcher and attaches as soon as the router listens, so it watches
+the whole day. Records the lockstep wall time (``metrics.json: wall_s``); the slowdown is the
+median with a monitor over the median without. Writes ``benchmarks/results/monitor.json``.
+
+    python benchmarks/monitor_overhead.py [--houses 100] [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+VARIANTS = {
+    "none": None,
+    "monitor": [],
+    "monitor_houses": ["pvcosim/*/data/houses/*"],
+}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def one_run(houses: int, minutes: int, monitor_args: list[str] | None) -> dict:
+    router = f"tcp/127.0.0.1:{free_port()}"
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out"
+        cmd = [
+            sys.executable, "-m", "pvcosim", "run", str(ROOT / "deploy/scenarios/case1.toml"),
+            "--out", str(out), "--houses", str(houses), "--minutes", str(minutes),
+            "--router", router, "--quiet",
+        ]  # fmt: skip
+        run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        mon = None
+        if monitor_args is not None:
+            mon = subprocess.Popen(
+                [sys.executable, "-m", "pvcosim", "monitor", "--connect", router,
+                 "--seconds", "600", *monitor_args],
+                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+            )  # fmt: skip
+        try:
+            _, err = run.communicate(timeout=900)
+            if run.returncode != 0:
+                raise RuntimeError(f"pvcosim run failed: {err[-2000:]}")
+            lines = 0
+            if mon is not None:
+                mon_out, _ = mon.communicate(timeout=60)
+                lines = sum(1 for ln in mon_out.splitlines() if " minute " in ln)
+        finally:
+            for p in (run, mon):
+                if p is not None and p.poll() is None:
+                    p.kill()
+                    p.wait()
+        m = json.loads((out / "metrics.json").read_text())
+    return {"lockstep_wall_s": m["wall_s"], "monitor_lines": lines}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--houses", type=int, default=100)
+    ap.add_argument("--minutes", type=int, default=1440)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    runs: dict[str, list[dict]] = {v: [] for v in VARIANTS}
+    for r in range(args.repeat):
+        for name, extra in VARIANTS.items():
+            res = one_run(args.houses, args.minutes, extra)
+            runs[name].append(res)
+            print(f"round {r + 1} {name:15s} {res['lockstep_wall_s']:6.2f} s "
+                  f"({res['monitor_lines']} monitor lines)", flush=True)  # fmt: skip
+    base = statistics.median(x["lockstep_wall_s"] for x in runs["none"])
+    summary = {}
+    for name, rs in runs.items():
+        med = statistics.median(x["lockstep_wall_s"] for x in rs)
+        summary[name] = {
+            "median_wall_s": med,
+            "walls_s": [x["lockstep_wall_s"] for x in rs],
+            "slowdown_pct": 100.0 * (med / base - 1.0),
+        }
+    result = {
+        "machine": {"python": platform.python_version(), "cpus": __import__("os").cpu_count()},
+        "date": time.strftime("%Y-%m-%d"),
+        "houses": args.houses,
+        "minutes": args.minutes,
+        "repeat": args.repeat,
+        "variants": summary,
+    }
+    out = ROOT / "benchmarks" / "results" / "monitor.json"
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print("| monitor | median day [s] | slowdown |")
+    print("| --- | --- | --- |")
+    for name, v in summary.items():
+        print(f"| {name} | {v['median_wall_s']:.2f} | {v['slowdown_pct']:+.1f} % |")
+
+
+if __name__ == "__main__":
+    main()
