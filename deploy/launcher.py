@@ -252,7 +252,7 @@ def run_scenario(
     progress: bool = True,
 ) -> Path:
     """``pvcosim run``: every service on this machine; returns the results folder."""
-    from pvcosim.fmus.build import build_house_fmu
+    from pvcosim.fmus.build import build_house_fmu, build_stepper
 
     s = load(scenario_path, overrides)
     check_weather(s)
@@ -262,7 +262,9 @@ def run_scenario(
     plan = make_plan(s, run_id, out_dir=str(out))
     plan_path = out / "plan.json"
     plan.save(plan_path)
-    build_house_fmu()  # compile once here, so a compiler problem shows before any service starts
+    # Compile once here, so a compiler problem shows before any service starts.
+    build_house_fmu()
+    build_stepper()
     try:
         supervise(
             plan,
@@ -339,9 +341,10 @@ def up(
     plan_path = work / "plan.json"
     plan.save(plan_path)
     if any(p["kind"] == "building_pool" for p in specs):
-        from pvcosim.fmus.build import build_house_fmu
+        from pvcosim.fmus.build import build_house_fmu, build_stepper
 
         build_house_fmu()
+        build_stepper()
     return supervise(
         plan,
         plan_path,

@@ -7,7 +7,11 @@ where ``<hash>`` is the first 12 hex digits of the SHA-256 of the sources. A cac
 concurrent builders each build in their own temporary directory and publish with ``os.replace``,
 so a reader never sees a half-written file.
 
-Run ``python -m pvcosim.fmus.build [--force]`` to build and print the path.
+``build_stepper()`` compiles ``fmus/stepper/step_all.c`` (one C loop calling the FMI entry
+points of many instances, see that file) into ``$PVCOSIM_CACHE/fmus/step_all-<hash>.so`` the
+same way.
+
+Run ``python -m pvcosim.fmus.build [--force]`` to build both and print the paths.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import zipfile
 SOURCE_DIR = pathlib.Path(__file__).parent / "house"
 MODEL_IDENTIFIER = "house"
 SOURCE_FILES = ("house.c",)
+STEPPER_SOURCE = pathlib.Path(__file__).parent / "stepper" / "step_all.c"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden")
 
 
@@ -50,20 +55,24 @@ def fmpy_include_dir() -> pathlib.Path:
     return inc
 
 
-def source_hash() -> str:
-    """First 12 hex digits of the SHA-256 over the sources, the model description and flags."""
+def _hash(paths: list[pathlib.Path]) -> str:
+    """First 12 hex digits of the SHA-256 over the files' names and bytes and the flags."""
     h = hashlib.sha256()
-    for name in (*SOURCE_FILES, "modelDescription.xml"):
-        h.update(name.encode() + b"\0")
-        h.update((SOURCE_DIR / name).read_bytes())
+    for path in paths:
+        h.update(path.name.encode() + b"\0")
+        h.update(path.read_bytes())
         h.update(b"\0")
     h.update(" ".join(CFLAGS).encode())
     return h.hexdigest()[:12]
 
 
-def _compile(tmp: pathlib.Path) -> pathlib.Path:
-    out = tmp / "binaries" / "linux64" / f"{MODEL_IDENTIFIER}.so"
-    out.parent.mkdir(parents=True)
+def source_hash() -> str:
+    """Hash of the house FMU's sources, model description and flags (names the cached FMU)."""
+    return _hash([SOURCE_DIR / name for name in (*SOURCE_FILES, "modelDescription.xml")])
+
+
+def _compile(sources: list[pathlib.Path], out: pathlib.Path, what: str) -> pathlib.Path:
+    out.parent.mkdir(parents=True, exist_ok=True)
     cc = os.environ.get("CC", "cc")
     cmd = [
         cc,
@@ -72,7 +81,7 @@ def _compile(tmp: pathlib.Path) -> pathlib.Path:
         str(fmpy_include_dir()),
         "-o",
         str(out),
-        *(str(SOURCE_DIR / f) for f in SOURCE_FILES),
+        *(str(f) for f in sources),
         "-lm",
     ]
     try:
@@ -81,10 +90,23 @@ def _compile(tmp: pathlib.Path) -> pathlib.Path:
         raise FmuBuildError(f"C compiler not found: {' '.join(cmd)}: {exc}") from exc
     if proc.returncode != 0:
         raise FmuBuildError(
-            f"compiling the house FMU failed (exit {proc.returncode})\n"
+            f"compiling {what} failed (exit {proc.returncode})\n"
             f"command: {' '.join(cmd)}\nstderr:\n{proc.stderr}"
         )
     return out
+
+
+def _cached(name: str, force: bool, make) -> pathlib.Path:
+    """``cache_dir() / name``, made by ``make(tmp_dir) -> path`` in a temporary folder of the
+    cache and published with an atomic rename unless it exists (or ``force``)."""
+    dest_dir = cache_dir()
+    dest = dest_dir / name
+    if dest.is_file() and not force:
+        return dest
+    dest_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f".build-{name}-", dir=dest_dir) as tmpname:
+        os.replace(make(pathlib.Path(tmpname)), dest)  # atomic within the cache directory
+    return dest
 
 
 def build_house_fmu(force: bool = False) -> pathlib.Path:
@@ -95,35 +117,44 @@ def build_house_fmu(force: bool = False) -> pathlib.Path:
     force : bool
         Rebuild even if the cached FMU for the current sources exists.
     """
-    dest_dir = cache_dir()
-    dest = dest_dir / f"{MODEL_IDENTIFIER}-{source_hash()}.fmu"
-    if dest.is_file() and not force:
-        return dest
-    dest_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="house-fmu-build-", dir=dest_dir) as tmpname:
-        tmp = pathlib.Path(tmpname)
-        so = _compile(tmp)
+
+    def make(tmp: pathlib.Path) -> pathlib.Path:
+        so = _compile(
+            [SOURCE_DIR / f for f in SOURCE_FILES],
+            tmp / "binaries" / "linux64" / f"{MODEL_IDENTIFIER}.so",
+            "the house FMU",
+        )
         part = tmp / "house.fmu.part"
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             z.write(SOURCE_DIR / "modelDescription.xml", "modelDescription.xml")
             z.write(so, f"binaries/linux64/{so.name}")
             for name in SOURCE_FILES:
                 z.write(SOURCE_DIR / name, f"sources/{name}")
-        os.replace(part, dest)  # atomic within the cache directory
-    return dest
+        return part
+
+    return _cached(f"{MODEL_IDENTIFIER}-{source_hash()}.fmu", force, make)
+
+
+def build_stepper(force: bool = False) -> pathlib.Path:
+    """Build (or reuse from the cache) the C stepping loop and return the ``.so`` path."""
+
+    def make(tmp: pathlib.Path) -> pathlib.Path:
+        return _compile([STEPPER_SOURCE], tmp / "step_all.so", "the stepper")
+
+    return _cached(f"step_all-{_hash([STEPPER_SOURCE])}.so", force, make)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m pvcosim.fmus.build``: build the house FMU and print its path."""
+    """``python -m pvcosim.fmus.build``: build the house FMU and the stepper, print the paths."""
     ap = argparse.ArgumentParser(prog="python -m pvcosim.fmus.build", description=__doc__)
     ap.add_argument("--force", action="store_true", help="rebuild even if cached")
     args = ap.parse_args(argv)
     try:
-        path = build_house_fmu(force=args.force)
+        paths = [build_house_fmu(force=args.force), build_stepper(force=args.force)]
     except FmuBuildError as exc:
         print(exc, file=sys.stderr)
         return 1
-    print(path)
+    print("\n".join(str(p) for p in paths))
     return 0
 
 

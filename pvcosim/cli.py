@@ -63,9 +63,10 @@ def _up(args: argparse.Namespace) -> int:
 
 
 def _build(_args: argparse.Namespace) -> int:
-    from pvcosim.fmus.build import build_house_fmu
+    from pvcosim.fmus.build import build_house_fmu, build_stepper
 
     print(build_house_fmu(force=_args.force))
+    print(build_stepper(force=_args.force))
     return 0
 
 
@@ -133,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(u, router_default=None)
     u.set_defaults(func=_up)
 
-    b = sub.add_parser("build-fmus", help="compile the house FMU (cached)")
+    b = sub.add_parser("build-fmus", help="compile the house FMU and the C stepping loop (cached)")
     b.add_argument("--force", action="store_true")
     b.set_defaults(func=_build)
 

@@ -137,18 +137,20 @@ def test_concurrent_builds_publish_one_valid_file(tmp_path):
     env = {**os.environ, "PVCOSIM_CACHE": str(tmp_path)}
     cmd = [sys.executable, "-m", "pvcosim.fmus.build", "--force"]
     procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True) for _ in range(2)]
-    paths = [p.communicate(timeout=60)[0].strip() for p in procs]
+    paths = [p.communicate(timeout=60)[0].split() for p in procs]
     assert [p.returncode for p in procs] == [0, 0]
     assert paths[0] == paths[1]
-    assert zipfile.ZipFile(paths[0]).testzip() is None
-    # only the published FMU is left (temporary build folders are gone)
-    assert [p.name for p in (tmp_path / "fmus").iterdir()] == [pathlib.Path(paths[0]).name]
+    fmu, stepper = paths[0]
+    assert zipfile.ZipFile(fmu).testzip() is None
+    # only the published FMU and stepper are left (temporary build folders are gone)
+    left = sorted(p.name for p in (tmp_path / "fmus").iterdir())
+    assert left == sorted(pathlib.Path(p).name for p in (fmu, stepper))
 
 
 def test_module_main_prints_path(fmu_path, monkeypatch, capsys):
     monkeypatch.setenv("PVCOSIM_CACHE", str(fmu_path.parent.parent))
     assert build.main([]) == 0
-    assert capsys.readouterr().out.strip() == str(fmu_path)
+    assert capsys.readouterr().out.split() == [str(fmu_path), str(build.build_stepper())]
 
 
 def test_interface_names_units_and_start_values(md, slave_factory):
@@ -247,6 +249,20 @@ def test_house_fmu_set_matches_plain_fmu2slave_loop(fmu_path, slave_factory):
             ref = s.get(*pool.output_names)
             for j, name in enumerate(pool.output_names):
                 assert got[k][name][i] == ref[j], (name, k, i)  # identical calls: exact
+
+
+def test_c_stepping_loop_makes_the_same_fmi_calls_as_python(fmu_path):
+    """step (one C loop over the instances) against step_each (the same FMI calls made from
+    Python one instance at a time): identical calls, so identical results, bit for bit."""
+    ids = np.arange(1, 26)
+    params = house_parameters(11, ids)
+    with HouseFmuSet(fmu_path, ids, params) as c_loop, HouseFmuSet(fmu_path, ids, params) as py:
+        for k in range(120):
+            inputs = _scenario(k, ids.size)
+            inputs["hvac_on"] = np.asarray((ids + k // 7) % 3 == 0, dtype=float)  # switching
+            a, b = c_loop.step(k, inputs), py.step_each(k, inputs)
+            for name in c_loop.output_names:
+                np.testing.assert_array_equal(a[name], b[name], err_msg=f"{name} minute {k}")
 
 
 def test_house_fmu_set_errors_name_house_and_minute(fmu_path):

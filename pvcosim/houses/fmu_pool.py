@@ -5,9 +5,12 @@ shared read-only by every process, so a killed pool leaves no temporary folder b
 one fmpy ``FMU2Slave`` per house (all share the unzip folder and the library handle), sets the
 per-house
 parameters and initialises them. ``step(minute, inputs)`` then sets every instance's inputs,
-advances it from ``minute * 60`` s by 60 s and returns the outputs as numpy arrays, through the
-raw ``fmi2SetReal`` / ``fmi2DoStep`` / ``fmi2GetReal`` entry points with preallocated value
-reference and value buffers and its own status check (stack.md: ~2-3 us per instance and step).
+advances it from ``minute * 60`` s by 60 s and returns the outputs as numpy arrays. The calls
+are the FMU's own ``fmi2SetReal`` / ``fmi2DoStep`` / ``fmi2GetReal`` entry points, made for all
+instances by one C loop (``fmus/stepper/step_all.c``, compiled into the cache beside the FMU)
+over preallocated value-reference and value buffers: about 0.2 us per instance and minute
+instead of ~3 us through ctypes from Python (stack.md). ``step_each`` makes the same calls from
+Python, one instance at a time (the reference the C loop is tested against).
 """
 
 from __future__ import annotations
@@ -58,6 +61,29 @@ def shared_unzip(fmu_path: str | pathlib.Path) -> pathlib.Path:
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 _SETGET = ctypes.CFUNCTYPE(c_int, c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double))
 _DOSTEP = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+
+
+_STEP_ALL = None
+
+
+def _step_all():
+    """The C stepping loop (built into the cache on first use), loaded once per process."""
+    global _STEP_ALL
+    if _STEP_ALL is None:
+        from pvcosim.fmus.build import build_stepper
+
+        fn = ctypes.CDLL(str(build_stepper())).step_all
+        fn.restype = ctypes.c_long
+        fn.argtypes = [
+            c_void_p, c_void_p, c_void_p,  # fmi2SetReal, fmi2DoStep, fmi2GetReal
+            c_void_p, c_size_t,  # components, n
+            POINTER(c_uint), c_size_t, POINTER(c_double),  # inputs: vr, count, values (n x)
+            POINTER(c_uint), c_size_t, POINTER(c_double),  # outputs: vr, count, values (n x)
+            c_double, c_double,  # t, h
+            POINTER(c_int), POINTER(c_int),  # failed call, status
+        ]  # fmt: skip
+        _STEP_ALL = fn
+    return _STEP_ALL
 
 
 class HouseFmuError(RuntimeError):
@@ -164,11 +190,20 @@ class HouseFmuSet:
                 except Exception as exc:
                     raise HouseFmuError(f"house {int(hid)}: initialisation failed: {exc}") from exc
             self._components = [s.component for s in self._slaves]
+            self._c_components = (c_void_p * max(n, 1))(*self._components)
+            self._c_loop = _step_all()
+            self._failed_call, self._status = c_int(0), c_int(0)
+            self._in_c = self._in.ctypes.data_as(POINTER(c_double))  # buffers never move
+            self._out_c = self._out.ctypes.data_as(POINTER(c_double))
             if self._slaves:
-                dll = self._slaves[0].dll
+                dll = self._slaves[0].dll  # every instance shares this library handle
                 self._set_real = _SETGET(("fmi2SetReal", dll))
                 self._get_real = _SETGET(("fmi2GetReal", dll))
                 self._do_step = _DOSTEP(("fmi2DoStep", dll))
+                self._entry_points = tuple(
+                    ctypes.cast(f, c_void_p)
+                    for f in (self._set_real, self._do_step, self._get_real)
+                )
         except BaseException:
             self.close()
             raise
@@ -220,16 +255,32 @@ class HouseFmuSet:
         dict[str, numpy.ndarray]
             Every output (temperatures at the end of the step, powers as means over it).
         """
-        if self._closed:
-            raise RuntimeError("HouseFmuSet is closed")
+        t = self._set_inputs(minute, inputs)
         n = len(self)
-        for name, val in inputs.items():
-            try:
-                j = self.input_names.index(name)
-            except ValueError:
-                raise KeyError(f"{name!r} is not an input of the house FMU") from None
-            self._in[:, j] = self._column(name, val, n)
-        t = float(int(minute)) * STEP_S
+        if n:
+            i = self._c_loop(
+                *self._entry_points,
+                self._c_components,
+                n,
+                self._vr_in,
+                len(self._vr_in),
+                self._in_c,
+                self._vr_out,
+                len(self._vr_out),
+                self._out_c,
+                t,
+                STEP_S,
+                ctypes.byref(self._failed_call),
+                ctypes.byref(self._status),
+            )
+            if i >= 0:
+                call = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")[self._failed_call.value]
+                self._fail(call, i, minute, self._status.value)
+        return {name: self._out[:, j].copy() for j, name in enumerate(self.output_names)}
+
+    def step_each(self, minute: int, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """:meth:`step` with the FMI calls made from Python, one instance at a time."""
+        t = self._set_inputs(minute, inputs)
         nin, nout = len(self._vr_in), len(self._vr_out)
         set_real, do_step, get_real = self._set_real, self._do_step, self._get_real
         vr_in, vr_out = self._vr_in, self._vr_out
@@ -244,6 +295,19 @@ class HouseFmuSet:
             if s > 1:
                 self._fail("fmi2GetReal", i, minute, s)
         return {name: self._out[:, j].copy() for j, name in enumerate(self.output_names)}
+
+    def _set_inputs(self, minute: int, inputs: Mapping[str, np.ndarray]) -> float:
+        """Copy the inputs into the buffer; returns the FMU time of the step start [s]."""
+        if self._closed:
+            raise RuntimeError("HouseFmuSet is closed")
+        n = len(self)
+        for name, val in inputs.items():
+            try:
+                j = self.input_names.index(name)
+            except ValueError:
+                raise KeyError(f"{name!r} is not an input of the house FMU") from None
+            self._in[:, j] = self._column(name, val, n)
+        return float(int(minute)) * STEP_S
 
     def get(self, names: tuple[str, ...] | list[str]) -> dict[str, np.ndarray]:
         """Current values of any variables (e.g. the outputs after initialisation)."""
