@@ -87,22 +87,29 @@ def package_versions() -> dict[str, str | None]:
 
 class DeferredExit:
     """A ``with`` block that a SIGTERM/SIGINT does not cut short: the signal's SystemExit is
-    raised when the block ends (the service's handlers raise SystemExit at any bytecode)."""
+    raised when the block ends. ``install()`` replaces the service's handlers (which raise
+    SystemExit at any bytecode) once; entering and leaving the block only flips a flag."""
 
     def __init__(self):
+        self.inside = False
         self.signum: int | None = None
-        self.previous: dict[int, Any] = {}
 
-    def _defer(self, signum: int, _frame: Any) -> None:
-        self.signum = signum
+    def install(self) -> None:
+        for s in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(s, self._handler)
+
+    def _handler(self, signum: int, _frame: Any) -> None:
+        if self.inside:
+            self.signum = signum
+        else:
+            raise SystemExit(128 + signum)
 
     def __enter__(self) -> DeferredExit:
-        self.previous = {s: signal.signal(s, self._defer) for s in (signal.SIGTERM, signal.SIGINT)}
+        self.inside = True
         return self
 
     def __exit__(self, *exc: object) -> None:
-        for s, handler in self.previous.items():
-            signal.signal(s, handler)
+        self.inside = False
         if self.signum is not None and exc[0] is None:
             signum, self.signum = self.signum, None
             raise SystemExit(128 + signum)
@@ -118,6 +125,7 @@ class Recorder:
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
         self.next_minute = plan.first_minute
         self.whole_minute = DeferredExit()
+        self.whole_minute.install()
         self.status_sub = None
         self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
         sc = plan.scenario
