@@ -1,13 +1,14 @@
 """Benchmark: wall time of a simulated Case 1 day through the real launcher and services.
 
-Runs ``pvcosim run deploy/scenarios/case1.toml`` (every service its own process, Zenoh on
-loopback) for the given house counts and pool counts, and records the lockstep wall time
-(``metrics.json: wall_s``), the whole command's time (start-up and shut-down included), the
-time per simulated minute and the CPU time of every process of the run (user + system, read
-from /proc while it runs; start-up included), which shows where a 2-core machine's time goes.
-Writes ``benchmarks/results/case1_day.json`` and prints a table.
+Runs ``pvcosim run deploy/scenarios/case1.toml`` (or another ``--scenario``; every service its
+own process, Zenoh on loopback) for the given house counts and pool counts, and records the
+lockstep wall time (``metrics.json: wall_s``), the whole command's time (start-up and
+shut-down included), the time per simulated minute and the CPU time of every process of the
+run (user + system, read from /proc while it runs; start-up included), which shows where a
+2-core machine's time goes.
+Writes ``benchmarks/results/<scenario>_day.json`` and prints a table.
 
-    python benchmarks/case1_day.py [--houses 100] [--pools 1 2] [--repeat 1]
+    python benchmarks/case1_day.py [--houses 100] [--pools 1 2] [--repeat 1] [--scenario case3]
 """
 
 from __future__ import annotations
@@ -43,18 +44,23 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-def _cpu_s(pid: int) -> tuple[str, float] | None:
-    """(service name, user + system CPU seconds) of a process, from /proc."""
+def _cpu_s(pid: int) -> tuple[str | None, float] | None:
+    """(service name, user + system CPU seconds) of a process, from /proc. The name is None
+    when the command line is empty (an exited process not yet reaped: a zombie keeps its CPU
+    times but loses its command line)."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
         argv = Path(f"/proc/{pid}/cmdline").read_text().split("\0")
     except (FileNotFoundError, ProcessLookupError):
         return None
-    name = argv[argv.index("--name") + 1] if "--name" in argv else "launcher (router)"
+    if "--name" in argv:
+        name = argv[argv.index("--name") + 1]
+    else:
+        name = "launcher (router)" if "run" in argv else None
     return name, (int(stat[11]) + int(stat[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def one_run(houses: int, pools: int, minutes: int) -> dict:
+def one_run(houses: int, pools: int, minutes: int, scenario: str = "case1") -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         cmd = [
@@ -62,7 +68,7 @@ def one_run(houses: int, pools: int, minutes: int) -> dict:
             "-m",
             "pvcosim",
             "run",
-            str(ROOT / "deploy/scenarios/case1.toml"),
+            str(ROOT / f"deploy/scenarios/{scenario}.toml"),
             "--out",
             str(out),
             "--houses",
@@ -79,12 +85,15 @@ def one_run(houses: int, pools: int, minutes: int) -> dict:
         err_path = Path(tmp) / "stderr.txt"
         err_file = err_path.open("wb")  # a file, not a pipe: a full pipe would block the run
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err_file)
-        cpu: dict[int, tuple[str, float]] = {}
+        cpu: dict[int, float] = {}
+        names: dict[int, str] = {}
         while proc.poll() is None:  # the last sample before each process ends counts
             for pid in [proc.pid, *_children(proc.pid)]:
                 got = _cpu_s(pid)
                 if got is not None:
-                    cpu[pid] = got
+                    if got[0] is not None:
+                        names[pid] = got[0]
+                    cpu[pid] = got[1]
             time.sleep(0.1)
         total = time.perf_counter() - t0
         err_file.close()
@@ -98,8 +107,8 @@ def one_run(houses: int, pools: int, minutes: int) -> dict:
         "lockstep_wall_s": m["wall_s"],
         "command_s": total,
         "ms_per_minute": 1000.0 * m["wall_s"] / minutes,
-        "cpu_s": {name: round(sec, 2) for name, sec in sorted(cpu.values())},
-        "cpu_total_s": round(sum(sec for _, sec in cpu.values()), 2),
+        "cpu_s": {names.get(pid, f"pid {pid}"): round(sec, 2) for pid, sec in sorted(cpu.items())},
+        "cpu_total_s": round(sum(cpu.values()), 2),
     }
 
 
@@ -109,11 +118,12 @@ def main() -> None:
     ap.add_argument("--pools", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--minutes", type=int, default=1440)
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--scenario", default="case1", help="a shipped scenario (default case1)")
     args = ap.parse_args()
     rows = []
     for h in args.houses:
         for k in args.pools:
-            runs = [one_run(h, k, args.minutes) for _ in range(args.repeat)]
+            runs = [one_run(h, k, args.minutes, args.scenario) for _ in range(args.repeat)]
             best = min(runs, key=lambda r: r["lockstep_wall_s"])
             rows.append(best)
             print(
@@ -126,7 +136,7 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d"),
         "rows": rows,
     }
-    path = ROOT / "benchmarks" / "results" / "case1_day.json"
+    path = ROOT / "benchmarks" / "results" / f"{args.scenario}_day.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2))
     print(f"wrote {path}")

@@ -35,7 +35,7 @@ sys.path.insert(0, str(HERE))
 from in_process import build_plan, compare, public, pvcosim_run  # noqa: E402
 
 
-def mosaik_run(houses: int, minutes: int, mode: str, pools: int = 1) -> dict:
+def mosaik_run(houses: int, minutes: int, mode: str, pools: int = 1, check: int = 1440) -> dict:
     import mosaik
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -48,7 +48,9 @@ def mosaik_run(houses: int, minutes: int, mode: str, pools: int = 1) -> dict:
         else:
             conf = {"Sim": {"python": "mosaik_sims:PvcosimSim"}}
         t0 = time.perf_counter()
-        world = mosaik.World(conf)
+        # init() builds the models (10,000 FMU instances take ~15 s): more than mosaik's
+        # default 10 s start timeout.
+        world = mosaik.World(conf, mosaik_config={"start_timeout": 600, "stop_timeout": 60})
         js = mode == "cmd"
         ents = {}
 
@@ -61,7 +63,7 @@ def mosaik_run(houses: int, minutes: int, mode: str, pools: int = 1) -> dict:
         weather = start("weather", "orchestrator")
         pools_e = [start("building_pool", n) for n in plan.names_of("building_pool")]
         pv = start("pv", "pv")
-        grid = start("grid", "grid", record=record, record_minutes=minutes)
+        grid = start("grid", "grid", record=record, record_minutes=min(minutes, check))
         ctrl = start("controller", "controller")
         for p in pools_e:
             world.connect(weather, p, "weather")
@@ -97,6 +99,9 @@ def main() -> None:
                     help="minutes per house count (one value or one per --houses)")  # fmt: skip
     ap.add_argument("--modes", nargs="+", default=["cmd", "python"])
     ap.add_argument("--tol", type=float, default=1e-12)
+    ap.add_argument("--check-minutes", type=int, default=1440,
+                    help="minutes whose voltages and house powers are compared (the grid "
+                    "simulator records them and saves them when mosaik stops it)")  # fmt: skip
     args = ap.parse_args()
     mins = args.minutes * len(args.houses) if len(args.minutes) == 1 else args.minutes
     rows = []
@@ -105,8 +110,8 @@ def main() -> None:
         row = {"houses": h, "minutes": n, "pvcosim": public(pv)}
         print(f"houses {h:5d}  minutes {n}  pvcosim run {pv['lockstep_wall_s']:6.2f} s", flush=True)
         for mode in args.modes:
-            m = mosaik_run(h, n, mode)
-            cmp = compare(m, pv, n)
+            m = mosaik_run(h, n, mode, check=args.check_minutes)
+            cmp = compare(m, pv, min(n, args.check_minutes))
             cmp["ok"] = cmp["max_abs_dv_pu"] <= args.tol and cmp["max_abs_dp_kw"] <= args.tol
             row[f"mosaik_{mode}"] = {**public(m), "check": cmp}
             row[f"mosaik_{mode}_over_pvcosim"] = m["wall_s"] / pv["lockstep_wall_s"]
@@ -126,6 +131,10 @@ def main() -> None:
         "rows": rows,
     }
     path = HERE / "results" / "mosaik_compare.json"
+    if path.exists():  # keep the rows of house counts not run this time
+        done = {r["houses"] for r in rows}
+        old = [r for r in json.loads(path.read_text())["rows"] if r["houses"] not in done]
+        result["rows"] = sorted(old + rows, key=lambda r: r["houses"])
     path.write_text(json.dumps(result, indent=2))
     print(f"wrote {path}")
 

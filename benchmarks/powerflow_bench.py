@@ -4,8 +4,10 @@ For each feeder (IEEE 33-bus, IEEE 69-bus, a synthetic radial feeder of 1000 bus
 ``--minutes`` minutes whose per-bus loads follow a seeded multiplicative random walk (a few %
 per minute, clipped to 0.5 .. 1.5 x the standard load) and times, per minute:
 
-- ``nr_warm``: :func:`pvcosim.physics.powerflow.newton_raphson` warm-started from the previous
-  minute (what the grid service does);
+- ``nr_model``: :meth:`pvcosim.physics.powerflow.PowerFlowModel.solve` (network prepared
+  once), warm-started from the previous minute: what the grid service does;
+- ``nr_warm``: the one-shot :func:`pvcosim.physics.powerflow.newton_raphson` (prepares the
+  network on every call), warm-started likewise;
 - ``nr_flat``: the same from a flat start;
 - ``pp_warm``: ``pandapower.runpp(net, algorithm="nr", init="results")`` on the same network
   built by :func:`pvcosim.physics.feeders.to_pandapower` (load update not timed); ``pp_flat``
@@ -36,7 +38,7 @@ import numpy as np
 
 from pvcosim.physics.feeders import ieee33, ieee69, synthetic_radial, to_pandapower
 from pvcosim.physics.lindistflow import LinDistFlow, surrogate_error
-from pvcosim.physics.powerflow import newton_raphson
+from pvcosim.physics.powerflow import PowerFlowModel, newton_raphson
 
 ROOT = Path(__file__).resolve().parents[1]
 TOL_KVA = 1e-6
@@ -64,7 +66,8 @@ def bench_feeder(feeder, minutes: int, seed: int) -> dict:
     import pandapower as pp
 
     p, q = load_walk(feeder, minutes, seed)
-    t = {k: [] for k in ("nr_warm", "nr_flat", "pp_warm", "pp_flat", "lin")}
+    t = {k: [] for k in ("nr_model", "nr_warm", "nr_flat", "pp_warm", "pp_flat", "lin")}
+    model = PowerFlowModel(feeder)
     iters_warm, iters_flat, pp_iters = [], [], []
     dv_pp = 0.0
     lin_err = 0.0
@@ -85,7 +88,11 @@ def bench_feeder(feeder, minutes: int, seed: int) -> dict:
         lin.voltages(p[0], q[0])
         for k in range(minutes):
             s = time.perf_counter()
+            res_m = model.solve(p[k], q[k], v0=v_prev, theta0=th_prev, tol_kva=TOL_KVA)
+            t["nr_model"].append(time.perf_counter() - s)
+            s = time.perf_counter()
             res = newton_raphson(feeder, p[k], q[k], v0=v_prev, theta0=th_prev, tol_kva=TOL_KVA)
+            assert np.array_equal(res_m.v_pu, res.v_pu)  # the same solve
             t["nr_warm"].append(time.perf_counter() - s)
             res.raise_if_failed(f"{feeder.name} minute {k}")
             iters_warm.append(res.iterations)
@@ -157,13 +164,14 @@ def main(argv=None) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(doc, indent=2) + "\n")
     print(
-        "| feeder | buses | NR warm [ms] | iters | NR flat [ms] | pandapower warm [ms] | "
+        "| feeder | buses | NR prepared, warm [ms] | NR one-shot, warm [ms] | iters | "
+        "NR flat [ms] | pandapower warm [ms] | "
         "pandapower flat [ms] | LinDistFlow [ms] | max dV vs pp [p.u.] | max lin err [p.u.] |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         print(
-            f"| {r['feeder']} | {r['n_bus']} | {r['nr_warm_ms']:.3f} | "
+            f"| {r['feeder']} | {r['n_bus']} | {r['nr_model_ms']:.3f} | {r['nr_warm_ms']:.3f} | "
             f"{r['nr_warm_iterations_median']:g} | {r['nr_flat_ms']:.3f} | "
             f"{r['pp_warm_ms']:.2f} | {r['pp_flat_ms']:.2f} | {r['lin_ms']:.4f} | "
             f"{r['max_abs_dv_vs_pandapower_pu']:.1e} | {r['max_surrogate_error_pu']:.4f} |"

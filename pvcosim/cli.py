@@ -96,7 +96,9 @@ def _cases(args: argparse.Namespace) -> int:
 def _monitor(args: argparse.Namespace) -> int:
     from pvcosim.monitor import monitor
 
-    monitor(args.connect, args.keyexpr, minutes=args.minutes, seconds=args.seconds)
+    monitor(
+        args.connect, args.keyexpr, minutes=args.minutes, seconds=args.seconds, every_s=args.every
+    )
     return 0
 
 
@@ -146,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(c)
     c.set_defaults(func=_cases)
 
-    mo = sub.add_parser("monitor", help="watch a running co-simulation (a line per minute)")
+    mo = sub.add_parser("monitor", help="watch a running co-simulation (a line per refresh)")
     mo.add_argument(
         "keyexpr",
         nargs="?",
@@ -155,8 +157,15 @@ def build_parser() -> argparse.ArgumentParser:
         "'pvcosim/case1/data/houses/**' (default: the minute lines only)",
     )
     mo.add_argument("--connect", default=DEFAULT_ROUTER, help="router endpoint to attach to")
-    mo.add_argument("--minutes", type=int, default=None, help="stop after this many minutes")
+    mo.add_argument("--minutes", type=int, default=None, help="stop after this many minute lines")
     mo.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
+    mo.add_argument(
+        "--every",
+        type=float,
+        default=0.1,
+        help="refresh period [s] (default 0.1): the newest "
+        "complete minute is shown at each refresh",
+    )
     mo.set_defaults(func=_monitor)
 
     rp = sub.add_parser("report", help="draw the paper's figures from a results folder")

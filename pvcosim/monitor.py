@@ -3,21 +3,22 @@
 A plain Zenoh client on the router (it declares only subscribers, so attaching or detaching
 never changes a run): one line per simulated minute with the feeder's lowest and highest
 voltage, the monitored bus, the SVR tap, the available and procured HVAC flexibility and the
-participant that held up the lockstep the longest. By default it subscribes only to what that
-line needs (the grid, flexibility, status and stop topics of every run), so the router does
-not forward it the house arrays. A key expression (``pvcosim/case1/data/houses/**``) adds a
-line per message on it: its scalars, and each array's mean and range.
+participant that held up the lockstep the longest, refreshed ten times a second. By default it
+subscribes only to what that line needs (the grid, flexibility, status and stop topics of every
+run), so the router does not forward it the house arrays, and the samples wait in Zenoh's ring
+buffers between refreshes, so the monitor does no Python work per message. A key expression
+(``pvcosim/case1/data/houses/**``) adds a line per message on it: its scalars, and each
+array's mean and range.
 """
 
 from __future__ import annotations
 
-import queue
 import sys
 import time
 from typing import Any, TextIO
 
 import numpy as np
-import zenoh
+from zenoh.handlers import RingChannel
 
 from pvcosim.bus.codec import decode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
@@ -77,58 +78,71 @@ def monitor(
     *,
     minutes: int | None = None,
     seconds: float | None = None,
+    every_s: float = 0.1,
     stream: TextIO = sys.stdout,
 ) -> int:
-    """Print a line per minute until ``minutes`` lines, ``seconds`` elapsed, the run's stop or
-    Ctrl-C; returns the number of minute lines printed. ``key_expr`` adds a line for every
-    message on it."""
-    inbox: queue.Queue = queue.Queue()
+    """Print the newest complete minute every ``every_s`` seconds until ``minutes`` lines,
+    ``seconds`` elapsed, the run's stop or Ctrl-C; returns the number of minute lines printed.
+    ``key_expr`` adds a line for every message on it.
 
-    def on_sample(sample: zenoh.Sample, extra: bool = False) -> None:
-        try:
-            inbox.put((str(sample.key_expr), decode(sample.payload.to_bytes()), extra))
-        except Exception:  # noqa: BLE001 - not a pvcosim payload: ignore it
-            pass
-
+    Samples wait in Zenoh's own ring buffers (Rust side) and are drained at the display rate,
+    so the monitor wakes ``1 / every_s`` times a second however fast the run goes, instead of
+    once per message: a slow run shows every minute, a fast one the newest at each refresh.
+    """
     printed = 0
     pending: dict[tuple[str, int], dict[str, dict]] = {}
     deadline = None if seconds is None else time.monotonic() + seconds
     conf = zenoh_config("client", connect=[connect], connect_timeout_s=10)
     with open_session(conf) as session:
-        for key in MINUTE_KEYS:
-            session.declare_subscriber(key, on_sample)
+        subs = [session.declare_subscriber(key, RingChannel(RING)) for key in MINUTE_KEYS]
+        extra = None
         if key_expr is not None:
-            session.declare_subscriber(key_expr, lambda s: on_sample(s, extra=True))
+            extra = session.declare_subscriber(key_expr, RingChannel(RING))
         try:
-            while minutes is None or printed < minutes:
+            stopped = None
+            while (minutes is None or printed < minutes) and stopped is None:
                 if deadline is not None and time.monotonic() > deadline:
                     break
-                try:
-                    key, msg, extra = inbox.get(timeout=0.2)
-                except queue.Empty:
-                    continue
-                parts = key.split("/")
-                if len(parts) < 4 or not isinstance(msg, dict) or "minute" not in msg:
-                    continue
-                run, what = parts[1], parts[3]  # data/<topic>/<sender> or ctl/<what>[/...]
-                if extra:  # the user's key expression (it may also match a minute topic)
+                time.sleep(every_s)  # the display's refresh period, not a synchronisation
+                for key, msg in _drain(extra):
                     stream.write(format_message(key, msg) + "\n")
-                    continue
-                if parts[2] == "ctl" and parts[3] == "stop":
-                    stream.write(f"{run} stopped: {msg.get('reason')}\n")
-                    break
-                if what not in SHOWN:
-                    continue
-                if what == "status" and msg.get("event") != "minute":
-                    continue
-                slot = pending.setdefault((run, int(msg["minute"])), {})
-                slot[what] = msg
-                if what == "status":  # the orchestrator's status closes the minute
-                    stream.write(format_minute(run, int(msg["minute"]), slot) + "\n")
-                    stream.flush()
+                for key, msg in (km for sub in subs for km in _drain(sub)):
+                    run, where, what = key.split("/")[1:4]  # data/<topic>/.. or ctl/<what>
+                    if where == "ctl" and what == "stop":
+                        stopped = f"{run} stopped: {msg.get('reason')}\n"
+                    elif what in SHOWN and msg.get("event", "minute") == "minute":
+                        pending.setdefault((run, int(msg["minute"])), {})[what] = msg
+                done = [k for k, parts in pending.items() if "status" in parts]
+                if done:  # the orchestrator's status closes a minute: show the newest
+                    run, k = max(done, key=lambda rk: rk[1])
+                    stream.write(format_minute(run, k, pending[(run, k)]) + "\n")
                     printed += 1
-                    for k in [k for k in pending if k[0] == run and k[1] <= int(msg["minute"])]:
-                        del pending[k]
+                    for old in [o for o in pending if o[0] == run and o[1] <= k]:
+                        del pending[old]
+                if stopped:
+                    stream.write(stopped)
+                stream.flush()
         except KeyboardInterrupt:
             pass
+        finally:
+            for sub in [*subs, extra]:  # undeclared drained: close() never waits on them
+                if sub is not None:
+                    _drain(sub)
+                    sub.undeclare()
     return printed
+
+
+RING = 4096  # samples kept per subscription between two refreshes (older ones are dropped)
+
+
+def _drain(sub) -> list[tuple[str, dict[str, Any]]]:
+    """Every queued sample of ``sub`` decoded as ``(key, message)`` (others skipped)."""
+    out = []
+    while sub is not None and (sample := sub.try_recv()) is not None:
+        try:
+            msg = decode(sample.payload.to_bytes())
+        except Exception:  # noqa: BLE001 - not a pvcosim payload: ignore it
+            continue
+        if isinstance(msg, dict) and "minute" in msg:
+            out.append((str(sample.key_expr), msg))
+    return out

@@ -586,7 +586,8 @@ def test_pvcosim_cases_writes_the_comparison(tmp_path, router_endpoint):
 
 def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, router_endpoint):
     """`pvcosim monitor` attaches to the router of a running co-simulation, prints a line per
-    minute (voltages, tap, flexibility, slowest participant) and leaves the results unchanged."""
+    minute (voltages, tap, flexibility, slowest participant); monitors attaching, detaching
+    mid-run and following a key expression leave the results unchanged."""
     outs = {}
     for name in ("alone", "watched"):
         out = tmp_path / name
@@ -596,6 +597,11 @@ def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, r
             mon = subprocess.Popen(
                 [sys.executable, "-m", "pvcosim", "monitor", "--connect", router_endpoint,
                  "--seconds", "60"],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            )  # fmt: skip
+            leaver = subprocess.Popen(  # detaches mid-run, after 5 minutes
+                [sys.executable, "-m", "pvcosim", "monitor", "--connect", router_endpoint,
+                 "--minutes", "5"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
             houses = subprocess.Popen(  # a key expression: a line per house-state message
@@ -611,6 +617,10 @@ def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, r
             lines = [ln for ln in mon_out.splitlines() if " minute " in ln]
             assert len(lines) > 10 and "slowest" in lines[-1] and "HVAC flex" in lines[-1]
             assert "stopped: completed" in mon_out
+            l_out, l_err = leaver.communicate(timeout=90)
+            assert leaver.returncode == 0, l_err
+            assert len([ln for ln in l_out.splitlines() if " minute " in ln]) == 5
+            assert "stopped" not in l_out  # it left while the run went on
             h_out, h_err = houses.communicate(timeout=90)
             assert houses.returncode == 0, h_err
             h_lines = [ln for ln in h_out.splitlines() if "/data/houses/" in ln]
