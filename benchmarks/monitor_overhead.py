@@ -6,7 +6,7 @@ also prints every house-state message (``pvcosim/*/data/houses/*``), interleaved
 ``--repeat`` rounds so that drift of the shared machine hits every variant alike. Each monitor
 is started right after the launcher and attaches as soon as the router listens, so it watches
 the whole day. Records the lockstep wall time (``metrics.json: wall_s``); the slowdown is the
-median with a monitor over the median without. Writes ``benchmarks/results/monitor.json``.
+median with a monitor over the median without. Writes ``benchmarks/results/monitor_<houses>.json``.
 
     python benchmarks/monitor_overhead.py [--houses 100] [--repeat 5]
 """
@@ -49,20 +49,22 @@ def one_run(houses: int, minutes: int, monitor_args: list[str] | None) -> dict:
         ]  # fmt: skip
         run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         mon = None
+        mon_path = Path(tmp) / "monitor.txt"
         if monitor_args is not None:
-            mon = subprocess.Popen(
-                [sys.executable, "-m", "pvcosim", "monitor", "--connect", router,
-                 "--seconds", "600", *monitor_args],
-                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-            )  # fmt: skip
+            with mon_path.open("w") as mon_file:  # a file: a full pipe would stall the monitor
+                mon = subprocess.Popen(
+                    [sys.executable, "-m", "pvcosim", "monitor", "--connect", router,
+                     "--seconds", "600", *monitor_args],
+                    stdout=mon_file, stderr=subprocess.DEVNULL,
+                )  # fmt: skip
         try:
             _, err = run.communicate(timeout=900)
             if run.returncode != 0:
                 raise RuntimeError(f"pvcosim run failed: {err[-2000:]}")
             lines = 0
             if mon is not None:
-                mon_out, _ = mon.communicate(timeout=60)
-                lines = sum(1 for ln in mon_out.splitlines() if " minute " in ln)
+                mon.wait(timeout=60)
+                lines = sum(1 for ln in mon_path.read_text().splitlines() if " minute " in ln)
         finally:
             for p in (run, mon):
                 if p is not None and p.poll() is None:
@@ -102,7 +104,7 @@ def main() -> None:
         "repeat": args.repeat,
         "variants": summary,
     }
-    out = ROOT / "benchmarks" / "results" / "monitor.json"
+    out = ROOT / "benchmarks" / "results" / f"monitor_{args.houses}.json"
     out.write_text(json.dumps(result, indent=1) + "\n")
     print("| monitor | median day [s] | slowdown |")
     print("| --- | --- | --- |")

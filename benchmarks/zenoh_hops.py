@@ -34,11 +34,13 @@ import zenoh
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def config(mode: str, router: str) -> zenoh.Config:
+def config(mode: str, router: str, gossip: bool = False) -> zenoh.Config:
+    """pvcosim's settings (no multicast, explicit endpoints, no shm); ``gossip`` over the TCP
+    links for the peer mesh (the router must gossip too, or the peers never meet)."""
     c = zenoh.Config()
     c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
-    c.insert_json5("scouting/gossip/enabled", "true" if mode == "peer" else "false")
+    c.insert_json5("scouting/gossip/enabled", "true" if gossip else "false")
     if mode == "router":
         c.insert_json5("listen/endpoints", json.dumps([router]))
     else:
@@ -51,7 +53,7 @@ def config(mode: str, router: str) -> zenoh.Config:
 
 
 def echo(mode: str, router: str, n: int) -> None:
-    with zenoh.open(config(mode, router)) as s:
+    with zenoh.open(config(mode, router, gossip=mode == "peer")) as s:
         pub = s.declare_publisher("hop/pong", congestion_control=zenoh.CongestionControl.BLOCK)
         q: queue.Queue = queue.Queue()
         sub = s.declare_subscriber("hop/ping", lambda smp: q.put(smp.payload.to_bytes()))
@@ -66,12 +68,12 @@ def one(mode: str, n: int, warmup: int = 100) -> dict:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         router = f"tcp/127.0.0.1:{sock.getsockname()[1]}"
-    with zenoh.open(config("router", router)):
+    with zenoh.open(config("router", router, gossip=mode == "peer")):
         child = subprocess.Popen(
             [sys.executable, __file__, "--echo", mode, router, str(n + warmup)]
         )
         try:
-            with zenoh.open(config(mode, router)) as s:
+            with zenoh.open(config(mode, router, gossip=mode == "peer")) as s:
                 pub = s.declare_publisher(
                     "hop/ping", congestion_control=zenoh.CongestionControl.BLOCK
                 )

@@ -48,14 +48,15 @@ def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> st
     return "  ".join(out)
 
 
-# What the minute line needs, in every run: grid, flexibility, status and stop.
-MINUTE_KEYS = (
-    "pvcosim/*/data/grid/*",
-    "pvcosim/*/data/flex/*",
-    "pvcosim/*/ctl/status",
-    "pvcosim/*/ctl/stop",
-)
-SHOWN = ("grid", "flex", "status")
+# What the minute line needs, in every run.
+MINUTE_KEYS = {
+    "grid": "pvcosim/*/data/grid/*",
+    "flex": "pvcosim/*/data/flex/*",
+    "status": "pvcosim/*/ctl/status",
+}
+STOP_KEY = "pvcosim/*/ctl/stop"
+RING = 4096  # samples kept per subscription between two refreshes (older ones are dropped)
+KEEP = 64  # undecoded samples of each minute topic kept to find the shown minute's
 
 
 def format_message(key: str, msg: dict[str, Any]) -> str:
@@ -90,11 +91,12 @@ def monitor(
     once per message: a slow run shows every minute, a fast one the newest at each refresh.
     """
     printed = 0
-    pending: dict[tuple[str, int], dict[str, dict]] = {}
+    raw: dict[str, list] = {what: [] for what in MINUTE_KEYS}
     deadline = None if seconds is None else time.monotonic() + seconds
     conf = zenoh_config("client", connect=[connect], connect_timeout_s=10)
     with open_session(conf) as session:
-        subs = [session.declare_subscriber(key, RingChannel(RING)) for key in MINUTE_KEYS]
+        subs = {w: session.declare_subscriber(k, RingChannel(RING)) for w, k in MINUTE_KEYS.items()}
+        stop = session.declare_subscriber(STOP_KEY, RingChannel(16))
         extra = None
         if key_expr is not None:
             extra = session.declare_subscriber(key_expr, RingChannel(RING))
@@ -104,45 +106,64 @@ def monitor(
                 if deadline is not None and time.monotonic() > deadline:
                     break
                 time.sleep(every_s)  # the display's refresh period, not a synchronisation
-                for key, msg in _drain(extra):
+                for key, msg in _decoded(_drain(extra)):
                     stream.write(format_message(key, msg) + "\n")
-                for key, msg in (km for sub in subs for km in _drain(sub)):
-                    run, where, what = key.split("/")[1:4]  # data/<topic>/.. or ctl/<what>
-                    if where == "ctl" and what == "stop":
-                        stopped = f"{run} stopped: {msg.get('reason')}\n"
-                    elif what in SHOWN and msg.get("event", "minute") == "minute":
-                        pending.setdefault((run, int(msg["minute"])), {})[what] = msg
-                done = [k for k, parts in pending.items() if "status" in parts]
-                if done:  # the orchestrator's status closes a minute: show the newest
-                    run, k = max(done, key=lambda rk: rk[1])
-                    stream.write(format_minute(run, k, pending[(run, k)]) + "\n")
+                for key, msg in _decoded(_drain(stop)):
+                    stopped = f"{key.split('/')[1]} stopped: {msg.get('reason')}\n"
+                # Only the samples of the minute shown are decoded (newest first).
+                for what, sub in subs.items():
+                    raw[what] = (raw[what] + _drain(sub))[-KEEP:]
+                shown = _newest_minute(raw)
+                if shown is not None:
+                    run, k, parts = shown
+                    stream.write(format_minute(run, k, parts) + "\n")
                     printed += 1
-                    for old in [o for o in pending if o[0] == run and o[1] <= k]:
-                        del pending[old]
+                    raw["status"] = []
                 if stopped:
                     stream.write(stopped)
                 stream.flush()
         except KeyboardInterrupt:
             pass
         finally:
-            for sub in [*subs, extra]:  # undeclared drained: close() never waits on them
+            for sub in [*subs.values(), stop, extra]:  # drained: close() never waits on them
                 if sub is not None:
                     _drain(sub)
                     sub.undeclare()
     return printed
 
 
-RING = 4096  # samples kept per subscription between two refreshes (older ones are dropped)
+def _newest_minute(raw: dict[str, list]) -> tuple[str, int, dict[str, dict]] | None:
+    """(run, minute, parts) of the newest minute the orchestrator's status closed, with the
+    grid and flexibility messages of that minute if they are among the kept samples."""
+    for key, msg in _decoded(reversed(raw["status"])):
+        if msg.get("event") == "minute":
+            run, k = key.split("/")[1], int(msg["minute"])
+            break
+    else:
+        return None
+    parts = {"status": msg}
+    for what in ("grid", "flex"):
+        for key, m in _decoded(reversed(raw[what])):
+            if key.split("/")[1] == run and int(m["minute"]) == k:
+                parts[what] = m
+                break
+    return run, k, parts
 
 
-def _drain(sub) -> list[tuple[str, dict[str, Any]]]:
-    """Every queued sample of ``sub`` decoded as ``(key, message)`` (others skipped)."""
+def _drain(sub) -> list[tuple[str, bytes]]:
+    """Every queued sample of ``sub`` as ``(key, payload)``, undecoded."""
     out = []
     while sub is not None and (sample := sub.try_recv()) is not None:
+        out.append((str(sample.key_expr), sample.payload.to_bytes()))
+    return out
+
+
+def _decoded(samples):
+    """``(key, message)`` of each pvcosim message among ``(key, payload)`` pairs."""
+    for key, payload in samples:
         try:
-            msg = decode(sample.payload.to_bytes())
+            msg = decode(payload)
         except Exception:  # noqa: BLE001 - not a pvcosim payload: ignore it
             continue
         if isinstance(msg, dict) and "minute" in msg:
-            out.append((str(sample.key_expr), msg))
-    return out
+            yield key, msg
