@@ -16,13 +16,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import socket
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from results_file import write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -131,15 +132,7 @@ def main() -> None:
                 f"command {best['command_s']:7.2f} s  {best['ms_per_minute']:6.2f} ms/minute",
                 flush=True,
             )
-    result = {
-        "machine": {"python": platform.python_version(), "cpus": __import__("os").cpu_count()},
-        "date": time.strftime("%Y-%m-%d"),
-        "rows": rows,
-    }
-    path = ROOT / "benchmarks" / "results" / f"{args.scenario}_day.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2))
-    print(f"wrote {path}")
+    write_result(f"{args.scenario}_day", {"rows": rows})
 
 
 if __name__ == "__main__":

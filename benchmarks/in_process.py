@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import socket
 import subprocess
@@ -35,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from results_file import write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "deploy/scenarios/case1.toml"
@@ -332,18 +332,11 @@ def main() -> None:
                 flush=True,
             )
         rows.append(row)
-    result = {
-        "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
-        "date": time.strftime("%Y-%m-%d"),
-        "scenario": str(args.scenario.relative_to(ROOT)),
-        "rows": rows,
-    }
     stem = "" if args.scenario == SCENARIO else "_" + args.scenario.stem
     stem += "_no_pvcosim" if args.no_pvcosim else ""
-    path = ROOT / "benchmarks" / "results" / f"in_process{stem}.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2))
-    print(f"wrote {path}")
+    write_result(
+        f"in_process{stem}", {"scenario": str(args.scenario.relative_to(ROOT)), "rows": rows}
+    )
 
 
 if __name__ == "__main__":

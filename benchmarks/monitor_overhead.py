@@ -15,14 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import socket
 import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from results_file import write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = {
@@ -97,15 +97,12 @@ def main() -> None:
             "slowdown_pct": 100.0 * (med / base - 1.0),
         }
     result = {
-        "machine": {"python": platform.python_version(), "cpus": __import__("os").cpu_count()},
-        "date": time.strftime("%Y-%m-%d"),
         "houses": args.houses,
         "minutes": args.minutes,
         "repeat": args.repeat,
         "variants": summary,
     }
-    out = ROOT / "benchmarks" / "results" / f"monitor_{args.houses}.json"
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    write_result(f"monitor_{args.houses}", result)
     print("| monitor | median day [s] | slowdown |")
     print("| --- | --- | --- |")
     for name, v in summary.items():

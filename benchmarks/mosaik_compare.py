@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import tempfile
 import time
@@ -33,6 +31,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from in_process import build_plan, compare, public, pvcosim_run  # noqa: E402
+from results_file import RESULTS, write_result  # noqa: E402
 
 
 def mosaik_run(houses: int, minutes: int, mode: str, pools: int = 1, check: int = 1440) -> dict:
@@ -123,20 +122,13 @@ def main() -> None:
         rows.append(row)
     import mosaik
 
-    result = {
-        "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
-        "mosaik": getattr(mosaik, "__version__", "3.x"),
-        "venv": sys.prefix,
-        "date": time.strftime("%Y-%m-%d"),
-        "rows": rows,
-    }
-    path = HERE / "results" / "mosaik_compare.json"
+    path = RESULTS / "mosaik_compare.json"
     if path.exists():  # keep the rows of house counts not run this time
         done = {r["houses"] for r in rows}
         old = [r for r in json.loads(path.read_text())["rows"] if r["houses"] not in done]
-        result["rows"] = sorted(old + rows, key=lambda r: r["houses"])
-    path.write_text(json.dumps(result, indent=2))
-    print(f"wrote {path}")
+        rows = sorted(old + rows, key=lambda r: r["houses"])
+    mosaik_version = getattr(mosaik, "__version__", "3.x")
+    write_result("mosaik_compare", {"mosaik": mosaik_version, "venv": sys.prefix, "rows": rows})
 
 
 if __name__ == "__main__":

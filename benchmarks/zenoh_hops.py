@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import queue
 import resource
 import socket
@@ -27,11 +26,9 @@ import statistics
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import zenoh
-
-ROOT = Path(__file__).resolve().parents[1]
+from results_file import write_result
 
 
 def config(mode: str, router: str, gossip: bool = False) -> zenoh.Config:
@@ -118,15 +115,13 @@ def main() -> None:
         for m, rs in res.items()
     }
     out = {
-        "machine": {"python": platform.python_version(), "cpus": __import__("os").cpu_count()},
         "zenoh": zenoh.__version__ if hasattr(zenoh, "__version__") else None,
-        "date": time.strftime("%Y-%m-%d"),
         "n": args.n,
         "repeat": args.repeat,
         "runs": res,
         "median": summary,
     }
-    (ROOT / "benchmarks" / "results" / "zenoh_hops.json").write_text(json.dumps(out, indent=1))
+    write_result("zenoh_hops", out)
     for m, v in summary.items():
         print(f"{m:6s} round trip {v['rtt_us']:5.0f} us, CPU {v['cpu_us_per_rtt']:5.0f} us")
 
