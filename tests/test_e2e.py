@@ -37,6 +37,14 @@ def cli(*args, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
+def run_ok(scenario: Path, out: Path, router: str, *extra: str, timeout: float = 300) -> Path:
+    """``pvcosim run SCENARIO --out OUT --router ROUTER --quiet EXTRA...`` to a successful end
+    (fails the test with the run's stderr otherwise); returns ``out``."""
+    res = cli("run", scenario, "--out", out, "--router", router, "--quiet", *extra, timeout=timeout)
+    assert res.returncode == 0, res.stderr
+    return out
+
+
 def launch(out: Path, router: str, *extra: str, timeout: float = 10.0) -> subprocess.Popen:
     cmd = [
         sys.executable,
@@ -347,21 +355,7 @@ def test_fully_parallel_schedule_is_one_line_away(tmp_path, router_endpoint):
         ("[run]", '[schedule]\nstages = [["building_pool", "pv", "grid", "controller"]]\n\n[run]'),
     )
     out = tmp_path / "par"
-    res = cli(
-        "run",
-        str(scenario),
-        "--out",
-        str(out),
-        "--houses",
-        "10",
-        "--minutes",
-        "12",
-        "--router",
-        router_endpoint,
-        "--quiet",
-        timeout=180,
-    )
-    assert res.returncode == 0, res.stderr
+    run_ok(scenario, out, router_endpoint, "--houses", "10", "--minutes", "12", timeout=180)
     bus = pd.read_parquet(out / "bus.parquet")
     house = pd.read_parquet(out / "house.parquet")
     # The grid of minute k used the houses of minute k-1: at minute 0 it saw no house load,
@@ -403,19 +397,7 @@ def test_a_measured_midc_day_feeds_the_run(tmp_path, router_endpoint):
         ("minutes = 1440", "minutes = 15\nstart_minute = 720"),
     )
     out = tmp_path / "midc"
-    res = cli(
-        "run",
-        str(scenario),
-        "--out",
-        str(out),
-        "--houses",
-        "10",
-        "--router",
-        router_endpoint,
-        "--quiet",
-        timeout=180,
-    )
-    assert res.returncode == 0, res.stderr
+    run_ok(scenario, out, router_endpoint, "--houses", "10", timeout=180)
     system = pd.read_parquet(out / "system.parquet")
     raw = pd.read_csv(data)
     noon = raw[(raw.MST >= 1200) & (raw.MST < 1215)]  # minutes 720..734 = 12:00..12:14 MST
@@ -448,17 +430,7 @@ def test_case2_svr_taps_are_counted_and_recorded(tmp_path, router_endpoint):
             tmp_path / f"{name}.toml", path, ("minutes = 1440", "minutes = 180\nstart_minute = 840")
         )
         out = tmp_path / name
-        res = cli(
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--router",
-            router_endpoint,
-            "--quiet",
-            timeout=300,
-        )
-        assert res.returncode == 0, res.stderr
+        run_ok(scenario, out, router_endpoint)
         runs[name] = out
     system = pd.read_parquet(runs["case2"] / "system.parquet")
     taps = system.tap.to_numpy()
@@ -486,10 +458,7 @@ def test_another_published_feeder_runs_end_to_end(tmp_path, router_endpoint):
         ("minutes = 1440", "minutes = 10\nstart_minute = 720"),
     )
     out = tmp_path / "f69"
-    res = cli(
-        "run", str(scenario), "--out", str(out), "--router", router_endpoint, "--quiet", timeout=180
-    )
-    assert res.returncode == 0, res.stderr
+    run_ok(scenario, out, router_endpoint, timeout=180)
     bus = pd.read_parquet(out / "bus.parquet")
     house = pd.read_parquet(out / "house.parquet")
     feeder = ieee69()
@@ -536,17 +505,7 @@ def test_case3_load_support_needs_fewer_tap_operations_than_case2(tmp_path, rout
             tmp_path / f"{case}.toml", src, ("minutes = 1440", "minutes = 420\nstart_minute = 660")
         )
         out = tmp_path / case
-        res = cli(
-            "run",
-            str(scenario),
-            "--out",
-            str(out),
-            "--router",
-            router_endpoint,
-            "--quiet",
-            timeout=300,
-        )
-        assert res.returncode == 0, res.stderr
+        run_ok(scenario, out, router_endpoint)
         results[case] = (json.loads((out / "metrics.json").read_text()),
                          pd.read_parquet(out / "system.parquet"))  # fmt: skip
     (m2, s2), (m3, s3) = results["case2"], results["case3"]
@@ -638,9 +597,7 @@ def test_a_feeder_file_with_a_thousand_buses_runs_end_to_end(tmp_path, router_en
     """deploy/scenarios/community10000.toml's feeder file (1,000 buses), shortened."""
     scenario = ROOT / "deploy" / "scenarios" / "community10000.toml"
     out = tmp_path / "big"
-    res = cli("run", scenario, "--out", out, "--houses", "300", "--minutes", "5", "--pools",
-              "2", "--router", router_endpoint, "--quiet", timeout=300)  # fmt: skip
-    assert res.returncode == 0, res.stderr
+    run_ok(scenario, out, router_endpoint, "--houses", "300", "--minutes", "5", "--pools", "2")
     bus = pd.read_parquet(out / "bus.parquet")
     assert bus.bus.nunique() == 1000 and len(bus) == 5000
     metrics = json.loads((out / "metrics.json").read_text())
@@ -662,12 +619,8 @@ def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_e
             ("minutes = 1440", "minutes = 1440\nstart_minute = 1080"),  # evening: support on
         )
         out = tmp_path / f"ahead{ahead}"
-        res = cli(
-            "run", str(scenario), "--out", str(out), "--houses", "30", "--pools", "2",
-            "--minutes", "40", "--router", router_endpoint, "--quiet",
-            timeout=180,
-        )  # fmt: skip
-        assert res.returncode == 0, res.stderr
+        run_ok(scenario, out, router_endpoint, "--houses", "30", "--pools", "2", "--minutes", "40",
+               timeout=180)  # fmt: skip
         tables[ahead] = {
             t: pd.read_parquet(out / f"{t}.parquet") for t in ("bus", "house", "system")
         }
