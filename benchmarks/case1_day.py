@@ -16,33 +16,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-from results_file import write_result
+from bench_common import descendants, free_port, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _children(pid: int) -> list[int]:
-    out = []
-    try:
-        for task in Path(f"/proc/{pid}/task").iterdir():
-            for c in (task / "children").read_text().split():
-                out += [int(c), *_children(int(c))]
-    except (FileNotFoundError, ProcessLookupError):
-        pass
-    return out
 
 
 def _cpu_s(pid: int) -> tuple[str | None, float] | None:
@@ -89,7 +71,7 @@ def one_run(houses: int, pools: int, minutes: int, scenario: str = "case1") -> d
         cpu: dict[int, float] = {}
         names: dict[int, str] = {}
         while proc.poll() is None:  # the last sample before each process ends counts
-            for pid in [proc.pid, *_children(proc.pid)]:
+            for pid in [proc.pid, *descendants(proc.pid)]:
                 got = _cpu_s(pid)
                 if got is not None:
                     if got[0] is not None:

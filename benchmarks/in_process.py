@@ -23,9 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import resource
-import socket
 import subprocess
 import sys
 import tempfile
@@ -34,7 +32,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from results_file import write_result
+from bench_common import descendants, free_port, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "deploy/scenarios/case1.toml"
@@ -186,26 +184,6 @@ def in_process(
     }
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _descendants(pid: int) -> list[int]:
-    out, todo = [], [pid]
-    while todo:
-        p = todo.pop()
-        try:
-            for t in os.listdir(f"/proc/{p}/task"):
-                kids = Path(f"/proc/{p}/task/{t}/children").read_text().split()
-                todo.extend(int(c) for c in kids)
-                out.extend(int(c) for c in kids)
-        except OSError:
-            pass
-    return out
-
-
 class HwmSampler(threading.Thread):
     """Samples VmHWM of every descendant of a process, by the service module in its cmdline."""
 
@@ -217,7 +195,7 @@ class HwmSampler(threading.Thread):
 
     def run(self) -> None:
         while not self.stop.wait(0.5):
-            for c in _descendants(self.pid):
+            for c in descendants(self.pid):
                 try:
                     cmd = Path(f"/proc/{c}/cmdline").read_bytes().split(b"\0")
                 except OSError:

@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import socket
 import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-from results_file import write_result
+from bench_common import free_port, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = {
@@ -30,12 +29,6 @@ VARIANTS = {
     "monitor": [],
     "monitor_houses": ["pvcosim/*/data/houses/*"],
 }
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def one_run(houses: int, minutes: int, monitor_args: list[str] | None) -> dict:

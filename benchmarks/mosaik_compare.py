@@ -30,8 +30,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
+from bench_common import RESULTS, write_result  # noqa: E402
 from in_process import build_plan, compare, public, pvcosim_run  # noqa: E402
-from results_file import RESULTS, write_result  # noqa: E402
 
 
 def mosaik_run(houses: int, minutes: int, mode: str, pools: int = 1, check: int = 1440) -> dict:

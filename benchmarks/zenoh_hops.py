@@ -28,7 +28,7 @@ import sys
 import time
 
 import zenoh
-from results_file import write_result
+from bench_common import write_result
 
 
 def config(mode: str, router: str, gossip: bool = False) -> zenoh.Config:
