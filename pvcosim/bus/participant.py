@@ -256,11 +256,16 @@ class ParticipantLoop:
     def _advance(self) -> bool:
         """Step every released minute whose inputs are all in; True if any was stepped."""
         stepped = False
-        while self.next_minute <= self.released and not self._missing(self.next_minute):
+        while self.next_minute <= self.released:
             k = self.next_minute
             inputs: dict[str, dict[str, Any]] = {}
             for t, s, m in inputs_at(self.lags, k, self.plan.first_minute):
-                inputs.setdefault(t, {})[s] = None if m is None else self.store[(t, s)][m]
+                if m is None:
+                    inputs.setdefault(t, {})[s] = None
+                elif (msg := self.store.get((t, s), {}).get(m)) is not None:
+                    inputs.setdefault(t, {})[s] = msg
+                else:
+                    return stepped  # an input of k is still missing
             self._step(k, inputs)
             # Keep only what a later minute can still ask for (lags are 0 or 1).
             for series in self.store.values():

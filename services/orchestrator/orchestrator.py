@@ -87,11 +87,8 @@ class Orchestrator:
         self.gone: set[str] = set()
         self.lookahead = int(plan.scenario["schedule"]["lookahead_min"])
         # Simulators (everyone with a stage); the recorder is an observer.
-        self.stage_of = {
-            n: plan.stage_of(self.kind_of[n])
-            for n in self.expected
-            if plan.stage_of(self.kind_of[n]) is not None
-        }
+        stages = {n: plan.stage_of(self.kind_of[n]) for n in self.expected}
+        self.stage_of = {n: st for n, st in stages.items() if st is not None}
         self.simulators = list(self.stage_of)
         # ctl/tick only when a simulator has no same-minute input to release it.
         self.send_ticks = any(needs_release(plan, self.kind_of[n]) for n in self.simulators)
