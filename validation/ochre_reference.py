@@ -632,48 +632,27 @@ def _hpxml_summary(path: Path) -> dict:
     }
 
 
+# ResStock sample: 1,698 ft2 two-storey, 2000 vintage (Denver), single-stage air-to-air HP SEER 16
+# / 2.6 t, vented crawlspace with ducts in it, U-0.76/SHGC-0.67 windows, 10.5 ACH50; its HPWH
+# replaced by a 50-gal electric-resistance tank.
+_RESSTOCK = {"hpxml": "bldg0112631-up11.xml", "schedule": "bldg0112631_schedule.csv"}
+# ... with the windows, airtightness and HP of pvcosim's 2012-2018 houses (IECC CZ2)
+_IECC2012 = {**_RESSTOCK, "window_u": 0.40, "window_shgc": 0.25, "ach50": 5.0, "seer": 13.0}
+
 # sample HPXML + schedule; variants = edits on top of the common ones above
 VARIANTS = {
-    # ResStock sample: 1,698 ft2 two-storey, 2000 vintage (Denver), single-stage air-to-air HP
-    # SEER 16 / 2.6 t, vented crawlspace with ducts in it, U-0.76/SHGC-0.67 windows, 10.5 ACH50;
-    # its HPWH replaced by a 50-gal electric-resistance tank.
-    "resstock_default": {"hpxml": "bldg0112631-up11.xml", "schedule": "bldg0112631_schedule.csv"},
-    # same with the windows, airtightness and HP of pvcosim's 2012-2018 houses (IECC CZ2)
-    "resstock_iecc2012": {
-        "hpxml": "bldg0112631-up11.xml",
-        "schedule": "bldg0112631_schedule.csv",
-        "window_u": 0.40,
-        "window_shgc": 0.25,
-        "ach50": 5.0,
-        "seer": 13.0,
-    },
+    "resstock_default": _RESSTOCK,
+    "resstock_iecc2012": _IECC2012,
     # ... with pvcosim's per-area HP size (4 t / 2376 ft2 -> 2.86 t for 1698 ft2; rounded 3 t)
-    "resstock_iecc2012_3t": {
-        "hpxml": "bldg0112631-up11.xml",
-        "schedule": "bldg0112631_schedule.csv",
-        "window_u": 0.40,
-        "window_shgc": 0.25,
-        "ach50": 5.0,
-        "seer": 13.0,
-        "cap_tons": 3.0,
-    },
+    "resstock_iecc2012_3t": {**_IECC2012, "cap_tons": 3.0},
     # ... and pvcosim's window-to-floor ratio, 15 % (166.4 ft2 -> 254.7 ft2)
     "resstock_iecc2012_3t_wfa15": {
-        "hpxml": "bldg0112631-up11.xml",
-        "schedule": "bldg0112631_schedule.csv",
-        "window_u": 0.40,
-        "window_shgc": 0.25,
-        "ach50": 5.0,
-        "seer": 13.0,
+        **_IECC2012,
         "cap_tons": 3.0,
         "window_area_factor": 0.15 * 1698.0 / 166.4,
     },
     # same house as resstock_default, on the exact 1-minute weather (OCHRE CSV format)
-    "resstock_default_1min": {
-        "hpxml": "bldg0112631-up11.xml",
-        "schedule": "bldg0112631_schedule.csv",
-        "weather": "1min",
-    },
+    "resstock_default_1min": {**_RESSTOCK, "weather": "1min"},
     # BEopt sample: 1,200 ft2 one-storey on slab, R-13 walls, R-30 ceiling, U-0.37/SHGC-0.30
     # windows, 5 ACH50, attic ducts, HP SEER 15.05 (5.9 t, BEopt autosized), ERWH 50 gal in the
     # living space (already electric resistance, UEF 0.92)
