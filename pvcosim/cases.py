@@ -143,6 +143,63 @@ def _excursion(v_pu: pd.Series) -> float:
     return float((np.maximum(0.95 - v_pu, 0) + np.maximum(v_pu - 1.05, 0)).sum())
 
 
+def tap_moves_taken_apart(
+    system: pd.DataFrame, setpoint_pu: float, deadband_pu: float, exhausted_share: float = 0.98
+) -> dict[str, Any]:
+    """What the controller had in hand in the minute before each tap move (Case 3).
+
+    A tap moves at minute k after the regulated voltage has been out of band since minute k-1
+    (``grid.svr.delay_min = 1``); the controller saw that voltage at k-1 and its commands act at
+    k. The move was unavoidable for lack of flexibility only if at k-1 the controller procured
+    (nearly) all the flexibility available in the direction the voltage needed.
+
+    Parameters
+    ----------
+    system : pandas.DataFrame
+        ``system.parquet`` of one run: ``minute``, ``tap_moves``, ``v_control_pu`` and the
+        ``flex_*_kw`` and ``used_*_kw`` columns (HVAC and DHW, up and down).
+    setpoint_pu, deadband_pu : float
+        The controller's band at its control bus [p.u.].
+    exhausted_share : float, optional
+        Procured / available at or above which the flexibility counts as exhausted.
+
+    Returns
+    -------
+    dict
+        ``tap_move_minutes`` (minutes with a move, warm-up excluded), ``tap_moves_exhausted``
+        (of them: the flexibility in the needed direction exhausted at k-1),
+        ``tap_moves_band_before`` (the voltage inside the band at k-1: nothing to procure),
+        ``procured_share_before_move`` (mean procured / available at k-1 over the moves the
+        voltage was out of band before), ``gap_before_move_pu`` (median distance outside the
+        band at k-1 [p.u.]); None values where there was no move.
+    """
+    s = system.set_index("minute").sort_index()
+    s = s[s.index >= 0]
+    moves = [int(k) for k in s.index[s.tap_moves.fillna(0) > 0] if k - 1 in s.index]
+    lo, hi = setpoint_pu - deadband_pu, setpoint_pu + deadband_pu
+    exhausted, inside, shares, gaps = 0, 0, [], []
+    for k in moves:
+        r = s.loc[k - 1]
+        v = float(r.v_control_pu)
+        if lo <= v <= hi:
+            inside += 1
+            continue
+        side = "up" if v > hi else "down"  # up: more load lowers an over-voltage
+        flex = float(r[f"flex_hvac_{side}_kw"] + r[f"flex_dhw_{side}_kw"])
+        used = float(r[f"used_hvac_{side}_kw"] + r[f"used_dhw_{side}_kw"])
+        share = used / flex if flex > 0 else 1.0
+        exhausted += share >= exhausted_share
+        shares.append(share)
+        gaps.append(v - hi if v > hi else lo - v)
+    return {
+        "tap_move_minutes": len(moves),
+        "tap_moves_exhausted": exhausted,
+        "tap_moves_band_before": inside,
+        "procured_share_before_move": float(np.mean(shares)) if shares else None,
+        "gap_before_move_pu": float(np.median(gaps)) if gaps else None,
+    }
+
+
 def case_summary(d: Path) -> dict[str, Any]:
     """The quantities the paper reports, from one case's results."""
     m = _metrics(d)
@@ -163,7 +220,12 @@ def case_summary(d: Path) -> dict[str, Any]:
     house = pd.read_parquet(d / "house.parquet", columns=["t_zone_c", "p_hvac_kw"])
     t_zone = house.t_zone_c
     against = (m.get("hvac_switches_against_band") or 0) + (m.get("dhw_switches_against_band") or 0)
+    ctl = scenario.get("controller", {})
+    taps: dict[str, Any] = {}
+    if m["svr_tap_operations"] is not None and ctl.get("mode") == "voltage_support":
+        taps = tap_moves_taken_apart(system, ctl["setpoint_pu"], ctl["deadband_pu"])
     return {
+        **taps,
         "above_base_c": max(0.0, float(t_zone.max() - upper)),
         "taps": m["svr_tap_operations"],
         "cycles_total": m["hvac_cycles_total"],
@@ -610,11 +672,36 @@ DIAGNOSTICS = (
 )  # fmt: skip
 
 
-def diagnostic_results(summary: dict[str, Any]) -> list[tuple[str, str, int]]:
-    """``(name, median [min-max], pairs)`` of every :data:`DIAGNOSTICS` line."""
-    pairs = [q for q in _by_pair(summary).values() if {"case1", "case4"} <= set(q)]
+#: What stood behind Case 3's tap moves (one value per (day, seed) pair with a move).
+TAP_DIAGNOSTICS = (
+    ("Case 3 tap moves after a minute with the flexibility in the needed direction exhausted "
+     "(share of the moves)",
+     lambda q: q["case3"]["tap_moves_exhausted"] / q["case3"]["tap_move_minutes"]
+     if q["case3"].get("tap_move_minutes") else None),
+    ("Case 3, flexibility procured / available in the minute before a move (mean over moves)",
+     lambda q: q["case3"].get("procured_share_before_move")),
+    ("Case 3, bus-6 voltage outside the band in the minute before a move (median) [p.u.]",
+     lambda q: q["case3"].get("gap_before_move_pu")),
+)  # fmt: skip
+
+
+def tap_totals(summary: dict[str, Any]) -> dict[str, int]:
+    """Case 3's tap moves over every run: all, after exhausted flexibility, after a minute in
+    band."""
+    runs = [r["quantities"] for r in summary["runs"] if r["case"] == "case3" and "quantities" in r]
+    keys = ("tap_move_minutes", "tap_moves_exhausted", "tap_moves_band_before")
+    return {k: sum(int(q.get(k) or 0) for q in runs) for k in keys}
+
+
+def diagnostic_results(
+    summary: dict[str, Any], lines=None, need: tuple[str, ...] = ("case1", "case4")
+) -> list[tuple[str, str, int]]:
+    """``(name, median [min-max], pairs)`` of every line of ``lines`` (default
+    :data:`DIAGNOSTICS`) over the (day, seed) pairs holding the cases ``need``."""
+    lines = DIAGNOSTICS if lines is None else lines
+    pairs = [q for q in _by_pair(summary).values() if set(need) <= set(q)]
     out = []
-    for name, f in DIAGNOSTICS:
+    for name, f in lines:
         try:
             values = [v for v in (f(q) for q in pairs) if v is not None]
         except KeyError:  # a summary written before a quantity existed
@@ -666,6 +753,17 @@ def comparison_markdown(summary: dict[str, Any], command: str | None = None) -> 
                   "60-minute centred mean; the rest is minute-scale dips around it.", "",
                   "| quantity | median [min-max] | pairs |", "| --- | --- | --- |"]  # fmt: skip
         lines += [f"| {name} | {spread} | {n} |" for name, spread, n in diagnostics]
+    taps = diagnostic_results(summary, TAP_DIAGNOSTICS, ("case3",))
+    if taps:
+        t = tap_totals(summary)
+        lines += ["", "## Case 3's tap moves taken apart", "",
+                  "A tap moves at minute k after bus 6 has been out of band since k-1; the",
+                  "controller saw that voltage at k-1 and its commands act at k. Over all runs:",
+                  f"{t['tap_move_minutes']} moves, {t['tap_moves_exhausted']} of them after a "
+                  "minute with the flexibility in the needed direction exhausted, "
+                  f"{t['tap_moves_band_before']} after a minute inside the band.", "",
+                  "| quantity | median [min-max] | pairs |", "| --- | --- | --- |"]  # fmt: skip
+        lines += [f"| {name} | {spread} | {n} |" for name, spread, n in taps]
     if len(days) > 1:
         lines += ["", "## Per weather day", "", "| effect | " + " | ".join(days) + " |",
                   "| --- |" + " --- |" * len(days)]  # fmt: skip

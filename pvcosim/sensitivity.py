@@ -21,6 +21,7 @@ from typing import Any
 
 from pvcosim.cases import (
     CASES,
+    TAP_DIAGNOSTICS,
     Day,
     RunSpec,
     _spread,
@@ -29,6 +30,7 @@ from pvcosim.cases import (
     execute,
     plan_runs,
     study_command,
+    tap_totals,
 )
 
 ALL = CASES
@@ -169,6 +171,11 @@ def _row(choice: str, label: str, runs: list[dict], v: Variant | None = None) ->
         "diagnostics": [
             {"quantity": n, "spread": s, "pairs": k} for n, s, k in diagnostic_results(summary)
         ],  # fmt: skip
+        "tap_diagnostics": [
+            {"quantity": n, "spread": s, "pairs": k}
+            for n, s, k in diagnostic_results(summary, TAP_DIAGNOSTICS, ("case3",))
+        ],
+        "tap_totals": tap_totals(summary),
     }
 
 
@@ -214,6 +221,20 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
             if "case4" in row["cases"] or not row["value"]:
                 lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
                              + " | ".join(got.get(q, "-") for q in diag) + " |")  # fmt: skip
+    tdiag = [d["quantity"] for d in data["rows"][0].get("tap_diagnostics", [])]
+    if tdiag:
+        lines += ["", "## Case 3's tap moves taken apart, by choice", "",
+                  "| choice | value | tap moves (after exhausted flexibility) | "
+                  + " | ".join(tdiag[1:]) + " |",
+                  "| --- | --- | --- |" + " --- |" * len(tdiag[1:])]  # fmt: skip
+        for row in data["rows"]:
+            got = {d["quantity"]: d["spread"] for d in row.get("tap_diagnostics", [])}
+            t = row.get("tap_totals") or {}
+            if "case3" in row["cases"] or not row["value"]:
+                lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
+                             f"{t.get('tap_move_minutes', '-')} "
+                             f"({t.get('tap_moves_exhausted', '-')}) | "
+                             + " | ".join(got.get(q, "-") for q in tdiag[1:]) + " |")  # fmt: skip
     lines += ["", "Measures: taps Case 3 / Case 2; excursion Case 4 / Case 1 and Case 5 / Case 1;",
               "HVAC cycles Case 3 / Case 2; the largest zone excursion of Cases 2-3 [C].", "",
               "Notes on the alternatives:", ""]  # fmt: skip

@@ -224,3 +224,35 @@ def test_effects_are_counted_per_day_and_seed_pair():
     assert "| SVR tap operations | - | 10 [0-10] (15) | 4 [0-6] (4) | - | - |" in text
     assert "## Failed runs" in text and "case4, seed 3, d2: boom" in text
     assert "| Case 3 needs at most half of Case 2's tap operations | 1 of 2 | 0 of 0 |" in text
+
+
+def test_tap_moves_are_taken_apart_by_what_the_controller_had_the_minute_before():
+    """pvcosim.cases.tap_moves_taken_apart on a hand-made system table (band 1.0 +- 0.0125):
+    a move after an over-voltage minute with 10 of 100 kW procured has flexibility left, one
+    after an under-voltage minute with all 50 kW procured is exhausted, one after a minute in
+    band is counted apart; warm-up minutes (< 0) are not counted."""
+    import pandas as pd
+
+    from pvcosim.cases import tap_moves_taken_apart
+
+    zero = {f"{w}_{k}_{d}_kw": 0.0 for w in ("flex", "used") for k in ("hvac", "dhw")
+            for d in ("up", "down")}  # fmt: skip
+    rows = []
+    for minute in range(-3, 10):
+        rows.append({"minute": minute, "tap_moves": 0, "v_control_pu": 1.0, **zero})
+    t = pd.DataFrame(rows).set_index("minute")
+    t.loc[-2, "tap_moves"] = 1  # warm-up: not counted
+    t.loc[1, ["v_control_pu", "flex_hvac_up_kw", "flex_dhw_up_kw", "used_hvac_up_kw"]] = (
+        1.0130, 60.0, 40.0, 10.0)  # fmt: skip
+    t.loc[2, "tap_moves"] = 1
+    t.loc[4, ["v_control_pu", "flex_hvac_down_kw", "used_hvac_down_kw"]] = (0.9855, 50.0, 50.0)
+    t.loc[5, "tap_moves"] = 2
+    t.loc[8, "tap_moves"] = 1  # minute 7 inside the band
+    got = tap_moves_taken_apart(t.reset_index(), 1.0, 0.0125)
+    assert got["tap_move_minutes"] == 3
+    assert got["tap_moves_exhausted"] == 1
+    assert got["tap_moves_band_before"] == 1
+    assert got["procured_share_before_move"] == pytest.approx((0.1 + 1.0) / 2)
+    assert got["gap_before_move_pu"] == pytest.approx((0.0005 + 0.002) / 2)
+    none = tap_moves_taken_apart(t.assign(tap_moves=0).reset_index(), 1.0, 0.0125)
+    assert none["tap_move_minutes"] == 0 and none["procured_share_before_move"] is None
