@@ -128,7 +128,10 @@ def main() -> None:
         old = [r for r in json.loads(path.read_text())["rows"] if r["houses"] not in done]
         rows = sorted(old + rows, key=lambda r: r["houses"])
     mosaik_version = getattr(mosaik, "__version__", "3.x")
-    write_result("mosaik_compare", {"mosaik": mosaik_version, "venv": sys.prefix, "rows": rows})
+    # the venv as a path relative to the checkout, or only its name: no machine path in results
+    prefix, root = Path(sys.prefix).resolve(), Path(__file__).resolve().parents[1]
+    venv = str(prefix.relative_to(root)) if prefix.is_relative_to(root) else prefix.name
+    write_result("mosaik_compare", {"mosaik": mosaik_version, "venv": venv, "rows": rows})
 
 
 if __name__ == "__main__":
