@@ -4,8 +4,8 @@
 # comparison, a separate venv .venv-mosaik (made here if missing: the project installed beside
 # mosaik 3.6 and mosaik-api-v3; the project's own environment stays without mosaik).
 #
-#   bash benchmarks/run_all.sh          # everything but mosaik at 10,000 houses (about 25 min)
-#   bash benchmarks/run_all.sh --full   # with mosaik at 10,000 houses (about 10 min more)
+#   bash benchmarks/run_all.sh          # everything but mosaik at 10,000 houses
+#   bash benchmarks/run_all.sh --full   # with mosaik at 10,000 houses (its mosaik run alone took 500 s)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py=.venv/bin/python
