@@ -173,10 +173,13 @@ def tap_moves_taken_apart(
         voltage was out of band before), ``gap_before_move_pu`` (median distance outside the
         band at k-1 [p.u.]); None values where there was no move.
     """
+    from pvcosim.physics.voltage_control import ControlSettings
+
     s = system.set_index("minute").sort_index()
     s = s[s.index >= 0]
     moves = [int(k) for k in s.index[s.tap_moves.fillna(0) > 0] if k - 1 in s.index]
-    lo, hi = setpoint_pu - deadband_pu, setpoint_pu + deadband_pu
+    band = ControlSettings(setpoint_pu, deadband_pu)
+    lo, hi = band.lower_pu, band.upper_pu
     exhausted, inside, shares, gaps = 0, 0, [], []
     for k in moves:
         r = s.loc[k - 1]
@@ -672,10 +675,15 @@ DIAGNOSTICS = (
 )  # fmt: skip
 
 
+#: Name of the first :data:`TAP_DIAGNOSTICS` line (the sensitivity table shows counts instead).
+TAP_EXHAUSTED_SHARE = (
+    "Case 3 tap moves after a minute with the flexibility in the needed "
+    "direction exhausted (share of the moves)"
+)
+
 #: What stood behind Case 3's tap moves (one value per (day, seed) pair with a move).
 TAP_DIAGNOSTICS = (
-    ("Case 3 tap moves after a minute with the flexibility in the needed direction exhausted "
-     "(share of the moves)",
+    (TAP_EXHAUSTED_SHARE,
      lambda q: q["case3"]["tap_moves_exhausted"] / q["case3"]["tap_move_minutes"]
      if q["case3"].get("tap_move_minutes") else None),
     ("Case 3, flexibility procured / available in the minute before a move (mean over moves)",
@@ -694,11 +702,10 @@ def tap_totals(summary: dict[str, Any]) -> dict[str, int]:
 
 
 def diagnostic_results(
-    summary: dict[str, Any], lines=None, need: tuple[str, ...] = ("case1", "case4")
+    summary: dict[str, Any], lines: tuple = DIAGNOSTICS, need: tuple[str, ...] = ("case1", "case4")
 ) -> list[tuple[str, str, int]]:
     """``(name, median [min-max], pairs)`` of every line of ``lines`` (default
     :data:`DIAGNOSTICS`) over the (day, seed) pairs holding the cases ``need``."""
-    lines = DIAGNOSTICS if lines is None else lines
     pairs = [q for q in _by_pair(summary).values() if set(need) <= set(q)]
     out = []
     for name, f in lines:
@@ -746,24 +753,23 @@ def comparison_markdown(summary: dict[str, Any], command: str | None = None) -> 
         if e["of"]:
             lines.append(f"| {e['effect']} | {e['holds']} of {e['of']} | {e['measure']}: "
                          f"{e['spread']} |")  # fmt: skip
-    diagnostics = diagnostic_results(summary)
-    if diagnostics:
-        lines += ["", "## Case 4 taken apart", "",
-                  "The sustained part of an excursion is the excursion of the bus-33 voltage's",
-                  "60-minute centred mean; the rest is minute-scale dips around it.", "",
-                  "| quantity | median [min-max] | pairs |", "| --- | --- | --- |"]  # fmt: skip
-        lines += [f"| {name} | {spread} | {n} |" for name, spread, n in diagnostics]
-    taps = diagnostic_results(summary, TAP_DIAGNOSTICS, ("case3",))
-    if taps:
-        t = tap_totals(summary)
-        lines += ["", "## Case 3's tap moves taken apart", "",
-                  "A tap moves at minute k after bus 6 has been out of band since k-1; the",
-                  "controller saw that voltage at k-1 and its commands act at k. Over all runs:",
-                  f"{t['tap_move_minutes']} moves, {t['tap_moves_exhausted']} of them after a "
-                  "minute with the flexibility in the needed direction exhausted, "
-                  f"{t['tap_moves_band_before']} after a minute inside the band.", "",
-                  "| quantity | median [min-max] | pairs |", "| --- | --- | --- |"]  # fmt: skip
-        lines += [f"| {name} | {spread} | {n} |" for name, spread, n in taps]
+    t = tap_totals(summary)
+    sections = (
+        ("Case 4 taken apart", diagnostic_results(summary),
+         ["The sustained part of an excursion is the excursion of the bus-33 voltage's",
+          "60-minute centred mean; the rest is minute-scale dips around it."]),
+        ("Case 3's tap moves taken apart", diagnostic_results(summary, TAP_DIAGNOSTICS, ("case3",)),
+         ["A tap moves at minute k after bus 6 has been out of band since k-1; the",
+          "controller saw that voltage at k-1 and its commands act at k. Over all runs:",
+          f"{t['tap_move_minutes']} moves, {t['tap_moves_exhausted']} of them after a "
+          "minute with the flexibility in the needed direction exhausted, "
+          f"{t['tap_moves_band_before']} after a minute inside the band."]),
+    )  # fmt: skip
+    for title, rows, intro in sections:
+        if rows:
+            lines += ["", f"## {title}", "", *intro, "",
+                      "| quantity | median [min-max] | pairs |", "| --- | --- | --- |"]  # fmt: skip
+            lines += [f"| {name} | {spread} | {n} |" for name, spread, n in rows]
     if len(days) > 1:
         lines += ["", "## Per weather day", "", "| effect | " + " | ".join(days) + " |",
                   "| --- |" + " --- |" * len(days)]  # fmt: skip

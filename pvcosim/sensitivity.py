@@ -22,6 +22,7 @@ from typing import Any
 from pvcosim.cases import (
     CASES,
     TAP_DIAGNOSTICS,
+    TAP_EXHAUSTED_SHARE,
     Day,
     RunSpec,
     _spread,
@@ -211,30 +212,31 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
         if row["failed"]:
             value += f" [{row['failed']} runs failed]"
         lines.append(f"| {row['choice']} | {value} | " + " | ".join(cells) + f" | {taps} | {exc} |")
-    diag = [d["quantity"] for d in data["rows"][0].get("diagnostics", [])]
-    if diag:
-        lines += ["", "## Case 4 taken apart, by choice", "",
-                  "| choice | value | " + " | ".join(diag) + " |",
-                  "| --- | --- |" + " --- |" * len(diag)]  # fmt: skip
+
+    def moves(row: dict[str, Any]) -> str:
+        t = row.get("tap_totals") or {}
+        return f"{t.get('tap_move_minutes', '-')} ({t.get('tap_moves_exhausted', '-')})"
+
+    # (title, key of the row's diagnostics, the case that must vary, lines left out, first column)
+    tables = (
+        ("Case 4 taken apart, by choice", "diagnostics", "case4", (), None),
+        ("Case 3's tap moves taken apart, by choice", "tap_diagnostics", "case3",
+         (TAP_EXHAUSTED_SHARE,), ("tap moves (after exhausted flexibility)", moves)),
+    )  # fmt: skip
+    for title, key, case, skip, first in tables:
+        diag = [d["quantity"] for d in data["rows"][0].get(key, []) if d["quantity"] not in skip]
+        if not diag:
+            continue
+        head = ([first[0]] if first else []) + diag
+        lines += ["", f"## {title}", "", "| choice | value | " + " | ".join(head) + " |",
+                  "| --- | --- |" + " --- |" * len(head)]  # fmt: skip
         for row in data["rows"]:
-            got = {d["quantity"]: d["spread"] for d in row.get("diagnostics", [])}
-            if "case4" in row["cases"] or not row["value"]:
-                lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
-                             + " | ".join(got.get(q, "-") for q in diag) + " |")  # fmt: skip
-    tdiag = [d["quantity"] for d in data["rows"][0].get("tap_diagnostics", [])]
-    if tdiag:
-        lines += ["", "## Case 3's tap moves taken apart, by choice", "",
-                  "| choice | value | tap moves (after exhausted flexibility) | "
-                  + " | ".join(tdiag[1:]) + " |",
-                  "| --- | --- | --- |" + " --- |" * len(tdiag[1:])]  # fmt: skip
-        for row in data["rows"]:
-            got = {d["quantity"]: d["spread"] for d in row.get("tap_diagnostics", [])}
-            t = row.get("tap_totals") or {}
-            if "case3" in row["cases"] or not row["value"]:
-                lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
-                             f"{t.get('tap_move_minutes', '-')} "
-                             f"({t.get('tap_moves_exhausted', '-')}) | "
-                             + " | ".join(got.get(q, "-") for q in tdiag[1:]) + " |")  # fmt: skip
+            if case not in row["cases"] and row["value"]:
+                continue
+            got = {d["quantity"]: d["spread"] for d in row.get(key, [])}
+            cells = ([first[1](row)] if first else []) + [got.get(q, "-") for q in diag]
+            lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
+                         + " | ".join(cells) + " |")  # fmt: skip
     lines += ["", "Measures: taps Case 3 / Case 2; excursion Case 4 / Case 1 and Case 5 / Case 1;",
               "HVAC cycles Case 3 / Case 2; the largest zone excursion of Cases 2-3 [C].", "",
               "Notes on the alternatives:", ""]  # fmt: skip

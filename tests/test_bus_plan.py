@@ -256,3 +256,42 @@ def test_tap_moves_are_taken_apart_by_what_the_controller_had_the_minute_before(
     assert got["gap_before_move_pu"] == pytest.approx((0.0005 + 0.002) / 2)
     none = tap_moves_taken_apart(t.assign(tap_moves=0).reset_index(), 1.0, 0.0125)
     assert none["tap_move_minutes"] == 0 and none["procured_share_before_move"] is None
+
+
+def test_tap_move_sections_of_comparison_and_sensitivity_markdown():
+    """The Case 3 tap-move section of comparison.md and its by-choice table in sensitivity.md
+    on hand-made quantities: totals summed over the runs, the share per pair, the counts column
+    of the sensitivity table in place of the share line; no section without tap moves."""
+    from pvcosim.cases import comparison_markdown
+    from pvcosim.sensitivity import _row, sensitivity_markdown
+
+    def q(**kw):
+        base = {"taps": 8, "cycles_total": 100, "zone_exc_c": 0.1, "excursion_pu_min": 1.0,
+                "min_v33_pu": 0.93, "against_band": 0}  # fmt: skip
+        return {**base, **kw}
+
+    c3 = [q(taps=4, tap_move_minutes=4, tap_moves_exhausted=1, tap_moves_band_before=0,
+            procured_share_before_move=0.5, gap_before_move_pu=0.001),
+          q(taps=2, tap_move_minutes=2, tap_moves_exhausted=0, tap_moves_band_before=1,
+            procured_share_before_move=0.1, gap_before_move_pu=0.003)]  # fmt: skip
+    runs = []
+    for seed, case3 in ((1, c3[0]), (2, c3[1])):
+        runs += [{"case": "case2", "seed": seed, "day": "d", "quantities": q()},
+                 {"case": "case3", "seed": seed, "day": "d", "quantities": case3}]  # fmt: skip
+    summary = {"cases": ["case2", "case3"], "seeds": [1, 2], "days": [{"label": "d"}],
+               "runs": runs}  # fmt: skip
+    text = comparison_markdown(summary)
+    assert "## Case 3's tap moves taken apart" in text
+    assert "6 moves, 1 of them after a minute with the flexibility" in text
+    assert "1 after a minute inside the band." in text
+    assert "(share of the moves) | 0.125 [0-0.25] | 2 |" in text
+    assert "(mean over moves) | 0.3 [0.1-0.5] | 2 |" in text
+    data = {"seeds": [1, 2], "days": ["d"], "rows": [_row("defaults", "", runs)]}
+    sens = sensitivity_markdown(data)
+    assert (
+        "| choice | value | tap moves (after exhausted flexibility) | Case 3, flexibility" in sens
+    )
+    assert "| defaults | (defaults) | 6 (1) | 0.3 [0.1-0.5] | 0.002 [0.001-0.003] |" in sens
+    assert "share of the moves" not in sens
+    plain = [dict(r, quantities=q()) for r in runs]
+    assert "tap moves taken apart" not in comparison_markdown({**summary, "runs": plain})
