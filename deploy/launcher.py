@@ -11,10 +11,14 @@ a service error, a service that died, Ctrl-C), first politely (SIGTERM) and then
 
 from __future__ import annotations
 
+import json
+import os
 import queue
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -23,9 +27,10 @@ from typing import Any
 
 import zenoh
 
-from pvcosim.bus import topics
-from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
+from pvcosim.bus import security, topics
+from pvcosim.bus.config import DEFAULT_ROUTER, open_session
 from pvcosim.bus.participant import Bus
+from pvcosim.bus.security import Identity
 from pvcosim.plan import Plan, PlanError, make_plan, parse_ids
 from pvcosim.scenario import ScenarioError, load
 from pvcosim.services.recorder.results import finalize_tables
@@ -79,6 +84,118 @@ class Progress:
             sys.stderr.write("\n")
 
 
+@dataclass
+class BusAccess:
+    """One launcher's keys to a run's bus, kept in a private folder (0700) removed at the end.
+
+    ``passwords`` holds the identities this launcher needs: its own, those of the services it
+    starts and, on the router's host, every identity of the run (the router's dictionary).
+    Each service gets a credentials file of its own there (0600); the monitor's goes where the
+    user can find it (``monitor_file``, also 0600, removed when the run ends).
+    """
+
+    plan: Any
+    router: str
+    launcher: str
+    passwords: dict[str, str]
+    tls: dict[str, str] = field(default_factory=dict)  # ca, cert, key of this host
+    router_tls: dict[str, str] = field(default_factory=dict)  # ca, cert, key of the router
+    monitor_file: Path | None = None
+    dir: Path = field(default_factory=lambda: Path(tempfile.mkdtemp(prefix="pvcosim-keys-")))
+
+    @classmethod
+    def for_host(cls, plan, host: str, keys: Path, router: str, is_router: bool) -> BusAccess:
+        """The keys of one host of a compose file, from ``keys/<host>/credentials.json``
+        (:func:`pvcosim.deploy.keys.make_keys`)."""
+        from pvcosim.deploy.keys import read_bundle
+
+        path = keys / host / "credentials.json"
+        bundle = read_bundle(path)
+        problems = []
+        if bundle.get("run_id") != plan.run_id:
+            problems.append(f"keys of run {bundle.get('run_id')!r}, not {plan.run_id!r}")
+        pw = dict(bundle["passwords"])
+        if is_router:
+            pw = dict(bundle.get("router_users") or {})
+            if not pw:
+                problems.append("the router's host needs the router's dictionary (router_users)")
+        launcher = f"{security.LAUNCHER}-{host}"
+        need = [p["name"] for p in plan.participants if p["host"] == host] + [launcher]
+        if is_router:
+            need = security.identities(plan, [n for n in pw if n.startswith(security.LAUNCHER)])
+        missing = [n for n in need if n not in pw]
+        if missing:
+            problems.append(f"no password for {', '.join(missing)} (keys of another compose file?)")
+        if router.startswith("tls/") and not bundle["tls"]:
+            problems.append(f"the router is {router} but the keys hold no certificate")
+        if problems:
+            raise security.CredentialsError(f"{path}: " + "; ".join(problems))
+        tls = bundle["tls"] if router.startswith("tls/") else {}
+        return cls(plan, router, launcher, pw, tls=tls, router_tls=tls if is_router else {})
+
+    @classmethod
+    def for_run(cls, plan, router: str, monitor_file: Path) -> BusAccess:
+        """Fresh credentials for every identity of a ``pvcosim run``."""
+        names = security.identities(plan, [security.LAUNCHER])
+        pw = {n: security.new_password() for n in names}
+        return cls(plan, router, security.LAUNCHER, pw, monitor_file=monitor_file)
+
+    def identity(self, name: str) -> Identity:
+        return Identity(self.plan.run_id, name, self.passwords[name], self.router, self.tls)
+
+    def credentials_file(self, name: str) -> Path:
+        return security.write_identity(self.dir / f"{name}.json", self.identity(name))
+
+    def router_config(self) -> Path:
+        """The router's configuration file (and its ``user:password`` dictionary)."""
+        dictionary = security.write_private(
+            self.dir / "users.txt", security.dictionary_text(self.passwords)
+        )
+        launchers = [n for n in self.passwords if n.startswith(security.LAUNCHER)]
+        cfg = {
+            "listen": self.router,
+            "dictionary_file": str(dictionary),
+            "access_control": security.access_control(self.plan, launchers),
+            "tls": self.router_tls,
+            "parent": os.getpid(),
+            "remove_when_orphaned": [str(self.dir)]
+            + ([str(self.monitor_file)] if self.monitor_file else []),
+        }
+        return security.write_private(self.dir / "router.json", json.dumps(cfg, indent=1))
+
+    def write_monitor(self) -> None:
+        if self.monitor_file is not None and security.MONITOR in self.passwords:
+            security.write_identity(self.monitor_file, self.identity(security.MONITOR))
+
+    def close(self) -> None:
+        shutil.rmtree(self.dir, ignore_errors=True)
+        if self.monitor_file is not None:
+            self.monitor_file.unlink(missing_ok=True)
+
+
+def start_router(access: BusAccess, log_dir: Path, timeout_s: float) -> Child:
+    """Start the run's router as a process and wait until it listens (its first log line).
+
+    Raises :class:`LaunchError` naming the endpoint if it cannot listen."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    log_path = log_dir / "router.log"
+    cmd = [sys.executable, "-P", "-m", "pvcosim.bus.router", str(access.router_config())]
+    router = start_process("router", "router", cmd, log_path)
+    proc = router.proc
+    deadline = time.monotonic() + max(timeout_s, 10.0)
+    while b"router: listening on" not in log_path.read_bytes():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            stop_children([router])
+            lines = [ln for ln in log_path.read_text(errors="replace").splitlines() if ln]
+            why = lines[-1] if lines else f"router exited with code {proc.returncode}"
+            raise LaunchError(
+                f"launcher: cannot listen on {access.router}: {why} "
+                "(another run on that port? see --router)"
+            )
+        time.sleep(0.02)
+    return router
+
+
 def spawn(
     plan_path: Path,
     spec: dict[str, Any],
@@ -86,6 +203,7 @@ def spawn(
     log_dir: Path,
     log_level: str,
     timeout_s: float,
+    credentials: Path | None = None,
 ) -> Child:
     log_dir.mkdir(parents=True, exist_ok=True)
     log_path = log_dir / f"{spec['name']}.log"
@@ -105,6 +223,13 @@ def spawn(
         "--timeout",
         str(timeout_s),
     ]
+    if credentials is not None:
+        cmd += ["--credentials", str(credentials)]  # a path: no secret in the process list
+    return start_process(spec["name"], spec["kind"], cmd, log_path)
+
+
+def start_process(name: str, kind: str, cmd: list[str], log_path: Path) -> Child:
+    """Start ``cmd`` in a session of its own, its output into ``log_path``."""
     with open(log_path, "wb") as log_file:
         proc = subprocess.Popen(
             cmd,
@@ -113,7 +238,7 @@ def spawn(
             stdin=subprocess.DEVNULL,
             start_new_session=True,
         )
-    return Child(spec["name"], spec["kind"], proc, log_path)
+    return Child(name, kind, proc, log_path)
 
 
 def stop_children(children: list[Child], grace_s: float = GRACE_S) -> None:
@@ -135,74 +260,88 @@ def supervise(
     plan: Plan,
     plan_path: Path,
     specs: list[dict[str, Any]],
-    router: str,
+    access: BusAccess,
     *,
     host_router: bool,
     log_dir: Path,
     log_level: str,
     timeout_s: float,
     progress: bool,
-) -> dict[str, Any]:
-    """Start ``specs`` as processes and watch them until the run stops.
+) -> tuple[dict[str, Any], list[str]]:
+    """Start ``specs`` as processes (and the router, on its host) and watch them until the run
+    stops.
 
-    Returns the orchestrator's stop message; raises :class:`LaunchError` on failure.
+    Returns the orchestrator's stop message and what the router refused (only known on the
+    router's host; see :func:`pvcosim.bus.security.refusals`); raises :class:`LaunchError`
+    on failure, naming the first cause and the minute the launcher last saw completed.
     """
-    conf = (
-        zenoh_config("router", listen=[router])
-        if host_router
-        else zenoh_config("client", connect=[router], connect_timeout_s=timeout_s)
-    )
+    router = access.router
     children: list[Child] = []
+    router_child: Child | None = None
     bar = Progress(plan.minutes, enabled=progress)
     failure: str | None = None
     stop_msg: dict[str, Any] | None = None
     minute_done = 0
-    try:
-        session_cm = open_session(conf)
-    except zenoh.ZError as exc:
-        what = f"listen on {router}" if host_router else f"reach the router at {router}"
-        raise LaunchError(
-            f"launcher: cannot {what}: {exc} (another run on that port? see --router)"
-        ) from None
+    access.write_monitor()
 
     def on_signal(signum: int, _frame: Any) -> None:
         raise KeyboardInterrupt(signal.Signals(signum).name)
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGHUP)}
     try:
+        if host_router:
+            router_child = start_router(access, log_dir, timeout_s)
+        conf = security.client_config(access.identity(access.launcher), timeout_s)
+        try:
+            session_cm = open_session(conf)
+        except zenoh.ZError as exc:
+            raise LaunchError(f"launcher: cannot reach the router at {router}: {exc}") from None
         with session_cm as session:
-            bus = Bus(session, plan.run_id, "launcher")
-            if progress:  # the per-minute status only feeds the progress bar
-                bus.subscribe(topics.status(plan.run_id), "status")
+            bus = Bus(session, plan.run_id, access.launcher)
+            # The minute lines tell the launcher where the run is (for its own messages too).
+            bus.subscribe(topics.status(plan.run_id), "status")
             bus.subscribe(topics.stop(plan.run_id), "stop")
             for spec in specs:
-                children.append(spawn(plan_path, spec, router, log_dir, log_level, timeout_s))
+                cred = access.credentials_file(spec["name"])
+                children.append(spawn(plan_path, spec, router, log_dir, log_level, timeout_s, cred))
             dead_since: float | None = None
+            exited_ok_since: float | None = None
             while True:
                 try:
                     tag, _key, msg = bus.get(timeout=0.2)
                     if tag == "status" and msg.get("event") == "minute":
-                        minute_done = msg["minute"] - plan.first_minute + 1
-                        bar.update(minute_done, msg["wall_s"])
+                        minute_done = int(msg["minute"]) - plan.first_minute + 1
+                        bar.update(minute_done, float(msg["wall_s"]))
                     elif tag == "stop":
                         stop_msg = msg
                         if not msg.get("ok"):
-                            failure = msg.get("reason", "run aborted")
+                            failure = str(msg.get("reason", "run aborted"))
                         break
                 except queue.Empty:
                     pass
+                if router_child is not None and router_child.proc.poll() is not None:
+                    code = router_child.proc.returncode
+                    failure = failure or (
+                        f"the router (pid {router_child.proc.pid}) stopped with code {code} "
+                        f"{where(plan, minute_done)}\n{router_child.tail()}"
+                    )
+                    break
                 exited = [c for c in children if c.proc.poll() is not None]
+                bad = [c for c in exited if c.proc.returncode != 0]
+                if exited and not bad and exited_ok_since is None:
+                    # A service that exits 0 has seen the stop; ours may still be on its way.
+                    exited_ok_since = time.monotonic()
                 if exited and failure is None:
-                    bad = [c for c in exited if c.proc.returncode != 0]
+                    late = exited_ok_since is not None and time.monotonic() - exited_ok_since > 5
                     first = (bad or exited)[0]
-                    if bad or first.kind != "recorder":
+                    if bad or (late and first.kind != "recorder"):
                         code = first.proc.returncode
                         how = (
                             f"killed by signal {-code}" if code < 0 else f"exited with code {code}"
                         )
                         failure = (
                             f"service {first.name} ({first.kind}, pid {first.proc.pid}) {how} "
-                            f"near minute {plan.first_minute + minute_done}\n{first.tail()}"
+                            f"{where(plan, minute_done)}\n{first.tail()}"
                         )
                         dead_since = time.monotonic()
                 if failure is not None and dead_since is not None:
@@ -220,12 +359,42 @@ def supervise(
     finally:
         bar.close()
         stop_children(children)
+        if router_child is not None:
+            stop_children([router_child])  # last: the services leave the bus first
         for s, handler in previous.items():
             signal.signal(s, handler)
+        access.close()
+    refused = []
+    if router_child is not None:
+        refused = security.refusals(router_child.log_path.read_text(errors="replace"))
     if failure is not None:
+        if refused:
+            failure += "\nthe router refused: " + "; ".join(refused)
         raise LaunchError(failure)
     assert stop_msg is not None
-    return stop_msg
+    return stop_msg, refused
+
+
+def where(plan: Plan, minute_done: int) -> str:
+    """Where the run was, as the launcher saw it (the orchestrator's minute lines)."""
+    if minute_done <= 0:
+        return "before the first minute was completed"
+    return f"after minute {plan.first_minute + minute_done - 1} (the last one completed)"
+
+
+def record_refusals(out: Path, refused: list[str]) -> None:
+    """Tell the user what the router refused, and write it into the run's manifest."""
+    if not refused:
+        return
+    sys.stderr.write(
+        "pvcosim: the router refused (nothing of it reached a service):\n"
+        + "".join(f"  - {r}\n" for r in refused)
+    )
+    manifest = out / "manifest.json"
+    if manifest.exists():
+        data = json.loads(manifest.read_text())
+        data["bus_refused"] = refused
+        manifest.write_text(json.dumps(data, indent=1))
 
 
 def check_weather(s: dict[str, Any]) -> None:
@@ -265,12 +434,13 @@ def run_scenario(
     # Compile once here, so a compiler problem shows before any service starts.
     build_house_fmu()
     build_stepper()
+    access = BusAccess.for_run(plan, router, out / "monitor.json")
     try:
-        supervise(
+        _stop, refused = supervise(
             plan,
             plan_path,
             plan.participants,
-            router,
+            access,
             host_router=True,
             log_dir=out / "logs",
             log_level=log_level,
@@ -280,11 +450,17 @@ def run_scenario(
     except LaunchError:
         finalize_tables(out)  # keep what a dead recorder left in part files
         raise
+    record_refusals(out, refused)
     return out
 
 
-def load_compose(path: str | Path, overrides: dict[str, Any] | None = None) -> tuple[dict, Plan]:
-    """Read a compose file; returns (compose table, plan). Every problem is reported at once."""
+def load_compose(
+    path: str | Path, overrides: dict[str, Any] | None = None, *, need_keys: bool = True
+) -> tuple[dict, Plan]:
+    """Read a compose file; returns (compose table, plan). Every problem is reported at once.
+
+    ``need_keys``: the file must name the folder of its keys (``security``, made by
+    ``pvcosim certs``); ``pvcosim certs`` itself reads the file without."""
     path = Path(path)
     try:
         comp = tomllib.loads(path.read_text())
@@ -292,11 +468,22 @@ def load_compose(path: str | Path, overrides: dict[str, Any] | None = None) -> t
         raise PlanError([str(exc)], str(path)) from None
     errors = []
     for key in comp:
-        if key not in ("scenario", "run_id", "router", "router_host", "out", "service"):
+        if key not in ("scenario", "run_id", "router", "router_host", "out", "service", "security"):
             errors.append(f"{key}: unknown key")
     for key in ("scenario", "router_host", "service"):
         if key not in comp:
             errors.append(f"{key}: missing")
+    if need_keys and "security" not in comp:
+        errors.append(
+            "security: missing: the folder of the run's keys; make it with "
+            f'`pvcosim certs KEYS --compose {path}` and add security = "KEYS"'
+        )
+    router = comp.get("router", DEFAULT_ROUTER)
+    if isinstance(router, str) and not router.startswith("tls/") and not is_loopback(router):
+        errors.append(
+            f"router: {router} is reachable from other hosts without TLS; use tls/HOST:PORT "
+            "(pvcosim certs makes the certificates)"
+        )
     if errors:
         raise PlanError(errors, str(path))
     s = load((path.parent / comp["scenario"]).resolve(), overrides)
@@ -336,6 +523,9 @@ def up(
     if any(p["kind"] == "orchestrator" for p in specs):
         check_weather(plan.scenario)
     router = router or comp.get("router", DEFAULT_ROUTER)
+    keys = (Path(compose_path).parent / comp["security"]).resolve()
+    is_router = host == comp["router_host"]
+    access = BusAccess.for_host(plan, host, keys, router, is_router)
     work = Path(work_dir or Path("out") / plan.run_id / f"host-{host}").resolve()
     work.mkdir(parents=True, exist_ok=True)
     plan_path = work / "plan.json"
@@ -345,17 +535,38 @@ def up(
 
         build_house_fmu()
         build_stepper()
-    return supervise(
+    stop, refused = supervise(
         plan,
         plan_path,
         specs,
-        router,
-        host_router=(host == comp["router_host"]),
+        access,
+        host_router=is_router,
         log_dir=work / "logs",
         log_level=log_level,
         timeout_s=timeout_s,
         progress=progress,
     )
+    if any(p["kind"] == "recorder" for p in specs):
+        out = Path(plan.participant(plan.names_of("recorder")[0])["out_dir"])
+        record_refusals(out, refused)
+    elif refused:
+        record_refusals(work, refused)
+    return stop
+
+
+def is_loopback(endpoint: str) -> bool:
+    """Whether a Zenoh endpoint (``tcp/127.0.0.1:7447``) listens on loopback only."""
+    import ipaddress
+
+    from pvcosim.deploy.keys import endpoint_host
+
+    host = endpoint_host(endpoint)
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 __all__ = ["LaunchError", "PlanError", "ScenarioError", "run_scenario", "up", "load_compose"]

@@ -135,11 +135,24 @@ def _sensitivity(args: argparse.Namespace) -> int:
 
 
 def _monitor(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from pvcosim.bus.security import read_identity
     from pvcosim.monitor import monitor
 
-    monitor(
-        args.connect, args.keyexpr, minutes=args.minutes, seconds=args.seconds, every_s=args.every
-    )
+    ident = read_identity(args.credentials)
+    if args.connect:
+        ident = replace(ident, router=args.connect)
+    monitor(ident, args.keyexpr, minutes=args.minutes, seconds=args.seconds, every_s=args.every)
+    return 0
+
+
+def _certs(args: argparse.Namespace) -> int:
+    from pvcosim.deploy.keys import make_keys
+
+    for d in make_keys(args.compose, args.folder, days=args.days):
+        print(f"{d}: copy to host {d.name} only")
+    print(f'add to {args.compose}: security = "{args.folder}" (relative to the compose file)')
     return 0
 
 
@@ -254,7 +267,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="also print every message on this key expression, e.g. "
         "'pvcosim/case1/data/houses/**' (default: the minute lines only)",
     )
-    mo.add_argument("--connect", default=DEFAULT_ROUTER, help="router endpoint to attach to")
+    mo.add_argument(
+        "--credentials",
+        required=True,
+        help="the run's monitor credentials: RESULTS/monitor.json of a running `pvcosim run`, "
+        "or KEYS/monitor/credentials.json of `pvcosim certs`",
+    )
+    mo.add_argument(
+        "--connect", default=None, help="router endpoint (default: the one in the credentials)"
+    )
     mo.add_argument("--minutes", type=int, default=None, help="stop after this many minute lines")
     mo.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
     mo.add_argument(
@@ -265,6 +286,14 @@ def build_parser() -> argparse.ArgumentParser:
         "complete minute is shown at each refresh",
     )
     mo.set_defaults(func=_monitor)
+
+    ce = sub.add_parser(
+        "certs", help="make the keys (passwords, TLS certificates) of a compose file's run"
+    )
+    ce.add_argument("folder", help="folder to write (one sub-folder per host)")
+    ce.add_argument("--compose", required=True, help="the compose file")
+    ce.add_argument("--days", type=int, default=365, help="certificate validity [days]")
+    ce.set_defaults(func=_certs)
 
     rp = sub.add_parser("report", help="draw the paper's figures from a results folder")
     rp.add_argument("results")
@@ -279,7 +308,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from pvcosim.bus.security import CredentialsError
     from pvcosim.deploy.launcher import LaunchError
+    from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
     from pvcosim.scenario import ScenarioError
 
@@ -287,6 +318,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except (ScenarioError, PlanError) as exc:
+        print(f"pvcosim: {exc}", file=sys.stderr)
+        return 2
+    except (CredentialsError, MonitorError) as exc:
         print(f"pvcosim: {exc}", file=sys.stderr)
         return 2
     except LaunchError as exc:

@@ -1,11 +1,14 @@
 """``pvcosim monitor``: watch a running co-simulation from anywhere on the network.
 
-A plain Zenoh client on the router (it declares only subscribers, so attaching or detaching
-never changes a run): one line per simulated minute with the feeder's lowest and highest
+A Zenoh client on the run's router under the run's read-only ``monitor`` identity (its
+credentials file: ``monitor.json`` in the results folder of a ``pvcosim run`` while it runs,
+``KEYS/monitor/credentials.json`` of ``pvcosim certs`` for a compose file). The router lets that
+identity subscribe to the run's keys and publish nothing, so attaching or detaching never
+changes a run. It shows one line per simulated minute with the feeder's lowest and highest
 voltage, the monitored bus, the SVR tap, the available and procured HVAC flexibility and the
 participant that held up the lockstep the longest, refreshed ten times a second. By default it
-subscribes only to what that line needs (the grid, flexibility, status and stop topics of every
-run), so the router does not forward it the house arrays, and the samples wait in Zenoh's ring
+subscribes only to what that line needs (the run's grid, flexibility, status and stop topics),
+so the router does not forward it the house arrays, and the samples wait in Zenoh's ring
 buffers between refreshes, so the monitor does no Python work per message. A key expression
 (``pvcosim/case1/data/houses/**``) adds a line per message on it: its scalars, and each
 array's mean and range.
@@ -18,10 +21,12 @@ import time
 from typing import Any, TextIO
 
 import numpy as np
+import zenoh
 from zenoh.handlers import RingChannel
 
 from pvcosim.bus.codec import decode
-from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
+from pvcosim.bus.config import open_session
+from pvcosim.bus.security import Identity, client_config
 
 
 def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> str:
@@ -48,13 +53,19 @@ def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> st
     return "  ".join(out)
 
 
-# What the minute line needs, in every run.
-MINUTE_KEYS = {
-    "grid": "pvcosim/*/data/grid/*",
-    "flex": "pvcosim/*/data/flex/*",
-    "status": "pvcosim/*/ctl/status",
-}
-STOP_KEY = "pvcosim/*/ctl/stop"
+def minute_keys(run: str) -> dict[str, str]:
+    """What the minute line needs, of one run."""
+    return {
+        "grid": f"pvcosim/{run}/data/grid/*",
+        "flex": f"pvcosim/{run}/data/flex/*",
+        "status": f"pvcosim/{run}/ctl/status",
+    }
+
+
+class MonitorError(ValueError):
+    """A monitor that cannot attach as asked."""
+
+
 RING = 4096  # samples kept per subscription between two refreshes (older ones are dropped)
 KEEP = 64  # undecoded samples of each minute topic kept to find the shown minute's
 
@@ -74,7 +85,7 @@ def format_message(key: str, msg: dict[str, Any]) -> str:
 
 
 def monitor(
-    connect: str = DEFAULT_ROUTER,
+    ident: Identity,
     key_expr: str | None = None,
     *,
     minutes: int | None = None,
@@ -90,13 +101,24 @@ def monitor(
     so the monitor wakes ``1 / every_s`` times a second however fast the run goes, instead of
     once per message: a slow run shows every minute, a fast one the newest at each refresh.
     """
+    run = ident.run_id
+    if key_expr is not None:
+        try:
+            inside = zenoh.KeyExpr(f"pvcosim/{run}/**").includes(zenoh.KeyExpr(key_expr))
+        except zenoh.ZError as exc:
+            raise MonitorError(f"monitor: {key_expr!r} is not a key expression: {exc}") from None
+        if not inside:
+            raise MonitorError(
+                f"monitor: {key_expr!r} is outside run {run!r} (pvcosim/{run}/**): "
+                "the monitor's identity may read this run's keys only"
+            )
     printed = 0
-    raw: dict[str, list] = {what: [] for what in MINUTE_KEYS}
+    keys = minute_keys(run)
+    raw: dict[str, list] = {what: [] for what in keys}
     deadline = None if seconds is None else time.monotonic() + seconds
-    conf = zenoh_config("client", connect=[connect], connect_timeout_s=10)
-    with open_session(conf) as session:
-        subs = {w: session.declare_subscriber(k, RingChannel(RING)) for w, k in MINUTE_KEYS.items()}
-        stop = session.declare_subscriber(STOP_KEY, RingChannel(16))
+    with open_session(client_config(ident, connect_timeout_s=10)) as session:
+        subs = {w: session.declare_subscriber(k, RingChannel(RING)) for w, k in keys.items()}
+        stop = session.declare_subscriber(f"pvcosim/{run}/ctl/stop", RingChannel(16))
         extra = None
         if key_expr is not None:
             extra = session.declare_subscriber(key_expr, RingChannel(RING))

@@ -178,6 +178,11 @@ def make_plan(
         Results folder of the recorder.
     """
     n = scenario["houses"]["count"]
+    if not key_safe(run_id):
+        raise PlanError(
+            [f"run id {run_id!r}: letters, digits, '-' and '_' only, at most 64 characters"],
+            "run",
+        )
     if services is None:
         services = [{"name": k, "kind": k, "host": "local"} for k in ALWAYS]
         for i, ids in enumerate(split_houses(n, scenario["deploy"]["pools"]), start=1):
@@ -216,8 +221,13 @@ def check_services(services: list[dict[str, Any]], n_houses: int) -> list[str]:
         where = f"services[{i}] ({s.get('name', '?')})"
         if not s.get("name") or not isinstance(s.get("name"), str):
             errors.append(f"{where}: needs a name")
-        elif not all(c.isalnum() or c in "-_" for c in s["name"]):
+        elif not key_safe(s["name"]):
             errors.append(f"{where}: name may hold letters, digits, '-' and '_' only")
+        elif s["name"] in RESERVED or s["name"].startswith("launcher-"):
+            errors.append(f"{where}: name {s['name']!r} is reserved (an identity of its own)")
+        host = s.get("host", "local")
+        if not isinstance(host, str) or not key_safe(host):
+            errors.append(f"{where}: host {host!r} may hold letters, digits, '-' and '_' only")
         if s.get("kind") not in MODULES:
             errors.append(f"{where}: unknown kind {s.get('kind')!r} (known: {', '.join(MODULES)})")
     for kind in ALWAYS:
@@ -240,6 +250,21 @@ def check_services(services: list[dict[str, Any]], n_houses: int) -> list[str]:
     if unowned and pools:
         errors.append(f"houses {compress_ids(unowned)} are in no building pool")
     return errors
+
+
+#: Identities of the bus that are not participants (pvcosim/bus/security.py).
+RESERVED = ("launcher", "monitor", "router")
+
+
+def key_safe(name: Any) -> bool:
+    """Whether ``name`` can be a part of a key expression and a user name: letters, digits,
+    '-' and '_' only (no '/', no wildcard '*' or '$', no ':')."""
+    return (
+        isinstance(name, str)
+        and 0 < len(name) <= 64
+        and name.isascii()
+        and all(c.isalnum() or c in "-_" for c in name)
+    )
 
 
 def compress_ids(ids: list[int]) -> str:

@@ -17,6 +17,18 @@ INPUTS: dict[str, tuple[tuple[str, str], ...]] = {
     ),
 }
 
+# What every kind publishes: ``data/<topic>/<its name>`` (besides ``ctl/report/<its name>``;
+# the orchestrator also ``ctl/tick``, ``ctl/stop`` and ``ctl/status``). The router's access
+# control lets each participant put on these keys only (pvcosim/bus/security.py).
+OUTPUTS: dict[str, tuple[str, ...]] = {
+    "orchestrator": ("weather",),
+    "building_pool": ("houses",),
+    "pv": ("pv",),
+    "grid": ("grid",),
+    "controller": ("flex", "commands"),
+    "recorder": (),
+}
+
 # Python module that runs each kind as a process.
 MODULES = {
     "orchestrator": "pvcosim.services.orchestrator",

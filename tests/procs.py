@@ -49,3 +49,17 @@ def variant(path, src, *edits: tuple[str, str]):
         text = text.replace(old, new)
     Path(path).write_text(text)
     return Path(path)
+
+
+def make_keys(folder, compose):
+    """``pvcosim certs FOLDER --compose COMPOSE`` (the keys a compose file's run needs)."""
+    import subprocess
+    import sys
+
+    res = subprocess.run(
+        [sys.executable, "-m", "pvcosim", "certs", str(folder), "--compose", str(compose)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert res.returncode == 0, res.stderr

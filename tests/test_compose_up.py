@@ -8,13 +8,14 @@ the houses split differently, since every house's randomness depends only on (se
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
 
 import pandas as pd
 from pandas.testing import assert_frame_equal
-from procs import variant
+from procs import make_keys, variant
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
@@ -64,8 +65,16 @@ def test_two_hosts_from_one_compose_file_equal_a_single_run(tmp_path, router_end
     compose = tmp_path / "compose.toml"
     compose.write_text(
         f'scenario = "{scenario}"\nrun_id = "t-compose"\nrouter = "{router_endpoint}"\n'
-        f'router_host = "main"\nout = "{out}"\n' + SERVICES
+        f'router_host = "main"\nout = "{out}"\nsecurity = "keys"\n' + SERVICES
     )
+    make_keys(tmp_path / "keys", compose)
+    # Each host gets its own folder; only the router's holds every identity's password.
+    main_keys = json.loads((tmp_path / "keys" / "main" / "credentials.json").read_text())
+    b_keys = json.loads((tmp_path / "keys" / "b" / "credentials.json").read_text())
+    assert set(b_keys["passwords"]) == {"pool-b", "launcher-b"} and "router_users" not in b_keys
+    assert "pool-b" in main_keys["router_users"] and "pool-b" not in main_keys["passwords"]
+    for f in (tmp_path / "keys").rglob("credentials.json"):
+        assert f.stat().st_mode & 0o777 == 0o600, f
     cmd = [sys.executable, "-m", "pvcosim", "up", str(compose), "--quiet", "--timeout", "20"]
     main = subprocess.Popen(
         [*cmd, "--host", "main"], cwd=tmp_path, stderr=subprocess.PIPE, text=True

@@ -25,7 +25,7 @@ from pandas.testing import assert_frame_equal
 from procs import kill_quietly, pid_alive, variant
 
 from pvcosim.bus.codec import decode
-from pvcosim.bus.config import zenoh_config
+from pvcosim.bus.security import client_config, read_identity
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
@@ -64,11 +64,19 @@ def launch(out: Path, router: str, *extra: str, timeout: float = 10.0) -> subpro
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-class Watcher:
-    """A plain Zenoh client on the router that records every sample under ``pvcosim/**``."""
+def monitor_credentials(out: Path, timeout: float = 60.0) -> Path:
+    """The run's read-only monitor identity, once the launcher has written it."""
+    path = out / "monitor.json"
+    wait_for(path.exists, timeout, f"{path}")
+    return path
 
-    def __init__(self, router: str):
-        conf = zenoh_config("client", connect=[router], connect_timeout_s=20)
+
+class Watcher:
+    """A Zenoh client under the run's monitor identity that records every sample of the run."""
+
+    def __init__(self, out: Path):
+        ident = read_identity(monitor_credentials(out))
+        conf = client_config(ident, connect_timeout_s=20)
         self.session = None
         deadline = time.monotonic() + 20
         while self.session is None:
@@ -80,7 +88,7 @@ class Watcher:
                 time.sleep(0.1)
         self.samples: list[tuple[str, dict]] = []
         self.lock = threading.Lock()
-        self.sub = self.session.declare_subscriber("pvcosim/**", self._on)
+        self.sub = self.session.declare_subscriber(f"pvcosim/{ident.run_id}/**", self._on)
 
     def _on(self, sample: zenoh.Sample) -> None:
         msg = decode(sample.payload.to_bytes())
@@ -94,6 +102,19 @@ class Watcher:
 
     def close(self) -> None:
         self.session.close()
+
+
+def children_of(pid: int) -> list[int]:
+    """Pids of the live child processes of ``pid`` (from /proc)."""
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            kids.append(int(stat.parent.name))
+    return kids
 
 
 def roster_pids(out: Path) -> dict[str, int]:
@@ -114,11 +135,14 @@ def start_and_reach(cleanup, out: Path, router: str, houses: int, minute: int, t
     procs, pids = cleanup
     proc = launch(out, router, "--houses", str(houses), "--minutes", "1440", timeout=timeout)
     procs.append(proc)
-    watcher = Watcher(router)
+    watcher = Watcher(out)
     try:
         wait_for(lambda: watcher.minute_seen() >= minute, 120, f"minute {minute}")
         roster = roster_pids(out)
         pids.extend(roster.values())
+        # The run's router is the launcher's child but no participant (not in the roster).
+        roster["router"] = next(p for p in children_of(proc.pid) if p not in roster.values())
+        pids.append(roster["router"])
     finally:
         watcher.close()
     return proc, roster
@@ -142,7 +166,7 @@ def test_short_case1_run_over_zenoh(tmp_path, router_endpoint, cleanup):
     out = tmp_path / "run"
     proc = launch(out, router_endpoint, "--minutes", "20", "--pools", "2")
     procs.append(proc)
-    watcher = Watcher(router_endpoint)
+    watcher = Watcher(out)
     try:
         stdout, stderr = proc.communicate(timeout=180)
     finally:
@@ -164,7 +188,7 @@ def test_short_case1_run_over_zenoh(tmp_path, router_endpoint, cleanup):
     for pid in roster.values():
         assert not pid_alive(pid), f"process {pid} left behind"
 
-    # A plain client on the router saw minute-stamped traffic from every simulator.
+    # The monitor identity saw minute-stamped traffic from every simulator.
     keys = {k for k, _ in watcher.samples}
     for sender in ("weather/orchestrator", "houses/pool-1", "houses/pool-2", "pv/pv", "grid/grid"):
         assert f"pvcosim/case1/data/{sender}" in keys
@@ -231,7 +255,7 @@ def test_short_case1_run_over_zenoh(tmp_path, router_endpoint, cleanup):
 
 
 @pytest.mark.parametrize(
-    "victim", ["pool-1", "grid", "pv", "controller", "recorder", "orchestrator"]
+    "victim", ["pool-1", "grid", "pv", "controller", "recorder", "orchestrator", "router"]
 )
 def test_killing_a_service_stops_the_run_naming_it(tmp_path, router_endpoint, cleanup, victim):
     out = tmp_path / "run"
@@ -344,7 +368,8 @@ def test_a_busy_router_port_is_a_clear_error(tmp_path):
         )
     assert res.returncode == 1
     assert f"cannot listen on tcp/127.0.0.1:{port}" in res.stderr, res.stderr
-    assert not list((tmp_path / "o" / "logs").glob("*.log"))  # no service was started
+    # no service was started (only the router, which could not listen)
+    assert [p.name for p in (tmp_path / "o" / "logs").glob("*.log")] == ["router.log"]
 
 
 def test_fully_parallel_schedule_is_one_line_away(tmp_path, router_endpoint):
@@ -608,19 +633,20 @@ def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, r
         proc = launch(out, router_endpoint, "--houses", "20", "--minutes", "600")
         mon = houses = None
         if name == "watched":
+            cred = str(monitor_credentials(out))
             mon = subprocess.Popen(
-                [sys.executable, "-m", "pvcosim", "monitor", "--connect", router_endpoint,
+                [sys.executable, "-m", "pvcosim", "monitor", "--credentials", cred,
                  "--seconds", "60"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
             leaver = subprocess.Popen(  # detaches mid-run, after 5 minutes
-                [sys.executable, "-m", "pvcosim", "monitor", "--connect", router_endpoint,
+                [sys.executable, "-m", "pvcosim", "monitor", "--credentials", cred,
                  "--minutes", "5"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
             houses = subprocess.Popen(  # a key expression: a line per house-state message
-                [sys.executable, "-m", "pvcosim", "monitor", "--connect", router_endpoint,
-                 "--seconds", "60", "pvcosim/*/data/houses/*"],
+                [sys.executable, "-m", "pvcosim", "monitor", "--credentials", cred,
+                 "--seconds", "60", "pvcosim/case1/data/houses/*"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
         _, err = proc.communicate(timeout=300)

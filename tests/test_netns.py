@@ -21,10 +21,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from pandas.testing import assert_frame_equal
-from procs import variant
+from procs import make_keys, variant
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
+ADVERSARY = Path(__file__).with_name("adversary.py")
 SUBNET = "10.231.7"  # private subnet that exists only inside this test's namespaces
 
 pytestmark = pytest.mark.skipif(
@@ -83,19 +84,20 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
     scenario = variant(
         tmp_path / "short.toml",
         CASE1,
-        ("minutes = 1440", "minutes = 40\nstart_minute = 720"),
+        ("minutes = 1440", "minutes = 400\nstart_minute = 720"),
         ("count = 100", "count = 20"),
     )
     out = tmp_path / "multi"
-    router = f"tcp/{hosts['main'][1]}:7447"
+    router = f"tls/{hosts['main'][1]}:7447"  # across hosts: TLS, mutual, and passwords
     lines = [f'scenario = "{scenario}"', 'run_id = "netns"', f'router = "{router}"',
-             'router_host = "main"', f'out = "{out}"']  # fmt: skip
+             'router_host = "main"', f'out = "{out}"', 'security = "keys"']  # fmt: skip
     for name, kind, host, houses in SERVICES:
         lines += ["[[service]]", f'name = "{name}"', f'kind = "{kind}"', f'host = "{host}"']
         if houses:
             lines.append(f'houses = "{houses}"')
     compose = tmp_path / "compose.toml"
     compose.write_text("\n".join(lines) + "\n")
+    make_keys(tmp_path / "keys", compose)
 
     procs: dict[str, subprocess.Popen] = {}
     try:
@@ -104,6 +106,16 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
                    str(compose), "--host", host, "--quiet", "--timeout", "30"]  # fmt: skip
             procs[host] = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE,
                                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+        # An adversary on host a, with the run's monitor keys (certificate and password):
+        # it reads, and nothing it forges reaches a service (the results equal the single run).
+        adv = subprocess.run(
+            ["ip", "netns", "exec", hosts["a"][0], sys.executable, str(ADVERSARY), router,
+             "netns", str(tmp_path / "keys" / "monitor" / "credentials.json"),
+             "--plain", router.replace("tls/", "tcp/")],
+            capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+        assert adv.returncode == 0, adv.stderr
+        seen = json.loads(adv.stdout)
         errors = {h: p.communicate(timeout=240)[1] for h, p in procs.items()}
         for host, p in procs.items():
             assert p.returncode == 0, f"host {host}: {errors[host]}"
@@ -113,8 +125,14 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
                 p.kill()
                 p.wait()
 
+    # No certificate, no password, a wrong password, plain TCP: each refused; the monitor reads.
+    for attempt in ("anonymous", "anonymous_plain", "no_certificate", "wrong_password"):
+        assert seen[attempt].startswith("refused"), (attempt, seen)
+    assert seen["minute"] < 390 and seen["received"].get("data/houses", 0) >= 3, seen
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "completed"
+    for key in ("ctl/stop", "data/commands/controller", "data/weather/orchestrator"):
+        assert any(f"put on pvcosim/netns/{key} by monitor" in r for r in manifest["bus_refused"])
     planned = {p["name"]: p["host"] for p in manifest["participants"]}
     assert planned == {name: host for name, _, host, _ in SERVICES}
     assert len({s["pid"] for s in manifest["services"]}) == len(SERVICES)

@@ -26,6 +26,7 @@ import socket
 import sys
 import time
 import traceback
+from dataclasses import replace
 from typing import Any
 
 import zenoh
@@ -33,6 +34,7 @@ import zenoh
 from pvcosim.bus import topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
+from pvcosim.bus.security import CredentialsError, client_config, read_identity
 from pvcosim.plan import Plan
 
 log = logging.getLogger("pvcosim")
@@ -356,6 +358,12 @@ def common_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
     parser.add_argument(
         "--router", default=DEFAULT_ROUTER, help=f"Zenoh router endpoint (default {DEFAULT_ROUTER})"
     )
+    parser.add_argument(
+        "--credentials",
+        default=None,
+        help="this participant's credentials file (0600 JSON, written by the launcher); "
+        "without it the service connects unauthenticated, which a pvcosim router refuses",
+    )
     parser.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
     parser.add_argument(
         "--timeout",
@@ -364,6 +372,20 @@ def common_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
         help="seconds to wait for a peer before stopping the run with an error (default 30)",
     )
     return parser
+
+
+def session_config(args: argparse.Namespace, run_id: str) -> zenoh.Config:
+    """The client configuration of a service: its identity from ``--credentials`` (which must
+    be of this run and this participant), or an unauthenticated client without one."""
+    if args.credentials is None:
+        return zenoh_config("client", connect=[args.router], connect_timeout_s=args.timeout)
+    ident = read_identity(args.credentials)
+    if ident.run_id != run_id or ident.user != args.name:
+        raise CredentialsError(
+            f"{args.credentials}: credentials of {ident.user!r} in run {ident.run_id!r}, "
+            f"not of {args.name!r} in run {run_id!r}"
+        )
+    return client_config(replace(ident, router=args.router), connect_timeout_s=args.timeout)
 
 
 def setup_logging(level: str, name: str) -> None:
@@ -394,14 +416,14 @@ def service_main(model_cls: type[Participant], argv: list[str] | None = None) ->
     model = model_cls(plan, args.name)
     try:
         model.setup()
-        conf = zenoh_config("client", connect=[args.router], connect_timeout_s=args.timeout)
+        conf = session_config(args, plan.run_id)
         with open_session(conf) as session:
             bus = Bus(session, plan.run_id, args.name)
             stop = ParticipantLoop(bus, plan, model, args.timeout).run()
         if not stop.get("ok", False):
             log.info("run aborted: %s", stop.get("reason"))
         return 0
-    except BusError as exc:
+    except (BusError, CredentialsError) as exc:
         log.error("%s", exc)
         return 1
     except zenoh.ZError as exc:

@@ -6,12 +6,13 @@ import argparse
 import logging
 import sys
 
-from pvcosim.bus.config import open_session, zenoh_config
+from pvcosim.bus.config import open_session
 from pvcosim.bus.participant import (
     Bus,
     BusError,
     common_arguments,
     install_signal_handlers,
+    session_config,
     setup_logging,
 )
 from pvcosim.physics.weather import load_weather
@@ -32,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     plan = Plan.load(args.plan)
     s = plan.scenario
     weather = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
-    conf = zenoh_config("client", connect=[args.router], connect_timeout_s=args.timeout)
+    conf = session_config(args, plan.run_id)
     with open_session(conf) as session:
         bus = Bus(session, plan.run_id, args.name)
         orch = Orchestrator(bus, plan, weather, args.timeout, args.join_timeout)

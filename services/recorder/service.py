@@ -23,12 +23,13 @@ from typing import Any
 import numpy as np
 
 from pvcosim.bus import topics
-from pvcosim.bus.config import open_session, zenoh_config
+from pvcosim.bus.config import open_session
 from pvcosim.bus.participant import (
     Bus,
     BusError,
     common_arguments,
     install_signal_handlers,
+    session_config,
     setup_logging,
     topic_and_sender,
 )
@@ -287,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
     install_signal_handlers()
     plan = Plan.load(args.plan)
     out = Path(plan.participant(args.name)["out_dir"])
-    conf = zenoh_config("client", connect=[args.router], connect_timeout_s=args.timeout)
+    conf = session_config(args, plan.run_id)
     stop = None
     with open_session(conf) as session:
         rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)

@@ -1,0 +1,137 @@
+"""An adversary on a run's router, as its own process (tests/test_security.py, test_netns.py).
+
+``python adversary.py ROUTER RUN_ID [CREDENTIALS] [--plain ENDPOINT]`` tries, and prints as
+one JSON object what happened:
+
+- ``anonymous``: to open a session without credentials (on ROUTER, and on ``--plain``, e.g.
+  the TLS router's port spoken to in plain TCP);
+- ``wrong_password``: to open one as ``monitor`` with a wrong password;
+- with CREDENTIALS (any identity of the run): to read everything of the run for a while, then,
+  once it learnt the run's minute m from what it could read, to forge what the review forged:
+  ``ctl/stop`` (completed), the controller's commands for m+3..m+8 (all units on, 18 C), the
+  weather of m+3..m+8 (no sun), pool-1's houses for m+3..m+8 (powers x10, from a message it
+  read or made up), a grid message from an unknown sender ``data/grid/evil``, 64 random bytes
+  on ``data/houses/pool-1``, an error report in the grid's name, and liveliness tokens in
+  pool-1's name and of a stranger; ``received`` counts what it read before it forged, by topic.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+import zenoh
+
+from pvcosim.bus.codec import decode, encode
+from pvcosim.bus.config import zenoh_config
+from pvcosim.bus.security import Identity, client_config, read_identity
+
+
+def try_open(conf: zenoh.Config) -> str:
+    try:
+        s = zenoh.open(conf)
+    except zenoh.ZError as exc:
+        return f"refused: {str(exc)[:80]}"
+    s.close()
+    return "opened"
+
+
+def main(argv: list[str]) -> dict:
+    router, run = argv[0], argv[1]
+    cred = argv[2] if len(argv) > 2 and not argv[2].startswith("--") else None
+    plain = argv[argv.index("--plain") + 1] if "--plain" in argv else None
+    out: dict = {}
+    out["anonymous"] = try_open(zenoh_config("client", connect=[router], connect_timeout_s=2))
+    if plain:
+        out["anonymous_plain"] = try_open(
+            zenoh_config("client", connect=[plain], connect_timeout_s=2)
+        )
+    if cred is None:
+        return out
+    ident = read_identity(cred)
+    wrong = Identity(run, "monitor", "not-the-password", router, ident.tls)
+    out["wrong_password"] = try_open(client_config(wrong, connect_timeout_s=2))
+    if ident.tls:  # the right password and the CA, but no certificate of its own
+        conf = zenoh_config("client", connect=[router], connect_timeout_s=2)
+        conf.insert_json5("transport/auth/usrpwd/user", json.dumps(ident.user))
+        conf.insert_json5("transport/auth/usrpwd/password", json.dumps(ident.password))
+        conf.insert_json5("transport/link/tls/root_ca_certificate", json.dumps(ident.tls["ca"]))
+        out["no_certificate"] = try_open(conf)
+    b = f"pvcosim/{run}"
+    received: dict[str, int] = {}
+    minute = [None]
+    houses = [None]
+
+    def on(sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        topic = "/".join(key.split("/")[2:4])
+        received[topic] = received.get(topic, 0) + 1
+        try:
+            msg = decode(sample.payload.to_bytes())
+        except Exception:  # noqa: BLE001 - somebody else's garbage
+            return
+        if isinstance(msg, dict) and isinstance(msg.get("minute"), int):
+            if key.endswith("ctl/status") or "/data/weather/" in key:
+                minute[0] = max(minute[0] or msg["minute"], msg["minute"])
+            if key.endswith("data/houses/pool-1"):
+                houses[0] = msg
+
+    with zenoh.open(client_config(ident, connect_timeout_s=10)) as s:
+        subs = [
+            s.declare_subscriber(f"{b}/**", on),
+            s.declare_subscriber(f"{b}/data/weather/*", on),
+        ]
+        deadline = time.monotonic() + 60
+        while (minute[0] is None or minute[0] < 5) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        m = minute[0] if minute[0] is not None else 0
+        out["minute"] = m
+        # What it could read, before its own forgeries (Zenoh delivers a session's puts to
+        # its own matching subscribers locally, whatever the router allows).
+        out["received"] = dict(received)
+        forged = []
+
+        def put(key: str, payload: bytes) -> None:
+            s.put(key, payload)
+            forged.append(key)
+
+        put(f"{b}/ctl/stop", encode({"run": run, "minute": m, "sender": "orchestrator",
+                                     "ok": True, "reason": "completed", "roster": []}))  # fmt: skip
+        for k in range(m + 3, m + 9):
+            n = 20
+            put(f"{b}/data/commands/controller", encode({
+                "run": run, "minute": k, "sender": "controller",
+                "house": np.arange(1, n + 1), "hvac_cmd": np.ones(n, np.int8),
+                "dhw_cmd": np.ones(n, np.int8), "hvac_setpoint_c": 18.0}))  # fmt: skip
+            put(f"{b}/data/weather/orchestrator", encode({
+                "run": run, "minute": k, "sender": "orchestrator", "ghi_w_m2": 0.0,
+                "dni_w_m2": 0.0, "dhi_w_m2": 0.0, "t_out_c": 45.0, "rh_pct": 10.0,
+                "t_mains_c": 20.0, "sun_zenith_deg": 100.0, "sun_azimuth_deg": 0.0,
+                "t_ground_c": 20.0}))  # fmt: skip
+            h = dict(houses[0] or {"house": np.arange(1, 21), "p_kw": np.ones(20)})
+            h.update(minute=k, sender="pool-1")
+            for f in ("p_kw", "q_kvar", "p_hvac_kw", "p_dhw_kw"):
+                if f in h:
+                    h[f] = np.asarray(h[f]) * 10
+            put(f"{b}/data/houses/pool-1", encode(h))
+        put(f"{b}/data/grid/evil", encode({"run": run, "minute": m + 1, "sender": "evil",
+                                           "v_pu": np.full(33, 1.2)}))  # fmt: skip
+        put(f"{b}/data/houses/pool-1", os.urandom(64))
+        put(f"{b}/ctl/report/grid", encode({"run": run, "minute": m, "sender": "grid",
+                                            "status": "error", "error": "forged"}))  # fmt: skip
+        tokens = [s.liveliness().declare_token(f"{b}/alive/pool-1/fakehost/4242"),
+                  s.liveliness().declare_token(f"{b}/alive/evil/fakehost/4242")]  # fmt: skip
+        out["forged"] = sorted(set(forged))
+        time.sleep(1.0)  # let the forgeries travel before the tokens go with the session
+        for t in tokens:
+            t.undeclare()
+        for sub in subs:
+            sub.undeclare()
+    return out
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(sys.argv[1:])), flush=True)

@@ -1,0 +1,109 @@
+"""A run's bus is closed to strangers: tried as an adversary would, on loopback.
+
+The adversary (tests/adversary.py, its own process) attacks a running ``pvcosim run`` under
+three identities: none (no credentials, or a wrong password), the run's read-only monitor,
+and a participant of the run (the PV service's own credentials, as a compromised service
+would hold them). It forges what the review forged (a stop, commands, weather, house powers,
+a stranger's grid message, garbage, an error report, liveliness tokens). The run must end
+"completed" with tables identical to an unattacked run, and say what the router refused.
+The same attack across hosts, over TLS, is in tests/test_netns.py.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+from pandas.testing import assert_frame_equal
+from test_e2e import children_of, launch, monitor_credentials, run_ok, wait_for
+
+from pvcosim.bus import security
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
+ADVERSARY = Path(__file__).with_name("adversary.py")
+SHORT = ("--houses", "20", "--minutes", "900", "--warmup", "0", "--set", "houses.prewarm_days=0")
+
+
+def credentials_of(launcher_pid: int, name: str) -> Path:
+    """The credentials file a service of the launcher got (from its command line)."""
+    for pid in children_of(launcher_pid):
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().decode().split("\0")
+        if "--name" in argv and argv[argv.index("--name") + 1] == name:
+            return Path(argv[argv.index("--credentials") + 1])
+    raise AssertionError(f"no service {name} under pid {launcher_pid}")
+
+
+def adversary(router: str, run: str, cred: Path | None = None) -> subprocess.Popen:
+    args = [sys.executable, str(ADVERSARY), router, run] + ([str(cred)] if cred else [])
+    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
+    reference = run_ok(CASE1, tmp_path / "reference", router_endpoint, *SHORT)
+    out = tmp_path / "attacked"
+    proc = launch(out, router_endpoint, *SHORT)
+    try:
+        mon_cred = monitor_credentials(out)
+        assert mon_cred.stat().st_mode & 0o777 == 0o600
+        wait_for(lambda: len(children_of(proc.pid)) >= 7, 30, "the router and 6 services")
+        pv_cred = credentials_of(proc.pid, "pv")
+        # Nothing secret on a command line: only the path of a 0600 file.
+        pv_ident = security.read_identity(pv_cred)
+        for pid in children_of(proc.pid):
+            assert pv_ident.password not in Path(f"/proc/{pid}/cmdline").read_text()
+        attacks = {
+            "stranger": adversary(router_endpoint, "case1"),
+            "monitor": adversary(router_endpoint, "case1", mon_cred),
+            "pv": adversary(router_endpoint, "case1", pv_cred),
+        }
+        seen = {}
+        for who, a in attacks.items():
+            stdout, stderr = a.communicate(timeout=120)
+            assert a.returncode == 0, stderr
+            seen[who] = json.loads(stdout)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+
+    for who, s in seen.items():
+        assert s["anonymous"].startswith("refused"), (who, s)
+    for who in ("monitor", "pv"):
+        assert seen[who]["wrong_password"].startswith("refused"), seen[who]
+        assert seen[who]["minute"] < 880, "the attack came too late to prove anything"
+    # The monitor reads the whole run; the PV identity only what PV consumes.
+    assert seen["monitor"]["received"].get("data/houses", 0) >= 3
+    assert seen["monitor"]["received"].get("ctl/status", 0) >= 3
+    assert set(seen["pv"]["received"]) == {"data/weather"}
+
+    # Nothing forged reached a service: same tables as the unattacked run, completed.
+    for table in ("bus", "house", "system"):
+        assert_frame_equal(
+            pd.read_parquet(reference / f"{table}.parquet"),
+            pd.read_parquet(out / f"{table}.parquet"),
+            check_exact=True,
+        )
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "completed"
+    assert "fakehost" not in json.dumps(manifest["services"])
+    # The run says what was refused, by whom.
+    refused = manifest["bus_refused"]
+    assert "the router refused" in err
+    for who in ("monitor", "pv"):
+        for key in ("ctl/stop", "data/commands/controller", "data/weather/orchestrator",
+                    "data/houses/pool-1", "data/grid/evil", "ctl/report/grid"):  # fmt: skip
+            assert any(r.startswith(f"put on pvcosim/case1/{key} by {who}") for r in refused), (
+                who, key, refused)  # fmt: skip
+        assert any(f"liveliness token on pvcosim/case1/alive/pool-1/fakehost/4242 by {who}" in r
+                   for r in refused), refused  # fmt: skip
+    assert any("without credentials" in r for r in refused), refused
+    assert any("wrong password" in r for r in refused), refused
+    # The run's keys are gone with the run.
+    assert not (out / "monitor.json").exists()
+    assert not pv_cred.exists()
