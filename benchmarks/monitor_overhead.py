@@ -19,6 +19,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from bench_common import free_port, write_result
@@ -27,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = {
     "none": None,
     "monitor": [],
-    "monitor_houses": ["pvcosim/*/data/houses/*"],
+    "monitor_houses": ["pvcosim/case1/data/houses/*"],
 }
 
 
@@ -44,9 +45,13 @@ def one_run(houses: int, minutes: int, monitor_args: list[str] | None) -> dict:
         mon = None
         mon_path = Path(tmp) / "monitor.txt"
         if monitor_args is not None:
+            cred = out / "monitor.json"  # the run's monitor identity, while it runs
+            deadline = time.monotonic() + 60
+            while not cred.exists() and run.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.02)
             with mon_path.open("w") as mon_file:  # a file: a full pipe would stall the monitor
                 mon = subprocess.Popen(
-                    [sys.executable, "-m", "pvcosim", "monitor", "--connect", router,
+                    [sys.executable, "-m", "pvcosim", "monitor", "--credentials", str(cred),
                      "--seconds", "600", *monitor_args],
                     stdout=mon_file, stderr=subprocess.DEVNULL,
                 )  # fmt: skip

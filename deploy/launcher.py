@@ -27,7 +27,7 @@ from typing import Any
 
 import zenoh
 
-from pvcosim.bus import security, topics
+from pvcosim.bus import schema, security, topics
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session
 from pvcosim.bus.participant import Bus
 from pvcosim.bus.security import Identity
@@ -298,6 +298,7 @@ def supervise(
             raise LaunchError(f"launcher: cannot reach the router at {router}: {exc}") from None
         with session_cm as session:
             bus = Bus(session, plan.run_id, access.launcher)
+            check = schema.InboundCheck(plan, "launcher", ahead_min=0)
             # The minute lines tell the launcher where the run is (for its own messages too).
             bus.subscribe(topics.status(plan.run_id), "status")
             bus.subscribe(topics.stop(plan.run_id), "stop")
@@ -308,7 +309,9 @@ def supervise(
             exited_ok_since: float | None = None
             while True:
                 try:
-                    tag, _key, msg = bus.get(timeout=0.2)
+                    tag, key, msg = bus.get(timeout=0.2)
+                    sch = schema.status_schema(msg) if tag == "status" else schema.STOP
+                    check.control(key, msg, sch)
                     if tag == "status" and msg.get("event") == "minute":
                         minute_done = int(msg["minute"]) - plan.first_minute + 1
                         bar.update(minute_done, float(msg["wall_s"]))
@@ -319,6 +322,9 @@ def supervise(
                         break
                 except queue.Empty:
                     pass
+                except schema.MessageError as exc:
+                    failure = f"launcher: {exc} {where(plan, minute_done)}"
+                    break
                 if router_child is not None and router_child.proc.poll() is not None:
                     code = router_child.proc.returncode
                     failure = failure or (

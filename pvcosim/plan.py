@@ -19,6 +19,10 @@ ALWAYS = ("orchestrator", "recorder", "pv", "grid", "controller")
 
 MIN_PER_DAY = 1440
 
+#: How many minutes the recorder may lag behind the simulation (the orchestrator holds the
+#: release back beyond that).
+RECORDER_WINDOW_MIN = 30
+
 
 def data_minute(minute: int) -> int:
     """Minute of the scenario's data (weather, occupancy, draws) that drives step ``minute``.

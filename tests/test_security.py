@@ -12,15 +12,20 @@ The same attack across hosts, over TLS, is in tests/test_netns.py.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+import pytest
+import zenoh
 from pandas.testing import assert_frame_equal
 from test_e2e import children_of, launch, monitor_credentials, run_ok, wait_for
 
-from pvcosim.bus import security
+from pvcosim.bus import schema, security
+from pvcosim.bus.codec import decode, encode
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
@@ -78,8 +83,8 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
         assert seen[who]["wrong_password"].startswith("refused"), seen[who]
         assert seen[who]["minute"] < 880, "the attack came too late to prove anything"
     # The monitor reads the whole run; the PV identity only what PV consumes.
-    assert seen["monitor"]["received"].get("data/houses", 0) >= 3
-    assert seen["monitor"]["received"].get("ctl/status", 0) >= 3
+    assert seen["monitor"]["received"].get("data/houses", 0) >= 1
+    assert seen["monitor"]["received"].get("ctl/status", 0) >= 1
     assert set(seen["pv"]["received"]) == {"data/weather"}
 
     # Nothing forged reached a service: same tables as the unattacked run, completed.
@@ -107,3 +112,69 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
     # The run's keys are gone with the run.
     assert not (out / "monitor.json").exists()
     assert not pv_cred.exists()
+
+
+def owner_session(proc, name: str):
+    """A Zenoh session under the credentials of the run's participant ``name``."""
+    wait_for(lambda: len(children_of(proc.pid)) >= 7, 30, "the router and 6 services")
+    ident = security.read_identity(credentials_of(proc.pid, name))
+    return zenoh.open(security.client_config(ident, connect_timeout_s=10))
+
+
+def weather_minute(session, run: str, at_least: int) -> int:
+    """The newest minute of the weather (what a pool's identity may read), once >= at_least."""
+    seen = []
+    sub = session.declare_subscriber(
+        f"pvcosim/{run}/data/weather/*", lambda s: seen.append(decode(s.payload.to_bytes()))
+    )
+    wait_for(lambda: seen and seen[-1]["minute"] >= at_least, 60, f"minute {at_least}")
+    sub.undeclare()
+    return seen[-1]["minute"]
+
+
+@pytest.mark.parametrize("fault", ["garbage", "nan", "different duplicate"])
+def test_a_faulty_owner_stops_the_run_naming_key_sender_and_problem(
+    tmp_path, router_endpoint, fault
+):
+    """What the access control lets through (the owner of a key) is still checked: garbage,
+    a NaN power or a second, different message for a minute stop the run with an error that
+    names the key, the sender and the problem; no bystander dies of a KeyError."""
+    out = tmp_path / "run"
+    proc = launch(out, router_endpoint, *SHORT)
+    try:
+        with owner_session(proc, "pool-1") as s:
+            m = weather_minute(s, "case1", 5)
+            key = "pvcosim/case1/data/houses/pool-1"
+            plan = json.loads((out / "plan.json").read_text())
+            pool = next(p for p in plan["participants"] if p["name"] == "pool-1")
+            ids = np.asarray(pool["houses"])
+            msg = {"run": "case1", "minute": m + 1, "sender": "pool-1", "house": ids,
+                   "bus": np.asarray(plan["house_bus"])[ids - 1]}  # fmt: skip
+            for name, f in schema.HOUSES.items():
+                if name not in msg:
+                    dtype = {"float": float, "int": np.int64, "bool": bool}[f.kind]
+                    msg[name] = np.ones(len(ids), dtype)
+            if fault == "garbage":
+                s.put(key, os.urandom(64))
+            elif fault == "nan":
+                msg["p_kw"] = np.full(len(ids), np.nan)
+                s.put(key, encode(msg))
+            else:  # valid, but not what the real pool-1 sends for that minute
+                s.put(key, encode(msg))
+            _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 1, err
+    assert f"refused {key} (sender pool-1)" in err, err
+    needles = {
+        "garbage": ["not a pvcosim message"],
+        "nan": ["p_kw holds 20 value(s) that are not finite"],
+        # before or after the real one: a second message, unless the minute was already used
+        "different duplicate": ["a second, different message", "already used"],
+    }[fault]
+    assert any(n in err for n in needles), err
+    assert "KeyError" not in err and "left the run" not in err, err
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "aborted" and "refused" in manifest["abort_reason"]

@@ -31,7 +31,7 @@ from typing import Any
 
 import zenoh
 
-from pvcosim.bus import topics
+from pvcosim.bus import schema, topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
 from pvcosim.bus.security import CredentialsError, client_config, read_identity
@@ -220,6 +220,9 @@ class ParticipantLoop:
         self.next_minute = plan.first_minute
         self.last_minute = plan.first_minute + plan.minutes - 1
         self.wants_tick = needs_release(plan, model.kind)
+        # No producer can be further ahead than the orchestrator releases (see Orchestrator).
+        lookahead = int(plan.scenario["schedule"]["lookahead_min"])
+        self.check = schema.InboundCheck(plan, model.kind, ahead_min=lookahead + 1)
         # Without ticks the same-minute inputs do the releasing (see needs_release).
         self.released = plan.first_minute - 1 if self.wants_tick else self.last_minute
 
@@ -241,11 +244,22 @@ class ParticipantLoop:
     def _handle(self, tag: str, key: str, msg: Any) -> None:
         """Process one queued item."""
         if tag == "data":
+            minute = self.check.data(key, msg, self.next_minute)
             topic, sender = topic_and_sender(key)
-            self.store.setdefault((topic, sender), {})[msg["minute"]] = msg
+            series = self.store.setdefault((topic, sender), {})
+            held = series.get(minute)
+            if held is None:
+                series[minute] = msg
+            elif not schema.same_message(held, msg):
+                raise schema.MessageError(
+                    f"refused {key} (sender {sender}): a second, different message for "
+                    f"minute {minute}"
+                )
         elif tag == "tick":
+            self.check.control(key, msg, {})
             self.released = max(self.released, int(msg["minute"]))
         elif tag == "stop":
+            self.check.control(key, msg, schema.STOP)
             raise RunStopped(msg)
         elif tag == "orch" and msg == "leave":
             raise BusError("the orchestrator left the run")
@@ -294,6 +308,16 @@ class ParticipantLoop:
             if tag == "stop" or (tag == "orch" and msg == "leave"):
                 return
 
+    def fail(self, minute: int, detail: str) -> BusError:
+        """Report ``detail`` to the orchestrator, wait for its stop; the error to raise."""
+        self.bus.publish(
+            topics.report(self.plan.run_id, self.model.name),
+            minute,
+            {"status": "error", "error": detail},
+        )
+        self._await_stop(min(self.timeout_s, 10.0))
+        return BusError(detail)
+
     def _step(self, minute: int, inputs: dict[str, dict[str, Any]]) -> None:
         run = self.plan.run_id
         t0 = time.perf_counter()
@@ -302,13 +326,7 @@ class ParticipantLoop:
         except Exception as exc:
             detail = f"{self.model.name}: step failed at minute {minute}: {exc}"
             log.error("%s\n%s", detail, traceback.format_exc())
-            self.bus.publish(
-                topics.report(run, self.model.name),
-                minute,
-                {"status": "error", "error": detail},
-            )
-            self._await_stop(min(self.timeout_s, 10.0))
-            raise BusError(detail) from exc
+            raise self.fail(minute, detail) from exc
         compute_s = time.perf_counter() - t0
         for topic, payload in outputs.items():
             self.bus.publish(topics.data(run, topic, self.model.name), minute, payload)
@@ -347,6 +365,10 @@ class ParticipantLoop:
                 self._handle(*item)
             except RunStopped as stop:
                 return stop.message
+            except schema.MessageError as exc:
+                detail = f"{self.model.name}: {exc}"
+                log.error("%s", detail)
+                raise self.fail(self.next_minute, detail) from None
             if self._advance() or (not waiting_for_inputs and self.next_minute <= self.released):
                 since = time.monotonic()
 

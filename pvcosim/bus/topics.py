@@ -56,6 +56,8 @@ def alive_all(run_id: str) -> str:
 
 
 def parse_alive(key: str) -> tuple[str, str, int]:
-    """(name, host, pid) from a liveliness key."""
+    """(name, host, pid) from a liveliness key; ValueError if it is not one of pvcosim's."""
     parts = key.split("/")
+    if len(parts) != 6 or parts[0] != ROOT or parts[2] != "alive":
+        raise ValueError(f"not a pvcosim liveliness key: {key}")
     return parts[3], parts[4], int(parts[5])

@@ -98,7 +98,8 @@ class HousePool:
             pos = {int(h): i for i, h in enumerate(msg["house"])}
             self._cmd_index = np.array([pos[int(h)] for h in self.ids], dtype=np.int64)
         i = self._cmd_index
-        sp = np.asarray(msg["hvac_setpoint_c"])[i] if "hvac_setpoint_c" in msg else None
+        sp = msg.get("hvac_setpoint_c")  # null: no setpoint sent, every house keeps its own
+        sp = None if sp is None else np.asarray(sp)[i]
         return np.asarray(msg["hvac_cmd"])[i], np.asarray(msg["dhw_cmd"])[i], sp
 
     def step(self, minute: int, weather: dict[str, float], commands: dict | None) -> dict:

@@ -161,11 +161,17 @@ class ControllerService(Participant):
         return vc.setpoint_reset_paper(self.setpoint_c, predict, self.reset)
 
     def _idle(self) -> dict:
+        """Nothing to sort yet: no flexibility, no command (0) for any house, and no setpoint
+        (null: every house keeps its own)."""
         flex = {f"{kind}_{u}_{d}_kw": 0.0 for kind in ("flex", "used")
                 for u in ("hvac", "dhw") for d in ("up", "down")}  # fmt: skip
         flex["groups"] = {}
-        empty = np.zeros(0, dtype=np.int64)
-        commands = {"house": empty, "hvac_cmd": empty, "dhw_cmd": empty}
+        flex["v_pred_pu"] = None
+        flex["hvac_setpoint_c"] = self.setpoint_c
+        n = self.plan.n_houses
+        none = np.zeros(n, dtype=np.int8)
+        commands = {"house": np.arange(1, n + 1, dtype=np.int64), "hvac_cmd": none,
+                    "dhw_cmd": none, "hvac_setpoint_c": None}  # fmt: skip
         return {"flex": flex, "commands": commands}
 
 

@@ -25,10 +25,10 @@ import socket
 import time
 from typing import Any
 
-from pvcosim.bus import topics
+from pvcosim.bus import schema, topics
 from pvcosim.bus.participant import Bus, BusError, needs_release
 from pvcosim.physics.weather import Weather
-from pvcosim.plan import Plan, data_minute
+from pvcosim.plan import RECORDER_WINDOW_MIN, Plan, data_minute
 
 log = logging.getLogger("pvcosim.orchestrator")
 
@@ -68,7 +68,7 @@ class Orchestrator:
         weather: Weather,
         timeout_s: float,
         join_timeout_s: float,
-        recorder_window: int = 30,
+        recorder_window: int = RECORDER_WINDOW_MIN,
     ):
         self.bus = bus
         self.plan = plan
@@ -101,6 +101,7 @@ class Orchestrator:
         self.recorded = plan.first_minute - 1
         self.minute: int | None = None
         self.t_start = time.monotonic()
+        self.check = schema.InboundCheck(plan, "orchestrator", ahead_min=0)
 
     # -- events -----------------------------------------------------------------------------
     def _where(self) -> str:
@@ -108,10 +109,20 @@ class Orchestrator:
 
     def _event(self, tag: str, key: str, msg: Any) -> None:
         if tag == "alive":
-            name, host, pid = topics.parse_alive(key)
+            try:
+                name, host, pid = topics.parse_alive(key)
+            except (IndexError, ValueError):
+                log.warning("ignored a liveliness token that is no participant's: %s", key)
+                return
             if name not in self.kind_of or name == "orchestrator":
                 return
             if msg == "join":
+                if name in self.members:
+                    m = self.members[name]
+                    raise RunAborted(
+                        f"participant {name} joined twice (on {m['host']}, pid {m['pid']}, "
+                        f"and on {host}, pid {pid}) {self._where()}"
+                    )
                 self.members[name] = {
                     "name": name,
                     "kind": self.kind_of[name],
@@ -127,6 +138,10 @@ class Orchestrator:
                     f"left the run {self._where()}"
                 )
         elif tag == "report":
+            try:
+                self.check.control(key, msg, schema.REPORT, schema.REPORT_OPTIONAL)
+            except schema.MessageError as exc:
+                raise RunAborted(f"{exc} {self._where()}") from None
             sender = msg.get("sender")
             if msg.get("status") == "error":
                 raise RunAborted(f"participant {sender} failed {self._where()}: {msg.get('error')}")
@@ -270,6 +285,7 @@ class Orchestrator:
             except queue.Empty:
                 break
             if tag == "alive" and msg == "leave":
-                present.discard(topics.parse_alive(key)[0])
+                parts = key.split("/")
+                present.discard(parts[3] if len(parts) > 3 else "")
         if present:
             log.warning("still present after the stop: %s", ", ".join(sorted(present)))

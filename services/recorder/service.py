@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.bus import topics
+from pvcosim.bus import schema, topics
 from pvcosim.bus.config import open_session
 from pvcosim.bus.participant import (
     Bus,
@@ -33,7 +33,7 @@ from pvcosim.bus.participant import (
     setup_logging,
     topic_and_sender,
 )
-from pvcosim.plan import Plan
+from pvcosim.plan import RECORDER_WINDOW_MIN, Plan
 from pvcosim.services.controller.service import gather_houses
 from pvcosim.services.recorder.results import Metrics, TableWriter, finalize_tables, write_json
 from pvcosim.services.registry import INPUTS
@@ -125,6 +125,9 @@ class Recorder:
         self.expected = {(t, s) for t, kind in INPUTS["recorder"] for s in plan.names_of(kind)}
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
         self.next_minute = plan.first_minute
+        self.stop_seen: dict[str, Any] | None = None  # a stop that came after an own error
+        lookahead = int(plan.scenario["schedule"]["lookahead_min"])
+        self.check = schema.InboundCheck(plan, "recorder", RECORDER_WINDOW_MIN + lookahead + 1)
         self.whole_minute = DeferredExit()
         self.whole_minute.install()
         self.status_sub = None
@@ -225,8 +228,16 @@ class Recorder:
                 )
 
     def _take(self, key: str, msg: dict[str, Any]) -> None:
+        minute = self.check.data(key, msg, self.next_minute)
         topic, sender = topic_and_sender(key)
-        self.pending.setdefault(int(msg["minute"]), {})[(topic, sender)] = msg
+        got = self.pending.setdefault(minute, {})
+        held = got.get((topic, sender))
+        if held is None:
+            got[(topic, sender)] = msg
+        elif not schema.same_message(held, msg):
+            raise schema.MessageError(
+                f"refused {key} (sender {sender}): a second, different message for minute {minute}"
+            )
 
     def run(self, idle_s: float) -> dict[str, Any]:
         self.wire()
@@ -235,10 +246,24 @@ class Recorder:
                 tag, key, msg = self.bus.get(timeout=idle_s)
             except queue.Empty:
                 raise BusError(f"{self.bus.name}: nothing on the bus for {idle_s:g} s") from None
-            if tag == "data":
-                self._take(key, msg)
-                self._drain()
-            elif tag == "status" and msg.get("event") == "start":
+            try:
+                if tag == "data":
+                    self._take(key, msg)
+                    self._drain()
+                    continue
+                if tag in ("status", "stop"):
+                    sch = schema.status_schema(msg) if tag == "status" else schema.STOP
+                    self.check.control(key, msg, sch)
+            except schema.MessageError as exc:
+                detail = f"{self.bus.name}: {exc}"
+                self.bus.publish(
+                    topics.report(self.plan.run_id, self.bus.name),
+                    self.next_minute,
+                    {"status": "error", "error": detail},
+                )
+                self.stop_seen = self._await_stop(10.0)
+                raise BusError(detail) from None
+            if tag == "status" and msg.get("event") == "start":
                 self.manifest["services"] = msg.get("roster")
                 self.manifest["weather_source"] = msg.get("weather_source")
                 write_json(self.out / "manifest.json", self.manifest)
@@ -250,7 +275,24 @@ class Recorder:
             elif tag == "orch" and msg == "leave":
                 raise BusError(f"{self.bus.name}: the orchestrator left the run")
 
-    def finish(self, stop: dict[str, Any] | None) -> None:
+    def _await_stop(self, seconds: float) -> dict[str, Any] | None:
+        """The orchestrator's stop, if it comes within ``seconds`` (after an error report:
+        leaving at once could let the orchestrator see this recorder leave before it reads
+        the report, and name the wrong cause)."""
+        deadline = time.monotonic() + seconds
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                tag, _key, msg = self.bus.get(timeout=left)
+            except queue.Empty:
+                return None
+            if tag == "stop" and isinstance(msg, dict):
+                return msg
+            if tag == "orch" and msg == "leave":
+                return None
+        return None
+
+    def finish(self, stop: dict[str, Any] | None, error: str | None = None) -> None:
+        """Write what is left and the manifest; ``error``: why the recorder itself stopped."""
         # Writing the files must not be cut short by the launcher's SIGTERM (it arrives while
         # every service shuts down); a recorder stuck here is still SIGKILLed after the grace.
         # (Ignored, not blocked: Zenoh's threads would take a blocked process-wide signal.)
@@ -270,8 +312,8 @@ class Recorder:
         rows = finalize_tables(self.out)
         ok = bool(stop and stop.get("ok"))
         self.manifest["status"] = "completed" if ok else "aborted"
-        if stop and not ok:
-            self.manifest["abort_reason"] = stop.get("reason")
+        if not ok:
+            self.manifest["abort_reason"] = stop.get("reason") if stop else error
         if stop and stop.get("roster"):
             self.manifest["services"] = stop["roster"]
         self.manifest["rows"] = rows
@@ -289,16 +331,17 @@ def main(argv: list[str] | None = None) -> int:
     plan = Plan.load(args.plan)
     out = Path(plan.participant(args.name)["out_dir"])
     conf = session_config(args, plan.run_id)
-    stop = None
+    stop = error = None
     with open_session(conf) as session:
         rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
         try:
             stop = rec.run(idle_s=max(3 * args.timeout, 30.0))
         except BusError as exc:
             log.error("%s", exc)
+            error = str(exc)
             return 1
         finally:
-            rec.finish(stop)
+            rec.finish(stop or rec.stop_seen, error)
     return 0
 
 

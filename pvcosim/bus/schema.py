@@ -1,0 +1,374 @@
+"""The schema of every bus message, and the check each receiver runs before it uses one.
+
+docs/topics.md describes the topics for people; this module is the same table for the code.
+A receiver checks a message against its topic's schema before it stores it: that it decoded,
+that it is of this run, that its ``sender`` is the key's and one of the plan's producers of
+that topic, that its ``minute`` is an integer inside the run and inside the window the
+lockstep allows, that it has exactly the topic's fields, each of the right type, arrays one
+dimensional, of the plan's length (a pool's houses, every house, the feeder's buses) and
+finite, and, where the plan fixes them, the right values (a pool's house ids and their buses,
+the feeder's bus numbers, commands of -1, 0 or +1). A message that fails stops the run with
+an error naming the key, the sender and every problem found (:class:`MessageError`). A second
+message for a minute already held is ignored when identical and an error otherwise.
+
+The router's access control already keeps strangers off the keys (pvcosim/bus/security.py);
+this check guards against a faulty participant (a broken plug-in, a mismatched version) and
+is the second line should the first ever be misconfigured.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+class MessageError(RuntimeError):
+    """A received message that cannot be used; names key, sender and problems."""
+
+
+@dataclass(frozen=True)
+class Field:
+    """One field of a message.
+
+    ``kind``: ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"counts"`` (a map of names to
+    integers) or ``"list"``. ``length``: None for a scalar, else the array length the plan
+    gives: ``"pool"`` (the sender's houses), ``"houses"`` (every house) or ``"buses"`` (the
+    feeder's). ``nullable``: may be null. ``values``: the allowed values.
+    """
+
+    kind: str
+    length: str | None = None
+    nullable: bool = False
+    values: tuple | None = None
+
+
+def _fields(kind: str, length: str | None, *names: str, **extra) -> dict[str, Field]:
+    return {n: Field(kind, length, **extra) for n in names}
+
+
+WEATHER = _fields(
+    "float", None, "ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c",
+    "sun_zenith_deg", "sun_azimuth_deg", "t_ground_c",
+)  # fmt: skip
+
+HOUSES = {
+    **_fields("int", "pool", "house", "bus", "hvac_lockout_min", "dhw_lockout_min"),
+    **_fields(
+        "float",
+        "pool",
+        "p_kw",
+        "q_kvar",
+        "p_hvac_kw",
+        "p_dhw_kw",
+        "t_zone_c",
+        "t_tank_c",
+        "hvac_setpoint_c",
+        "dhw_setpoint_c",
+        "p_hvac_nom_kw",
+        "p_dhw_nom_kw",
+        "occupants",
+    ),  # fmt: skip
+    **_fields("bool", "pool", "hvac_on", "dhw_on"),
+    "hvac_mode": Field("int", "pool", values=(-1, 1)),
+}
+
+PV = {"bus": Field("int", "buses"), "p_pv_kw": Field("float", "buses")}
+
+GRID = {
+    "bus": Field("int", "buses"),
+    **_fields(
+        "float",
+        "buses",
+        "v_pu",
+        "p_load_kw",
+        "q_load_kvar",
+        "p_pv_kw",
+        "dv_dp_pu_per_kw",
+        "dv_dq_pu_per_kvar",
+    ),  # fmt: skip
+    "tap": Field("int", nullable=True),
+    **_fields(
+        "int", None, "tap_moves", "monitored_bus", "iterations", "lin_err_worst_bus", "sens_bus"
+    ),  # fmt: skip
+    **_fields("float", None, "v_control_pu", "p_loss_kw", "lin_err_max_pu", "lin_err_mean_pu"),
+}
+
+FLEX = {
+    **_fields(
+        "float",
+        None,
+        "flex_hvac_up_kw",
+        "flex_hvac_down_kw",
+        "flex_dhw_up_kw",
+        "flex_dhw_down_kw",
+        "used_hvac_up_kw",
+        "used_hvac_down_kw",
+        "used_dhw_up_kw",
+        "used_dhw_down_kw",
+        "hvac_setpoint_c",
+    ),  # fmt: skip
+    "groups": Field("counts"),
+    "v_pred_pu": Field("float", nullable=True),
+}
+
+COMMANDS = {
+    "house": Field("int", "houses"),
+    "hvac_cmd": Field("int", "houses", values=(-1, 0, 1)),
+    "dhw_cmd": Field("int", "houses", values=(-1, 0, 1)),
+    "hvac_setpoint_c": Field("float", "houses", nullable=True),  # null: houses keep their own
+}
+
+#: Interface variables: ``data/<topic>/<sender>``.
+DATA = {
+    "weather": WEATHER,
+    "houses": HOUSES,
+    "pv": PV,
+    "grid": GRID,
+    "flex": FLEX,
+    "commands": COMMANDS,
+}
+
+REPORT = {
+    "status": Field("str", values=("ok", "error")),
+    "error": Field("str"),
+    "compute_s": Field("float"),
+}
+REPORT_OPTIONAL = ("error", "compute_s")
+
+STOP = {
+    "ok": Field("bool"),
+    "reason": Field("str"),
+    "wall_s": Field("float", nullable=True),
+    "roster": Field("list"),
+}
+
+STATUS_MINUTE = {
+    "event": Field("str", values=("minute",)),
+    "last_minute": Field("int"),
+    "wall_s": Field("float"),
+    "minute_s": Field("float"),
+    "timing_s": Field("counts"),
+    "slowest": Field("str"),
+}
+STATUS_START = {
+    "event": Field("str", values=("start",)),
+    "roster": Field("list"),
+    "weather_source": Field("str"),
+}
+
+_ARRAY_KINDS = {"float": "f", "int": "iu", "bool": "b"}
+
+
+def field_problems(
+    msg: dict[str, Any], schema: dict[str, Field], lengths: dict[str, int], optional=()
+) -> list[str]:
+    """Every problem of ``msg``'s fields against ``schema`` (``run``, ``minute`` and ``sender``
+    are checked by the caller). ``lengths`` maps a field's ``length`` to the plan's number."""
+    problems = []
+    missing = [f for f in schema if f not in msg and f not in optional]
+    if missing:
+        problems.append(f"missing {', '.join(missing)}")
+    unknown = [str(f) for f in msg if f not in schema and f not in ("run", "minute", "sender")]
+    if unknown:
+        problems.append(f"unknown field(s) {', '.join(unknown)}")
+    for name, spec in schema.items():
+        if name not in msg:
+            continue
+        v = msg[name]
+        if v is None:
+            if not spec.nullable:
+                problems.append(f"{name} is null")
+            continue
+        if spec.length is not None:
+            problems.extend(_array_problems(name, v, spec, lengths[spec.length]))
+        else:
+            problems.extend(_scalar_problems(name, v, spec))
+    return problems
+
+
+def _array_problems(name: str, v: Any, spec: Field, n: int) -> list[str]:
+    if not isinstance(v, np.ndarray):
+        return [f"{name} must be an array of {n}, got {type(v).__name__}"]
+    if v.ndim != 1 or v.shape[0] != n:
+        return [f"{name} must have {n} values, got shape {v.shape}"]
+    if v.dtype.kind not in _ARRAY_KINDS[spec.kind]:
+        return [f"{name} must be {spec.kind} values, got dtype {v.dtype.str}"]
+    if spec.kind == "float" and not np.isfinite(v).all():
+        bad = int((~np.isfinite(v)).sum())
+        return [f"{name} holds {bad} value(s) that are not finite (NaN or inf)"]
+    if spec.values is not None and not np.isin(v, spec.values).all():
+        return [f"{name} holds values outside {list(spec.values)}"]
+    return []
+
+
+def _scalar_problems(name: str, v: Any, spec: Field) -> list[str]:
+    ok = {
+        "float": isinstance(v, float | int) and not isinstance(v, bool),
+        "int": isinstance(v, int) and not isinstance(v, bool),
+        "bool": isinstance(v, bool),
+        "str": isinstance(v, str),
+        "list": isinstance(v, list),
+        "counts": isinstance(v, dict)
+        and all(isinstance(k, str) for k in v)
+        and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v.values()),
+    }[spec.kind]
+    if not ok:
+        return [f"{name} must be {spec.kind}, got {type(v).__name__}"]
+    if spec.kind == "float" and not np.isfinite(v):
+        return [f"{name} is not finite ({v})"]
+    if spec.values is not None and v not in spec.values:
+        return [f"{name} is {v!r}, not one of {list(spec.values)}"]
+    return []
+
+
+def same_message(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Whether two decoded messages are identical (arrays compared value by value)."""
+    if a.keys() != b.keys():
+        return False
+    for k, x in a.items():
+        y = b[k]
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            if not (
+                isinstance(x, np.ndarray)
+                and isinstance(y, np.ndarray)
+                and x.dtype == y.dtype
+                and np.array_equal(x, y)
+            ):
+                return False
+        elif x != y or type(x) is not type(y):
+            return False
+    return True
+
+
+class InboundCheck:
+    """The checks one participant runs on what it receives (see the module notes).
+
+    Parameters
+    ----------
+    plan : Plan
+        The run plan (participants, houses of each pool, the feeder through the scenario).
+    kind : str
+        The receiver's kind: which topics and producers it accepts
+        (:data:`pvcosim.services.registry.INPUTS`).
+    ahead_min : int
+        How many minutes beyond the receiver's next minute a producer can be at most; a message
+        further ahead was not released by the orchestrator.
+    """
+
+    def __init__(self, plan, kind: str, ahead_min: int):
+        from pvcosim.plan import feeder_of
+        from pvcosim.services import registry
+
+        self.plan = plan
+        self.run_id = plan.run_id
+        self.ahead_min = int(ahead_min)
+        self.first = plan.first_minute
+        self.last = plan.first_minute + plan.minutes - 1
+        self.producers: dict[str, set[str]] = {}
+        for topic, producer_kind in registry.INPUTS.get(kind, ()):
+            self.producers.setdefault(topic, set()).update(plan.names_of(producer_kind))
+        feeder = feeder_of(plan.scenario)
+        self.bus_ids = np.asarray(feeder.bus, dtype=np.int64)
+        self.pool_houses = {
+            p["name"]: np.asarray(p["houses"], dtype=np.int64)
+            for p in plan.participants
+            if p["kind"] == "building_pool"
+        }
+        self.house_bus = plan.house_bus
+
+    def data(self, key: str, msg: Any, next_minute: int) -> int:
+        """Check a ``data/<topic>/<sender>`` message; returns its minute or raises
+        :class:`MessageError`."""
+        parts = key.split("/")
+        topic, sender = (parts[3], parts[4]) if len(parts) == 5 else ("?", "?")
+        where = f"{key} (sender {sender})"
+        if not isinstance(msg, dict) or "_decode_error" in msg:
+            why = msg.get("_decode_error") if isinstance(msg, dict) else type(msg).__name__
+            raise MessageError(f"refused {where}: not a pvcosim message ({why})")
+        problems = []
+        if topic not in self.producers:
+            problems.append(f"topic {topic!r} is not an input of this participant")
+        elif sender not in self.producers[topic]:
+            problems.append(
+                f"sender {sender!r} is not a producer of {topic} in the plan "
+                f"({', '.join(sorted(self.producers[topic]))})"
+            )
+        problems += self._envelope(msg, sender, next_minute)
+        if not problems and topic in DATA:
+            lengths = {"buses": len(self.bus_ids), "houses": self.plan.n_houses}
+            if topic == "houses":
+                lengths["pool"] = len(self.pool_houses[sender])
+            problems += field_problems(msg, DATA[topic], lengths)
+            if not problems:
+                problems += self._values(topic, sender, msg)
+        if problems:
+            raise MessageError(
+                f"refused {where} at minute {msg.get('minute')!r}: " + "; ".join(problems)
+            )
+        return int(msg["minute"])
+
+    def _envelope(self, msg: dict, sender: str, next_minute: int) -> list[str]:
+        problems = []
+        if msg.get("run") != self.run_id:
+            problems.append(f"run is {msg.get('run')!r}, not {self.run_id!r}")
+        if msg.get("sender") != sender:
+            problems.append(f"sender field {msg.get('sender')!r} is not the key's {sender!r}")
+        m = msg.get("minute")
+        if not isinstance(m, int) or isinstance(m, bool):
+            problems.append(f"minute must be an integer, got {type(m).__name__}")
+        elif not self.first <= m <= self.last:
+            problems.append(f"minute {m} is outside the run ({self.first}..{self.last})")
+        elif m < next_minute - 1:
+            problems.append(f"minute {m} was already used (this participant is at {next_minute})")
+        elif m > next_minute + self.ahead_min:
+            problems.append(
+                f"minute {m} was not released yet (this participant is at {next_minute}, "
+                f"nobody can be more than {self.ahead_min} ahead)"
+            )
+        return problems
+
+    def _values(self, topic: str, sender: str, msg: dict) -> list[str]:
+        """What the plan fixes: house ids, their buses, the feeder's buses."""
+        problems = []
+        if topic == "houses":
+            ids = self.pool_houses[sender]
+            if not np.array_equal(msg["house"], ids):
+                problems.append(f"house ids are not {sender}'s houses")
+            elif not np.array_equal(msg["bus"], self.house_bus[ids - 1]):
+                problems.append("bus of a house is not the plan's")
+        elif topic == "commands":
+            if not np.array_equal(np.sort(msg["house"]), np.arange(1, self.plan.n_houses + 1)):
+                problems.append(f"house ids are not every house 1..{self.plan.n_houses} once")
+        elif topic in ("pv", "grid") and not np.array_equal(msg["bus"], self.bus_ids):
+            problems.append("bus numbers are not the feeder's")
+        return problems
+
+    def control(self, key: str, msg: Any, schema: dict[str, Field], optional=()) -> None:
+        """Check a ``ctl/...`` message from the orchestrator (or a report from a participant)."""
+        parts = key.split("/")
+        sender = parts[4] if len(parts) == 5 and parts[3] == "report" else "orchestrator"
+        where = f"{key} (sender {sender})"
+        if not isinstance(msg, dict) or "_decode_error" in msg:
+            why = msg.get("_decode_error") if isinstance(msg, dict) else type(msg).__name__
+            raise MessageError(f"refused {where}: not a pvcosim message ({why})")
+        problems = []
+        if sender != "orchestrator" and sender not in {p["name"] for p in self.plan.participants}:
+            problems.append(f"{sender!r} is no participant of the plan")
+        if msg.get("run") != self.run_id:
+            problems.append(f"run is {msg.get('run')!r}, not {self.run_id!r}")
+        if msg.get("sender") != sender:
+            problems.append(f"sender field {msg.get('sender')!r} is not {sender!r}")
+        m = msg.get("minute")
+        if not isinstance(m, int) or isinstance(m, bool):
+            problems.append(f"minute must be an integer, got {type(m).__name__}")
+        problems += field_problems(msg, schema, {}, optional)
+        if problems:
+            raise MessageError(f"refused {where}: " + "; ".join(problems))
+
+
+def status_schema(msg: Any) -> dict[str, Field]:
+    """The schema of a ``ctl/status`` message, by its event."""
+    event = msg.get("event") if isinstance(msg, dict) else None
+    return STATUS_START if event == "start" else STATUS_MINUTE

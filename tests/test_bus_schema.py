@@ -1,0 +1,202 @@
+"""Every received message is checked against its topic's schema before use (pvcosim/bus/schema).
+
+A valid message of each topic is made from the schema and a real plan (two pools on the
+33-bus feeder); every mutation a faulty or hostile sender could make is then refused with an
+error that names the key, the sender and the problem. The services' own messages pass the
+same check in every end-to-end run (a run whose messages failed it would stop).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pvcosim.bus import schema
+from pvcosim.bus.codec import decode, encode
+from pvcosim.plan import make_plan
+from pvcosim.scenario import from_dict
+
+PLAN = make_plan(from_dict({"houses": {"count": 20}, "deploy": {"pools": 2}}), "r1")
+CONSUMER = {"weather": "building_pool", "houses": "grid", "pv": "grid", "grid": "controller",
+            "flex": "recorder", "commands": "building_pool"}  # fmt: skip
+SENDER = {"weather": "orchestrator", "houses": "pool-2", "pv": "pv", "grid": "grid",
+          "flex": "controller", "commands": "controller"}  # fmt: skip
+NEXT = 100  # the consumer's next minute in these tests
+
+
+def valid(topic: str, minute: int = NEXT) -> dict:
+    """A message of ``topic`` that passes every check."""
+    sender = SENDER[topic]
+    pool = np.asarray(PLAN.participant("pool-2")["houses"]) if topic == "houses" else None
+    n = {"pool": None if pool is None else len(pool), "houses": PLAN.n_houses, "buses": 33}
+    msg = {"run": "r1", "minute": minute, "sender": sender}
+    for name, f in schema.DATA[topic].items():
+        if f.length is None:
+            msg[name] = {"float": 1.0, "int": 3, "bool": True, "str": "x",
+                         "counts": {"a": 1}}[f.kind]  # fmt: skip
+        else:
+            k = n[f.length]
+            msg[name] = {"float": np.ones(k), "int": np.ones(k, np.int64),
+                         "bool": np.zeros(k, bool)}[f.kind]  # fmt: skip
+    if topic == "houses":
+        msg["house"] = pool
+        msg["bus"] = PLAN.house_bus[pool - 1]
+    if topic == "commands":
+        msg["house"] = np.arange(1, 21)
+    if topic in ("pv", "grid"):
+        msg["bus"] = np.arange(1, 34)
+    return decode(encode(msg))  # as a receiver gets it
+
+
+def check(topic: str, msg, sender: str | None = None):
+    c = schema.InboundCheck(PLAN, CONSUMER[topic], ahead_min=2)
+    return c.data(f"pvcosim/r1/data/{topic}/{sender or SENDER[topic]}", msg, NEXT)
+
+
+@pytest.mark.parametrize("topic", list(schema.DATA))
+def test_a_valid_message_of_every_topic_passes(topic):
+    assert check(topic, valid(topic)) == NEXT
+
+
+def refused(topic, msg, *needles, sender=None):
+    with pytest.raises(schema.MessageError) as e:
+        check(topic, msg, sender)
+    text = str(e.value)
+    key = f"pvcosim/r1/data/{topic}/{sender or SENDER[topic]}"
+    assert key in text and "sender" in text, text
+    for n in needles:
+        assert n in text, text
+    return text
+
+
+@pytest.mark.parametrize("topic", list(schema.DATA))
+def test_every_field_mutation_is_refused_naming_the_field(topic):
+    for name, f in schema.DATA[topic].items():
+        m = valid(topic)
+        del m[name]
+        refused(topic, m, f"missing {name}")
+        m = valid(topic)
+        m[name] = "text" if f.kind != "str" else 1
+        refused(topic, m, name)
+        if not f.nullable:
+            m = valid(topic)
+            m[name] = None
+            refused(topic, m, f"{name} is null")
+        if f.length is not None:
+            m = valid(topic)
+            m[name] = m[name][:-1]
+            refused(topic, m, name, "values, got shape")
+            m = valid(topic)
+            m[name] = np.stack([m[name], m[name]])
+            refused(topic, m, name)
+            if f.kind == "float":
+                for bad in (np.nan, np.inf, -np.inf):
+                    m = valid(topic)
+                    arr = m[name].copy()
+                    arr[-1] = bad
+                    m[name] = arr
+                    refused(topic, m, name, "not finite")
+        elif f.kind == "float":
+            for bad in (np.nan, np.inf):
+                m = valid(topic)
+                m[name] = bad
+                refused(topic, m, name, "not finite")
+    m = valid(topic)
+    m["evil"] = 1
+    refused(topic, m, "unknown field(s) evil")
+
+
+@pytest.mark.parametrize("topic", list(schema.DATA))
+def test_the_envelope_is_checked(topic):
+    for field, bad, needle in (
+        ("run", "r2", "run is 'r2'"),
+        ("sender", "someone", "sender field 'someone'"),
+        ("minute", 1.5, "minute must be an integer"),
+        ("minute", True, "minute must be an integer"),
+        ("minute", 10**6, "outside the run"),
+        ("minute", NEXT - 2, "already used"),
+        ("minute", NEXT + 3, "not released yet"),
+    ):
+        m = valid(topic)
+        m[field] = bad
+        refused(topic, m, needle)
+    # Garbage that did not decode, and a non-map payload.
+    refused(topic, {"_decode_error": "ExtraData"}, "not a pvcosim message")
+    refused(topic, [1, 2, 3], "not a pvcosim message")
+
+
+def test_senders_and_plan_fixed_values():
+    # A stranger's key, and one pool sending as another.
+    m = valid("grid")
+    m["sender"] = "evil"
+    refused("grid", m, "sender 'evil' is not a producer of grid", sender="evil")
+    m = valid("houses")
+    m["sender"] = "pool-1"
+    refused("houses", m, "house ids are not pool-1's houses", sender="pool-1")
+    m = valid("houses")
+    m["bus"] = m["bus"] + 1
+    refused("houses", m, "bus of a house is not the plan's")
+    m = valid("commands")
+    m["house"] = np.full(20, 1)
+    refused("commands", m, "every house 1..20 once")
+    m = valid("commands")
+    m["hvac_cmd"] = np.full(20, 5, np.int8)
+    refused("commands", m, "hvac_cmd holds values outside [-1, 0, 1]")
+    m = valid("grid")
+    m["bus"] = np.arange(2, 35)
+    refused("grid", m, "bus numbers are not the feeder's")
+    m = valid("houses")
+    m["hvac_mode"] = np.zeros(10, np.int64)
+    refused("houses", m, "hvac_mode holds values outside [-1, 1]")
+    # A topic this consumer does not take.
+    c = schema.InboundCheck(PLAN, "pv", ahead_min=2)
+    with pytest.raises(schema.MessageError, match="not an input"):
+        c.data("pvcosim/r1/data/houses/pool-2", valid("houses"), NEXT)
+
+
+def test_control_messages_are_checked():
+    c = schema.InboundCheck(PLAN, "grid", ahead_min=2)
+    stop = {"run": "r1", "minute": 5, "sender": "orchestrator", "ok": True, "reason": "completed",
+            "wall_s": 1.0, "roster": []}  # fmt: skip
+    c.control("pvcosim/r1/ctl/stop", stop, schema.STOP)
+    for field, bad in (("ok", "yes"), ("reason", None), ("minute", "5"), ("sender", "pv")):
+        with pytest.raises(schema.MessageError, match=r"refused pvcosim/r1/ctl/stop"):
+            c.control("pvcosim/r1/ctl/stop", {**stop, field: bad}, schema.STOP)
+    report = {"run": "r1", "minute": 5, "sender": "grid", "status": "ok", "compute_s": 0.1}
+    c.control("pvcosim/r1/ctl/report/grid", report, schema.REPORT, schema.REPORT_OPTIONAL)
+    with pytest.raises(schema.MessageError, match="'evil' is no participant"):
+        c.control("pvcosim/r1/ctl/report/evil", {**report, "sender": "evil"}, schema.REPORT,
+                  schema.REPORT_OPTIONAL)  # fmt: skip
+    with pytest.raises(schema.MessageError, match="status is 'fine'"):
+        c.control("pvcosim/r1/ctl/report/grid", {**report, "status": "fine"}, schema.REPORT,
+                  schema.REPORT_OPTIONAL)  # fmt: skip
+
+
+def test_identical_messages_compare_equal_and_changed_ones_do_not():
+    a, b = valid("houses"), valid("houses")
+    assert schema.same_message(a, b)
+    b["p_kw"] = b["p_kw"] * 10
+    assert not schema.same_message(a, b)
+    c = valid("houses")
+    c["hvac_on"] = c["hvac_on"].astype(np.int64)  # same values, another dtype
+    assert not schema.same_message(a, c)
+
+
+def test_a_participant_keeps_one_message_per_minute():
+    """ParticipantLoop: an identical second message for a minute is ignored, a different one
+    is refused (the end-to-end form is in tests/test_security.py)."""
+    from pvcosim.bus.participant import Participant, ParticipantLoop
+
+    class Grid(Participant):
+        kind = "grid"
+
+    loop = ParticipantLoop(bus=None, plan=PLAN, model=Grid(PLAN, "grid"), timeout_s=1.0)
+    loop.next_minute = NEXT
+    key = "pvcosim/r1/data/houses/pool-2"
+    loop._handle("data", key, valid("houses"))
+    loop._handle("data", key, valid("houses"))  # the same again: ignored
+    assert len(loop.store[("houses", "pool-2")]) == 1
+    other = valid("houses")
+    other["p_kw"] = other["p_kw"] * 10
+    with pytest.raises(schema.MessageError, match="a second, different message for minute 100"):
+        loop._handle("data", key, other)
