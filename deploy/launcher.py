@@ -19,8 +19,8 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,12 +31,15 @@ from pvcosim.bus import schema, security, topics
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session
 from pvcosim.bus.participant import Bus
 from pvcosim.bus.security import Identity
-from pvcosim.plan import Plan, PlanError, make_plan, parse_ids
-from pvcosim.scenario import ScenarioError, load
-from pvcosim.services.recorder.results import finalize_tables
+from pvcosim.plan import Plan, PlanError
+from pvcosim.preflight import check_compose, check_run
+from pvcosim.scenario import ScenarioError
+from pvcosim.services.recorder.results import read_manifest, write_manifest
 from pvcosim.services.registry import MODULES
 
 GRACE_S = 5.0
+#: How long the orchestrator waits for every participant to join (its --join-timeout) [s].
+JOIN_TIMEOUT_S = 120.0
 
 
 class LaunchError(RuntimeError):
@@ -173,26 +176,72 @@ class BusAccess:
             self.monitor_file.unlink(missing_ok=True)
 
 
-def start_router(access: BusAccess, log_dir: Path, timeout_s: float) -> Child:
+@dataclass
+class RouterChild(Child):
+    """The router process; its log is read through a pipe by :meth:`pump` (a thread)."""
+
+    refused: security.RefusalLog = field(default_factory=security.RefusalLog)
+    listening: threading.Event = field(default_factory=threading.Event)
+    lines: list[str] = field(default_factory=list)  # the last lines kept, for a failure
+    thread: threading.Thread | None = None
+
+    def pump(self) -> None:
+        """Read the router's log to its end: count refusals, keep what matters in
+        ``logs/router.log``. The router never waits on the disk: a full disk loses only log
+        lines (the launcher drops them), never a message of the run."""
+        sink = None
+        try:
+            sink = open(self.log_path, "w")  # noqa: SIM115 - closed below, written line by line
+        except OSError:
+            pass
+        for raw in self.proc.stdout:
+            line = raw.decode(errors="replace").rstrip("\n")
+            if "router: listening on" in line:
+                self.listening.set()
+            if self.refused.feed(line):
+                self.lines = (self.lines + [line])[-20:]
+                if sink is not None:
+                    try:
+                        sink.write(line + "\n")
+                        sink.flush()
+                    except OSError:
+                        sink = None  # the disk is full: keep counting, stop writing
+        if sink is not None:
+            try:
+                sink.close()
+            except OSError:
+                pass
+
+    def tail(self, lines: int = 12) -> str:
+        return "\n".join("    | " + ln for ln in self.lines[-lines:])
+
+
+def start_router(access: BusAccess, log_dir: Path, timeout_s: float) -> RouterChild:
     """Start the run's router as a process and wait until it listens (its first log line).
 
     Raises :class:`LaunchError` naming the endpoint if it cannot listen."""
     log_dir.mkdir(parents=True, exist_ok=True)
-    log_path = log_dir / "router.log"
     cmd = [sys.executable, "-P", "-m", "pvcosim.bus.router", str(access.router_config())]
-    router = start_process("router", "router", cmd, log_path)
-    proc = router.proc
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    router = RouterChild("router", "router", proc, log_dir / "router.log")
+    router.thread = threading.Thread(target=router.pump, name="router-log", daemon=True)
+    router.thread.start()
     deadline = time.monotonic() + max(timeout_s, 10.0)
-    while b"router: listening on" not in log_path.read_bytes():
+    while not router.listening.wait(0.02):
         if proc.poll() is not None or time.monotonic() > deadline:
             stop_children([router])
-            lines = [ln for ln in log_path.read_text(errors="replace").splitlines() if ln]
-            why = lines[-1] if lines else f"router exited with code {proc.returncode}"
+            router.thread.join(timeout=5)
+            why = router.lines[-1] if router.lines else f"exited with code {proc.returncode}"
             raise LaunchError(
                 f"launcher: cannot listen on {access.router}: {why} "
                 "(another run on that port? see --router)"
             )
-        time.sleep(0.02)
     return router
 
 
@@ -277,7 +326,7 @@ def supervise(
     """
     router = access.router
     children: list[Child] = []
-    router_child: Child | None = None
+    router_child: RouterChild | None = None
     bar = Progress(plan.minutes, enabled=progress)
     failure: str | None = None
     stop_msg: dict[str, Any] | None = None
@@ -307,11 +356,24 @@ def supervise(
                 children.append(spawn(plan_path, spec, router, log_dir, log_level, timeout_s, cred))
             dead_since: float | None = None
             exited_ok_since: float | None = None
+            heard = time.monotonic()  # the orchestrator's last status
+            started = False
+            orch = next((c for c in children if c.kind == "orchestrator"), None)
             while True:
+                # The orchestrator names a silent participant after timeout_s and stops the
+                # run; silent itself for longer (and before the services' own backstop, 2x
+                # the timeout), it is the cause. Before minute 0 it waits for the joins.
+                limit = 1.5 * timeout_s + (0.0 if started else JOIN_TIMEOUT_S)
+                if failure is None and time.monotonic() - heard > limit:
+                    failure = silent_orchestrator(orch, time.monotonic() - heard, plan, minute_done)
+                    break
                 try:
                     tag, key, msg = bus.get(timeout=0.2)
                     sch = schema.status_schema(msg) if tag == "status" else schema.STOP
                     check.control(key, msg, sch)
+                    if tag == "status":
+                        heard = time.monotonic()
+                        started = True
                     if tag == "status" and msg.get("event") == "minute":
                         minute_done = int(msg["minute"]) - plan.first_minute + 1
                         bar.update(minute_done, float(msg["wall_s"]))
@@ -340,6 +402,12 @@ def supervise(
                 if exited and failure is None:
                     late = exited_ok_since is not None and time.monotonic() - exited_ok_since > 5
                     first = (bad or exited)[0]
+                    if (bad or late) and orch is not None and process_state(orch) == "T":
+                        # the services gave up waiting: the stopped orchestrator is the cause
+                        failure = silent_orchestrator(
+                            orch, time.monotonic() - heard, plan, minute_done
+                        )
+                        break
                     if bad or (late and first.kind != "recorder"):
                         code = first.proc.returncode
                         how = (
@@ -372,13 +440,47 @@ def supervise(
         access.close()
     refused = []
     if router_child is not None:
-        refused = security.refusals(router_child.log_path.read_text(errors="replace"))
+        router_child.thread.join(timeout=10)  # the log's end: every refusal counted
+        refused = router_child.refused.summary()
     if failure is not None:
         if refused:
             failure += "\nthe router refused: " + "; ".join(refused)
         raise LaunchError(failure)
     assert stop_msg is not None
     return stop_msg, refused
+
+
+def settle_results(out: Path, failure: str) -> None:
+    """After a failed run: keep what a dead recorder left and make its manifest say so (a
+    recorder that finished has already written both; a full disk may refuse even this)."""
+    from pvcosim.recover import RecoverError, needs_recovery, recover
+
+    if not needs_recovery(out):
+        return
+    try:
+        recover(out, reason=failure.splitlines()[0])
+    except (RecoverError, OSError) as exc:
+        sys.stderr.write(f"pvcosim: the results in {out} could not be settled: {exc}\n")
+
+
+def process_state(child: Child) -> str | None:
+    """The state letter of a child process (``R``, ``S``, ``T`` stopped, ``Z``...), or None."""
+    try:
+        stat = Path(f"/proc/{child.proc.pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat.rsplit(")", 1)[1].split()[0]
+
+
+def silent_orchestrator(orch: Child | None, silent_s: float, plan: Plan, minute_done: int) -> str:
+    """The failure text of an orchestrator that stopped talking."""
+    text = f"the orchestrator sent nothing for {silent_s:.0f} s {where(plan, minute_done)}"
+    if orch is not None:
+        state = process_state(orch)
+        text += f" (pid {orch.proc.pid}"
+        text += ", stopped: SIGSTOP?)" if state == "T" else f", process state {state})"
+        text += f"\n{orch.tail()}"
+    return text
 
 
 def where(plan: Plan, minute_done: int) -> str:
@@ -396,23 +498,12 @@ def record_refusals(out: Path, refused: list[str]) -> None:
         "pvcosim: the router refused (nothing of it reached a service):\n"
         + "".join(f"  - {r}\n" for r in refused)
     )
-    manifest = out / "manifest.json"
-    if manifest.exists():
-        data = json.loads(manifest.read_text())
-        data["bus_refused"] = refused
-        manifest.write_text(json.dumps(data, indent=1))
-
-
-def check_weather(s: dict[str, Any]) -> None:
-    """Build the run's weather once before anything starts: a bad or short file is reported
-    as a scenario problem, not as an orchestrator that dies at start-up."""
-    from pvcosim.physics.weather import load_weather
-
-    minutes = s["run"]["start_minute"] + s["run"]["minutes"]
     try:
-        load_weather(dict(s["weather"]), s["run"]["seed"], minutes)
-    except (ValueError, OSError) as exc:
-        raise ScenarioError([f"weather: {exc}"], "scenario") from None
+        data = read_manifest(out)
+        data["bus_refused"] = refused
+        write_manifest(out, data)
+    except (OSError, ValueError) as exc:
+        sys.stderr.write(f"pvcosim: could not add this to {out}/manifest.json: {exc}\n")
 
 
 def run_scenario(
@@ -429,12 +520,11 @@ def run_scenario(
     """``pvcosim run``: every service on this machine; returns the results folder."""
     from pvcosim.fmus.build import build_house_fmu, build_stepper
 
-    s = load(scenario_path, overrides)
-    check_weather(s)
-    run_id = run_id or s["run"]["name"]
-    out = Path(out_dir or Path("out") / run_id).resolve()
+    _s, plan, out = check_run(
+        scenario_path, overrides, run_id=run_id, router=router, out_dir=out_dir,
+        timeout_s=timeout_s,
+    )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
-    plan = make_plan(s, run_id, out_dir=str(out))
     plan_path = out / "plan.json"
     plan.save(plan_path)
     # Compile once here, so a compiler problem shows before any service starts.
@@ -453,8 +543,8 @@ def run_scenario(
             timeout_s=timeout_s,
             progress=progress,
         )
-    except LaunchError:
-        finalize_tables(out)  # keep what a dead recorder left in part files
+    except LaunchError as exc:
+        settle_results(out, str(exc))
         raise
     record_refusals(out, refused)
     return out
@@ -463,49 +553,8 @@ def run_scenario(
 def load_compose(
     path: str | Path, overrides: dict[str, Any] | None = None, *, need_keys: bool = True
 ) -> tuple[dict, Plan]:
-    """Read a compose file; returns (compose table, plan). Every problem is reported at once.
-
-    ``need_keys``: the file must name the folder of its keys (``security``, made by
-    ``pvcosim certs``); ``pvcosim certs`` itself reads the file without."""
-    path = Path(path)
-    try:
-        comp = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise PlanError([str(exc)], str(path)) from None
-    errors = []
-    for key in comp:
-        if key not in ("scenario", "run_id", "router", "router_host", "out", "service", "security"):
-            errors.append(f"{key}: unknown key")
-    for key in ("scenario", "router_host", "service"):
-        if key not in comp:
-            errors.append(f"{key}: missing")
-    if need_keys and "security" not in comp:
-        errors.append(
-            "security: missing: the folder of the run's keys; make it with "
-            f'`pvcosim certs KEYS --compose {path}` and add security = "KEYS"'
-        )
-    router = comp.get("router", DEFAULT_ROUTER)
-    if isinstance(router, str) and not router.startswith("tls/") and not is_loopback(router):
-        errors.append(
-            f"router: {router} is reachable from other hosts without TLS; use tls/HOST:PORT "
-            "(pvcosim certs makes the certificates)"
-        )
-    if errors:
-        raise PlanError(errors, str(path))
-    s = load((path.parent / comp["scenario"]).resolve(), overrides)
-    services = []
-    for svc in comp["service"]:
-        svc = dict(svc)
-        if "houses" in svc:
-            svc["houses"] = parse_ids(svc["houses"])
-        services.append(svc)
-    run_id = comp.get("run_id", s["run"]["name"])
-    out = comp.get("out", f"out/{run_id}")
-    plan = make_plan(s, run_id, services=services, out_dir=str(Path(out).resolve()))
-    hosts = {p["host"] for p in plan.participants}
-    if comp["router_host"] not in hosts:
-        raise PlanError([f"router_host: {comp['router_host']!r} runs no service"], str(path))
-    return comp, plan
+    """Read and check a compose file (:func:`pvcosim.preflight.check_compose`)."""
+    return check_compose(path, overrides, need_keys=need_keys)
 
 
 def up(
@@ -519,15 +568,8 @@ def up(
     work_dir: str | Path | None = None,
 ) -> dict[str, Any]:
     """``pvcosim up``: start this host's share of a compose file and watch it to the end."""
-    comp, plan = load_compose(compose_path)
+    comp, plan = check_compose(compose_path, host=host, router=router, timeout_s=timeout_s)
     specs = [p for p in plan.participants if p["host"] == host]
-    if not specs:
-        hosts = sorted({p["host"] for p in plan.participants})
-        raise PlanError(
-            [f"host {host!r} runs no service (hosts: {', '.join(hosts)})"], str(compose_path)
-        )
-    if any(p["kind"] == "orchestrator" for p in specs):
-        check_weather(plan.scenario)
     router = router or comp.get("router", DEFAULT_ROUTER)
     keys = (Path(compose_path).parent / comp["security"]).resolve()
     is_router = host == comp["router_host"]

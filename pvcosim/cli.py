@@ -81,8 +81,12 @@ def _build(_args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from pvcosim.recover import needs_recovery, recover
     from pvcosim.report import make_report
 
+    if needs_recovery(args.results):  # a recorder that never finished: say so first
+        m = recover(args.results)
+        print(f"{args.results}: {m['status']}: {m.get('abort_reason')}", file=sys.stderr)
     for path in make_report(args.results, args.figures):
         print(path)
     return 0
@@ -147,6 +151,18 @@ def _monitor(args: argparse.Namespace) -> int:
     return 0
 
 
+def _recover(args: argparse.Namespace) -> int:
+    from pvcosim.recover import recover
+
+    m = recover(args.results, force=args.force)
+    print(
+        f"{args.results}: {m['status']}"
+        + (f": {m['abort_reason']}" if m.get("abort_reason") else "")
+    )
+    print(f"  rows: {m.get('rows')}")
+    return 0
+
+
 def _certs(args: argparse.Namespace) -> int:
     from pvcosim.deploy.keys import make_keys
 
@@ -157,10 +173,25 @@ def _certs(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from pvcosim.scenario import load
+    """The same checks as ``run`` (a scenario) or ``up`` (a compose file), nothing started."""
+    from pathlib import Path
 
-    s = load(args.scenario, _overrides(args))
-    print(f"{args.scenario}: valid ({s['houses']['count']} houses, {s['run']['minutes']} minutes)")
+    from pvcosim.preflight import check_compose, check_run
+    from pvcosim.scenario import ScenarioError, read_toml
+
+    path = Path(args.file)
+    doc = read_toml(path, ScenarioError)
+    if "service" in doc or "router_host" in doc:
+        comp, plan = check_compose(path, _overrides(args), host=args.host, timeout_s=args.timeout)
+        hosts = sorted({p["host"] for p in plan.participants})
+        print(f"{path}: valid compose file (run {plan.run_id}, hosts {', '.join(hosts)})")
+        return 0
+    s, plan, out = check_run(
+        path, _overrides(args), run_id=args.run_id, router=args.router, out_dir=args.out,
+        timeout_s=args.timeout,
+    )  # fmt: skip
+    n, m = s["houses"]["count"], s["run"]["minutes"]
+    print(f"{path}: valid ({n} houses, {m} minutes, results in {out})")
     return 0
 
 
@@ -295,14 +326,36 @@ def build_parser() -> argparse.ArgumentParser:
     ce.add_argument("--days", type=int, default=365, help="certificate validity [days]")
     ce.set_defaults(func=_certs)
 
+    rc = sub.add_parser(
+        "recover", help="merge what a stopped recorder left and mark its manifest aborted"
+    )
+    rc.add_argument("results")
+    rc.add_argument(
+        "--force", action="store_true", help="the recorder ran on another host and has stopped"
+    )
+    rc.set_defaults(func=_recover)
+
     rp = sub.add_parser("report", help="draw the paper's figures from a results folder")
     rp.add_argument("results")
     rp.add_argument("--figures", default=None, help="output folder (default RESULTS/figures)")
     rp.set_defaults(func=_report)
 
-    v = sub.add_parser("validate", help="validate a scenario and report every problem")
-    v.add_argument("scenario")
+    v = sub.add_parser(
+        "validate",
+        help="check a scenario or a compose file as run/up would, report every problem, start "
+        "nothing",
+    )
+    v.add_argument("file", help="a scenario or a compose file")
     v.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for run")
+    v.add_argument("--houses", type=int, default=None)
+    v.add_argument("--minutes", type=int, default=None)
+    v.add_argument("--pools", type=int, default=None)
+    v.add_argument("--warmup", type=int, default=None, metavar="MINUTES")
+    v.add_argument("--out", default=None, help="results folder, as for run")
+    v.add_argument("--run-id", default=None)
+    v.add_argument("--router", default=DEFAULT_ROUTER)
+    v.add_argument("--timeout", type=float, default=30.0)
+    v.add_argument("--host", default=None, help="compose file: check as `up --host HOST` would")
     v.set_defaults(func=_validate)
     return p
 
@@ -312,6 +365,7 @@ def main(argv: list[str] | None = None) -> int:
     from pvcosim.deploy.launcher import LaunchError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
+    from pvcosim.recover import RecoverError
     from pvcosim.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)
@@ -320,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, PlanError) as exc:
         print(f"pvcosim: {exc}", file=sys.stderr)
         return 2
-    except (CredentialsError, MonitorError) as exc:
+    except (CredentialsError, MonitorError, RecoverError) as exc:
         print(f"pvcosim: {exc}", file=sys.stderr)
         return 2
     except LaunchError as exc:

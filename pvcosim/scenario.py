@@ -9,6 +9,7 @@ reports every problem at once in one :class:`ScenarioError`, each line naming th
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -144,31 +145,58 @@ DEFAULTS: dict[str, Any] = {
     },
 }
 
-_POSITIVE = {
-    "run.minutes",
-    "houses.count",
-    "houses.deadband_c",
-    "houses.dhw_deadband_c",
-    "houses.house_peak_kw",
-    "grid.tolerance_kva",
-    "grid.max_iterations",
-    "grid.svr.deadband_pu",
-    "grid.svr.max_steps_per_minute",
-    "controller.reset_interval_min",
-    "deploy.pools",
+# The range every number must lie in: (low, high, low_open). Beyond them a run is either
+# meaningless (a 200 C setpoint, a power of 1e300 kW) or not what a user meant; the bounds are
+# wide enough for any study we know of. Sources: ASHRAE 55 and residential thermostats
+# (setpoints), DOE water-heater practice (49-60 C, at most 82 C), ANSI C84.1 (per-unit values
+# near 1), c-Si module data sheets (temperature coefficients 0.003-0.005 /C, NOCT 40-50 C).
+YEAR_MIN = 366 * 1440
+RANGES: dict[str, tuple[float, float, bool]] = {
+    "run.seed": (0, 2**63 - 1, False),
+    "run.minutes": (0, YEAR_MIN, True),
+    "run.start_minute": (0, YEAR_MIN, False),
+    "run.warmup_min": (0, 7 * 1440, False),
+    "schedule.lookahead_min": (0, 60, False),
+    "houses.count": (0, 100_000, True),  # 10,000 is measured (docs/performance.md)
+    "houses.hvac_setpoint_c": (10.0, 35.0, False),
+    "houses.dhw_setpoint_c": (30.0, 82.0, False),
+    "houses.deadband_c": (0.0, 5.0, True),
+    "houses.dhw_deadband_c": (0.0, 10.0, True),
+    "houses.min_on_min": (0, 60, False),
+    "houses.min_off_min": (0, 60, False),
+    "houses.peak_share_of_bus": (0.0, 1.0, True),
+    "houses.house_peak_kw": (0.1, 100.0, False),
+    "houses.prewarm_days": (0, 30, False),
+    "houses.hvac_start_tau_s": (0.0, 3600.0, False),
+    "pv.penetration": (0.0, 1.0, True),
+    "pv.eta_tref": (0.0, 1.0, True),
+    "pv.beta_ref_per_c": (0.0, 0.02, False),
+    "pv.t_ref_c": (-40.0, 80.0, False),
+    "pv.t_noct_c": (20.0, 80.0, False),
+    "grid.power_factor": (0.0, 1.0, True),
+    "grid.tolerance_kva": (0.0, 100.0, True),
+    "grid.max_iterations": (1, 1000, False),
+    "grid.svr.setpoint_pu": (0.9, 1.1, False),
+    "grid.svr.deadband_pu": (0.0, 0.1, True),
+    "grid.svr.max_steps_per_minute": (1, 32, False),
+    "grid.svr.delay_min": (0, 1440, False),
+    "controller.setpoint_pu": (0.9, 1.1, False),
+    "controller.deadband_pu": (0.0, 0.2, True),
+    "controller.margin_pu": (0.0, 0.2, False),
+    "controller.comfort_guard_c": (-10.0, 5.0, False),  # negative: off
+    "controller.reset_gain_c_per_pu": (0.0, 10_000.0, False),
+    "controller.reset_max_step_c": (0.0, 5.0, True),
+    "controller.reset_interval_min": (1, 1440, False),
+    "controller.reset_min_c": (10.0, 35.0, False),
+    "controller.reset_max_c": (10.0, 35.0, False),
+    "controller.reset_return_c": (0.0, 5.0, False),
+    "controller.reset_return_margin_pu": (0.0, 0.2, False),
+    "deploy.pools": (1, 256, False),
 }
-_NON_NEGATIVE = {
-    "run.seed",
-    "run.start_minute",
-    "run.warmup_min",
-    "houses.min_on_min",
-    "houses.hvac_start_tau_s",
-    "houses.prewarm_days",
-    "houses.min_off_min",
-    "grid.svr.delay_min",
-    "schedule.lookahead_min",
-}
-_UNIT_INTERVAL = {"houses.peak_share_of_bus", "pv.penetration", "pv.eta_tref"}
+
+
+def _range_text(lo: float, hi: float, low_open: bool) -> str:
+    return f"{'(' if low_open else '['}{lo:g}, {hi:g}]"
 
 
 class ScenarioError(ValueError):
@@ -202,10 +230,23 @@ def _merge(defaults: dict, given: dict, prefix: str, errors: list[str]) -> dict:
             out[key] = _merge(default, value, f"{name}.", errors)
             continue
         if not _type_ok(default, value):
-            errors.append(
-                f"{name}: must be {type(default).__name__}, got {type(value).__name__} {value!r}"
-            )
+            what = type(default).__name__
+            if isinstance(default, list) and default and isinstance(default[0], list):
+                what = "a list of lists"
+            elif isinstance(default, list):
+                what = "a list"
+            errors.append(f"{name}: must be {what}, got {type(value).__name__} {value!r}")
             continue
+        if isinstance(default, float) and not math.isfinite(value):
+            errors.append(f"{name}: must be a finite number, got {value}")
+            continue
+        if isinstance(default, list) and default and not isinstance(default[0], list):
+            bad = [x for x in value if not _type_ok(default[0], x)]
+            if bad:
+                errors.append(
+                    f"{name}: every item must be {type(default[0]).__name__}, got {bad[0]!r}"
+                )
+                continue
         out[key] = float(value) if isinstance(default, float) else value
     return out
 
@@ -232,15 +273,31 @@ def validate(s: dict[str, Any]) -> list[str]:
     from pvcosim.physics import weather as weather_mod
 
     errors: list[str] = []
-    for key in sorted(_POSITIVE):
-        if _get(s, key) <= 0:
-            errors.append(f"{key}: must be > 0, got {_get(s, key)}")
-    for key in sorted(_NON_NEGATIVE):
-        if _get(s, key) < 0:
-            errors.append(f"{key}: must be >= 0, got {_get(s, key)}")
-    for key in sorted(_UNIT_INTERVAL):
-        if not 0.0 < _get(s, key) <= 1.0:
-            errors.append(f"{key}: must be in (0, 1], got {_get(s, key)}")
+    for key, (lo, hi, low_open) in RANGES.items():
+        v = _get(s, key)
+        if v < lo or (low_open and v == lo) or v > hi:
+            if low_open and lo == 0 and v <= 0:
+                errors.append(f"{key}: must be > 0, got {v}")
+            elif lo == 0 and v < 0:
+                errors.append(f"{key}: must be >= 0, got {v}")
+            else:
+                errors.append(f"{key}: must be in {_range_text(lo, hi, low_open)}, got {v}")
+    from pvcosim.plan import key_safe
+
+    if not key_safe(s["run"]["name"]):
+        errors.append(
+            f"run.name: {s['run']['name']!r} must be 1-64 letters, digits, '-' or '_' "
+            "(it is part of every key of the run and of the results folder)"
+        )
+    c = s["controller"]
+    if c["reset_min_c"] > c["reset_max_c"]:
+        errors.append(
+            f"controller.reset_min_c: {c['reset_min_c']} is above reset_max_c {c['reset_max_c']}"
+        )
+    if c["margin_pu"] >= c["deadband_pu"]:
+        errors.append(
+            f"controller.margin_pu: {c['margin_pu']} must be below deadband_pu {c['deadband_pu']}"
+        )
     stages = s["schedule"]["stages"]
     seen: list[str] = []
     if not isinstance(stages, list) or not stages:
@@ -263,12 +320,14 @@ def validate(s: dict[str, Any]) -> list[str]:
         missing = [k for k in SIMULATOR_KINDS if k not in seen]
         if missing:
             errors.append(f"schedule.stages: no stage for {', '.join(missing)}")
+    if isinstance(stages, list) and any(
+        isinstance(st, list) and any(not isinstance(k, str) for k in st) for st in stages
+    ):
+        errors.append("schedule.stages: every simulator must be named by a string")
     if s["houses"]["hvac_mode"] not in ("cooling", "heating"):
         errors.append(
             f"houses.hvac_mode: must be 'cooling' or 'heating', got {s['houses']['hvac_mode']!r}"
         )
-    if not 0.0 < s["grid"]["power_factor"] <= 1.0:
-        errors.append(f"grid.power_factor: must be in (0, 1], got {s['grid']['power_factor']}")
     if s["controller"]["mode"] not in ("none", "voltage_support"):
         errors.append(
             f"controller.mode: must be 'none' or 'voltage_support', got {s['controller']['mode']!r}"
@@ -287,8 +346,6 @@ def validate(s: dict[str, Any]) -> list[str]:
             f"controller.reset_rule: must be one of {', '.join(RESET_RULES)}, "
             f"got {s['controller']['reset_rule']!r}"
         )
-    if s["controller"]["deadband_pu"] <= 0:
-        errors.append(f"controller.deadband_pu: must be > 0, got {s['controller']['deadband_pu']}")
     from pvcosim.physics.feeders import BUILT_IN, FeederFileError, get_feeder, ieee33
 
     try:
@@ -392,13 +449,37 @@ def load(path: str | Path, overrides: dict[str, Any] | None = None) -> dict[str,
         Listing every problem found.
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError([f"file not found: {path}"], str(path)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError([f"not valid TOML: {exc}"], str(path)) from None
+    raw = read_toml(path, ScenarioError)
     return from_dict(raw, overrides, source=str(path), base_dir=path.parent)
+
+
+def read_toml(
+    path: Path, error: type | None = None, limit_bytes: int = 16 * 2**20
+) -> dict[str, Any]:
+    """Read a TOML file; every way it can fail is one clear ``error`` (ScenarioError by
+    default) naming the file: missing, a folder, unreadable, too large, not UTF-8 text (a
+    binary file), not TOML."""
+    error = error or ScenarioError
+    try:
+        if path.is_dir():
+            raise error([f"{path} is a folder, not a file"], str(path))
+        size = path.stat().st_size
+        if size > limit_bytes:
+            raise error([f"file of {size} bytes is too large (at most {limit_bytes})"], str(path))
+        text = path.read_bytes().decode("utf-8")
+        if "\x00" in text:
+            raise error(["not a text file (it holds NUL bytes)"], str(path))
+        return tomllib.loads(text)
+    except FileNotFoundError:
+        raise error([f"file not found: {path}"], str(path)) from None
+    except UnicodeDecodeError as exc:
+        raise error(
+            [f"not a UTF-8 text file ({exc.reason} at byte {exc.start})"], str(path)
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error([f"not valid TOML: {exc}"], str(path)) from None
+    except OSError as exc:
+        raise error([f"cannot read: {exc.strerror or exc}"], str(path)) from None
 
 
 def from_dict(

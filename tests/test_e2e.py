@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -99,6 +100,12 @@ class Watcher:
         with self.lock:
             mins = [m["minute"] for k, m in self.samples if k.endswith("/ctl/status")]
         return max(mins, default=-1)
+
+    def recorded(self) -> int:
+        """The last minute the recorder reported written."""
+        with self.lock:
+            mins = [m["minute"] for k, m in self.samples if k.endswith("/ctl/report/recorder")]
+        return max(mins, default=-(10**9))
 
     def close(self) -> None:
         self.session.close()
@@ -270,9 +277,59 @@ def test_killing_a_service_stops_the_run_naming_it(tmp_path, router_endpoint, cl
     assert "minute" in stderr
     for name, pid in roster.items():
         assert not pid_alive(pid), f"{name} (pid {pid}) left behind"
+    # What was computed before the failure is on disk, and the manifest says the run was
+    # aborted, and why (a killed recorder may not have reached a recorded minute yet: it may
+    # lag 30 minutes; test_a_recorder_killed_with_its_launcher_is_found_out_later has one).
     if victim != "recorder":
-        # What was computed before the failure is on disk.
         assert len(pd.read_parquet(out / "system.parquet")) >= 1
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "aborted" and manifest["abort_reason"], manifest
+    assert not (out / "parts").exists()
+
+
+def test_a_stopped_orchestrator_is_named_as_such(tmp_path, router_endpoint, cleanup):
+    """SIGSTOP of the orchestrator: the services wait for its weather and would give up
+    after their backstop; the launcher names the orchestrator first, with the last minute it
+    saw completed (also with --quiet)."""
+    out = tmp_path / "run"
+    proc, roster = start_and_reach(cleanup, out, router_endpoint, houses=10, minute=3, timeout=3.0)
+    os.kill(roster["orchestrator"], signal.SIGSTOP)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert "the orchestrator sent nothing for" in stderr and "stopped: SIGSTOP" in stderr, stderr
+    assert re.search(r"after minute \d+ \(the last one completed\)", stderr), stderr
+    assert "service pv" not in stderr and "no input within" not in stderr, stderr
+    for name, pid in roster.items():
+        assert not pid_alive(pid), f"{name} (pid {pid}) left behind"
+
+
+def test_a_recorder_killed_with_its_launcher_is_found_out_later(tmp_path, router_endpoint, cleanup):
+    """Recorder and launcher SIGKILLed: the manifest still says "running" until the folder is
+    read again: `pvcosim recover` merges every whole minute and marks it aborted, saying why."""
+    out = tmp_path / "run"
+    proc, roster = start_and_reach(cleanup, out, router_endpoint, houses=10, minute=5)
+    watcher = Watcher(out)  # the recorder reports each minute it wrote whole
+    try:
+        wait_for(lambda: watcher.recorded() >= 5, 60, "the recorder to write minute 5")
+    finally:
+        watcher.close()
+    os.kill(roster["recorder"], signal.SIGKILL)
+    proc.kill()
+    proc.wait()
+    wait_for(lambda: not any(pid_alive(p) for p in roster.values()), 30, "every service to exit")
+    assert json.loads((out / "manifest.json").read_text())["status"] == "running"
+    res = cli("recover", out, timeout=60)
+    assert res.returncode == 0, res.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "aborted"
+    assert (
+        "the recorder" in manifest["abort_reason"] and "stopped before" in manifest["abort_reason"]
+    )
+    system = pd.read_parquet(out / "system.parquet")
+    house = pd.read_parquet(out / "house.parquet")
+    assert len(system) >= 5 and set(house.minute) == set(system.minute)  # whole minutes only
+    again = cli("recover", out, timeout=60)  # idempotent
+    assert again.returncode == 0 and json.loads((out / "manifest.json").read_text()) == manifest
 
 
 def test_a_silent_service_is_named_after_the_timeout(tmp_path, router_endpoint, cleanup):
@@ -837,3 +894,57 @@ def test_no_unit_is_switched_against_its_band_over_a_full_day(tmp_path, router_e
     assert (system.used_hvac_up_kw + system.used_hvac_down_kw).sum() > 0  # the control acted
     assert _against_band_from_tables(out) == {"hvac": 0, "dhw": 0}
     assert metrics["hvac_switches_against_band"] == metrics["dhw_switches_against_band"] == 0
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root (CI runs as root)")
+def test_a_full_disk_stops_the_run_and_keeps_every_whole_minute(tmp_path, router_endpoint, cleanup):
+    """The results folder on a 16 MB file system, enough for the run (the launcher checks that
+    before minute 0), which something else then fills mid-run: the recorder cannot write, the
+    run stops with that error, the manifest says "aborted" and why, and once there is room
+    `pvcosim recover` merges every whole minute (no torn batch)."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(disk)], check=True)
+    procs, _pids = cleanup
+    try:
+        out = disk / "run"
+        proc = launch(out, router_endpoint, "--houses", "20", "--minutes", "900", "--warmup",
+                      "0", "--set", "houses.prewarm_days=0")  # fmt: skip
+        procs.append(proc)
+        watcher = Watcher(out)
+        try:
+            wait_for(lambda: watcher.recorded() >= 20, 60, "the recorder to write minute 20")
+        finally:
+            watcher.close()
+        with open(disk / "filler", "wb") as f:  # another program fills the disk
+            try:
+                while True:
+                    f.write(b"\0" * 65536)
+            except OSError:
+                pass
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 1, err
+        assert "recorder" in err and "No space left on device" in err, err
+        assert "Traceback" not in err, err
+        manifest = json.loads((out / "manifest.json").read_text())
+        log = (out / "logs" / "recorder.log").read_text()
+        assert manifest["status"] == "aborted", (manifest["status"], log)
+        brief = {
+            k: v for k, v in manifest.items() if k not in ("scenario", "participants", "packages")
+        }
+        if "No space left on device" not in str(manifest.get("abort_reason")):
+            Path("/tmp/zp/fail.txt").write_text(err + "\n" + json.dumps(brief, indent=1))
+        assert "No space left on device" in str(manifest.get("abort_reason")), brief
+        # The user makes room; the folder is then settled.
+        (disk / "filler").unlink()
+        if (out / "parts").exists():
+            rec = cli("recover", out, timeout=60)
+            assert rec.returncode == 0, rec.stderr
+        tables = {t: pd.read_parquet(out / f"{t}.parquet") for t in ("bus", "house", "system")}
+        minutes = tables["system"].minute.tolist()
+        assert minutes == list(range(minutes[0], minutes[0] + len(minutes))) and len(minutes) > 10
+        assert len(tables["house"]) == 20 * len(minutes) and len(tables["bus"]) == 33 * len(minutes)
+        assert not (out / "parts").exists()
+        assert json.loads((out / "manifest.json").read_text())["status"] == "aborted"
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], check=False)

@@ -1,42 +1,99 @@
-"""The recorder's result streams: every complete minute survives a crash."""
+"""The recorder's result streams: every complete minute survives a crash, and only whole
+minutes are kept (a minute is appended to the bus, house and system streams in turn)."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
+import pytest
 
-from pvcosim.services.recorder.results import TableWriter, finalize_tables
+from pvcosim.services.recorder.results import (
+    MANIFEST_ROOM,
+    TABLES,
+    TableWriter,
+    finalize_tables,
+    read_manifest,
+    write_manifest,
+)
 
 
-def _write_minutes(out, minutes):
-    w = TableWriter(out, "bus")
+def _columns(table, k):
+    n = {"bus": 3, "house": 2, "system": 1}[table]
+    return {"minute": np.full(n, k), "x": np.full(n, 1 - k / 1e3)}
+
+
+def _write_minutes(out, minutes, tables=TABLES):
+    writers = {t: TableWriter(out, t) for t in tables}
     for k in minutes:
-        w.append({"minute": np.full(3, k), "bus": np.arange(1, 4), "v_pu": np.full(3, 1 - k / 1e3)})
-    return w
+        for t in tables:
+            writers[t].append(_columns(t, k))
+    return writers
 
 
 def test_streams_are_merged_into_parquet(tmp_path):
-    _write_minutes(tmp_path, range(5)).close()
-    assert finalize_tables(tmp_path) == {"bus": 15}
+    for w in _write_minutes(tmp_path, range(5)).values():
+        w.close()
+    assert finalize_tables(tmp_path) == {"bus": 15, "house": 10, "system": 5}
     df = pd.read_parquet(tmp_path / "bus.parquet")
     assert df["minute"].tolist() == [k for k in range(5) for _ in range(3)]
-    assert np.allclose(df["v_pu"], np.repeat(1 - np.arange(5) / 1e3, 3))
+    assert np.allclose(df["x"], np.repeat(1 - np.arange(5) / 1e3, 3))
     assert not (tmp_path / "parts").exists()
 
 
 def test_a_crash_keeps_every_complete_minute(tmp_path):
-    # A recorder killed mid-run: the stream is never closed, and its last batch is cut short.
+    # A recorder killed mid-run: the streams are never closed, and the last batch of the
+    # house stream is cut short: minute 3 is whole in bus only, so it is dropped everywhere.
     w = _write_minutes(tmp_path, range(4))
-    size = w.path.stat().st_size
-    with open(w.path, "r+b") as fh:
-        fh.truncate(size - 40)  # the last minute's batch is incomplete
+    size = w["house"].path.stat().st_size
+    with open(w["house"].path, "r+b") as fh:
+        fh.truncate(size - 40)
+    w["system"].path.write_bytes(w["system"].path.read_bytes())  # as it was, unclosed
     rows = finalize_tables(tmp_path)
-    assert rows == {"bus": 9}, rows  # minutes 0-2 whole, minute 3 lost
-    df = pd.read_parquet(tmp_path / "bus.parquet")
-    assert sorted(set(df["minute"])) == [0, 1, 2]
+    assert rows == {"bus": 9, "house": 6, "system": 3}, rows  # minutes 0-2 whole
+    for t in TABLES:
+        assert sorted(set(pd.read_parquet(tmp_path / f"{t}.parquet")["minute"])) == [0, 1, 2]
+
+
+def test_a_minute_in_some_tables_only_is_dropped(tmp_path):
+    # Killed (or out of disk) between two tables of minute 4: bus has it, house and system not.
+    w = _write_minutes(tmp_path, range(4))
+    w["bus"].append(_columns("bus", 4))
+    assert finalize_tables(tmp_path) == {"bus": 12, "house": 8, "system": 4}
 
 
 def test_an_unclosed_stream_still_reads_whole(tmp_path):
     # Killed between two minutes: no end-of-stream marker, but nothing is lost.
     _write_minutes(tmp_path, range(3))
-    assert finalize_tables(tmp_path) == {"bus": 9}
+    assert finalize_tables(tmp_path) == {"bus": 9, "house": 6, "system": 3}
+
+
+def test_no_whole_minute_when_a_table_never_started(tmp_path):
+    _write_minutes(tmp_path, range(2), tables=("bus",))
+    assert finalize_tables(tmp_path) == {"bus": 0}
+
+
+def test_the_manifest_keeps_room_for_its_last_word(tmp_path, monkeypatch):
+    """manifest.json is padded (trailing spaces, still JSON); when the disk is full the
+    atomic rewrite fails and the manifest is rewritten in place within that room."""
+    write_manifest(tmp_path, {"status": "running"})
+    size = (tmp_path / "manifest.json").stat().st_size
+    assert size >= MANIFEST_ROOM and read_manifest(tmp_path) == {"status": "running"}
+
+    import pathlib
+
+    real = pathlib.Path.write_text
+
+    def full(self, *a, **k):
+        if self.name.endswith(".tmp"):
+            raise OSError(28, "No space left on device")
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(pathlib.Path, "write_text", full)
+    write_manifest(tmp_path, {"status": "aborted", "abort_reason": "disk full"})
+    assert read_manifest(tmp_path) == {"status": "aborted", "abort_reason": "disk full"}
+    assert (tmp_path / "manifest.json").stat().st_size == size  # no new room was needed
+    with pytest.raises(OSError):  # more than the room: the error is not hidden
+        write_manifest(tmp_path, {"status": "aborted", "x": "y" * (2 * size)})
+    json.loads((tmp_path / "manifest.json").read_text())  # still the last good content

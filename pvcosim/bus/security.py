@@ -280,43 +280,63 @@ _HANDSHAKE = {
 }
 
 
-def refusals(log_text: str) -> list[str]:
-    """What the router refused, from its log (:data:`ROUTER_LOG_FILTER`): one line per kind of
-    refusal, with a count, e.g. ``"put on pvcosim/r/ctl/stop by monitor (2 times)"``.
+class RefusalLog:
+    """What the router refused, read line by line from its log (:data:`ROUTER_LOG_FILTER`).
 
     The access control logs every permission of a key when a client first uses it (a block
     after "caching permissions for `key`"); those lines are what *could* be refused, not what
     was, and are skipped. What was refused is a decision outside such a block, or a "Using
     cached result" denial; its client is named by the user name the block recorded for it.
+    :meth:`feed` returns whether a line is worth keeping in the router's log file.
     """
-    users: dict[str, str] = {}
-    cache_key: dict[str, str] = {}  # per thread: the key whose permission block is running
-    counts: dict[str, int] = {}
-    for raw in log_text.splitlines():
+
+    def __init__(self) -> None:
+        self.users: dict[str, str] = {}
+        self.cache_key: dict[str, str] = {}  # per thread: the key whose block is running
+        self.counts: dict[str, int] = {}
+
+    def _count(self, text: str) -> None:
+        self.counts[text] = self.counts.get(text, 0) + 1
+
+    def feed(self, raw: str) -> bool:
         line = _ANSI.sub("", raw)
         tm = _THREAD.search(line)
         thread = tm.group(1) if tm else ""
         if "access_control" in line:
             if m := _CACHE.search(line):
-                cache_key[thread] = m.group(1)
-                continue
+                self.cache_key[thread] = m.group(1)
+                return False
             if m := _DECISION.search(line):
                 if (u := _USER.search(m.group("subject") or "")) is not None:
-                    users[m.group("zid")] = u.group(1)
+                    self.users[m.group("zid")] = u.group(1)
                 cached = "Using cached result" in line
-                if not cached and cache_key.get(thread) == m.group("key"):
-                    continue  # a permission listed while caching, not a message refused
-                cache_key.pop(thread, None)
+                if not cached and self.cache_key.get(thread) == m.group("key"):
+                    return False  # a permission listed while caching, not a message refused
+                self.cache_key.pop(thread, None)
                 if m.group("verdict") == "unauthorized" and m.group("flow") == "ingress":
                     what = m.group("what").split("/")[0].strip().lower()
-                    who = users.get(m.group("zid"), f"client {m.group('zid')[:8]}")
-                    text = f"{what} on {m.group('key')} by {who}"
-                    counts[text] = counts.get(text, 0) + 1
-                continue
-        cache_key.pop(thread, None)
+                    who = self.users.get(m.group("zid"), f"client {m.group('zid')[:8]}")
+                    self._count(f"{what} on {m.group('key')} by {who}")
+                    return True
+                return False
+        self.cache_key.pop(thread, None)
         if "UsrPwd" in line:
             for needle, text in _HANDSHAKE.items():
                 if needle in line:
-                    text = f"connection attempt of {text}"
-                    counts[text] = counts.get(text, 0) + 1
-    return [f"{t} ({n} time{'s' if n != 1 else ''})" for t, n in counts.items()]
+                    self._count(f"connection attempt of {text}")
+                    return True
+            return False
+        return "TRACE" not in line and "DEBUG" not in line
+
+    def summary(self) -> list[str]:
+        """One line per kind of refusal, with a count, e.g. ``"put on pvcosim/r/ctl/stop by
+        monitor (2 times)"``."""
+        return [f"{t} ({n} time{'s' if n != 1 else ''})" for t, n in self.counts.items()]
+
+
+def refusals(log_text: str) -> list[str]:
+    """What the router refused, from the text of its log (:class:`RefusalLog`)."""
+    r = RefusalLog()
+    for line in log_text.splitlines():
+        r.feed(line)
+    return r.summary()

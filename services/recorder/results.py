@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute  # noqa: F401 - used as pa.compute
 import pyarrow.ipc  # noqa: F401 - imported here, not lazily at the first minute
 import pyarrow.parquet as pq
 
@@ -79,18 +80,38 @@ def read_stream(path: Path) -> pa.Table | None:
 
 
 def finalize_tables(out_dir: str | Path) -> dict[str, int]:
-    """Merge ``parts/<table>.arrows`` into ``<table>.parquet``; returns rows per table."""
+    """Merge ``parts/<table>.arrows`` into ``<table>.parquet``; returns rows per table.
+
+    Only whole minutes are kept: a minute is appended to the bus, house and system streams in
+    turn, so a crash (or a full disk) between two of them leaves a minute in some tables only;
+    every table is cut to the last minute that is complete in all of them, and a torn last
+    batch is dropped. The streams are removed only once every table is written, so a merge
+    that fails (no space left) can be run again (``pvcosim recover``).
+    """
     out_dir = Path(out_dir)
-    rows = {}
+    merged = {}
     for table in TABLES:
         stream = out_dir / "parts" / f"{table}.arrows"
-        merged = read_stream(stream) if stream.exists() else None
-        if merged is None:
-            continue
+        t = read_stream(stream) if stream.exists() else None
+        if t is not None and t.num_rows:
+            merged[table] = t
+    if merged:
+        last = min(int(pa.compute.max(t["minute"]).as_py()) for t in merged.values())
+        if len(merged) < len(TABLES):
+            last = -(2**62)  # a table has no whole minute at all: none is whole
+        for table, t in merged.items():
+            keep = pa.compute.less_equal(t["minute"], last)
+            merged[table] = t.filter(keep)
+    rows = {}
+    for table, t in merged.items():
         tmp = out_dir / f".{table}.parquet.tmp"
-        pq.write_table(merged, tmp)
+        try:
+            pq.write_table(t, tmp)
+        except OSError:
+            tmp.unlink(missing_ok=True)
+            raise
         tmp.replace(out_dir / f"{table}.parquet")
-        rows[table] = merged.num_rows
+        rows[table] = t.num_rows
     parts_root = out_dir / "parts"
     if parts_root.exists():
         shutil.rmtree(parts_root)
@@ -211,7 +232,44 @@ class Metrics:
         }
 
 
-def write_json(path: Path, data: dict[str, Any]) -> None:
+def write_json(path: Path, data: dict[str, Any], reserve: int = 0) -> None:
+    """Write ``data`` as JSON, atomically (a temporary file, then a rename).
+
+    ``reserve`` [bytes]: pad the file with trailing spaces (valid JSON) to at least that size.
+    Should the disk fill up later, the atomic write fails, and the file is then rewritten in
+    place within the room it already holds, so a manifest can still say why the run stopped.
+    """
+    text = json.dumps(data, indent=2, default=str) + "\n"
+    if len(text) < reserve:
+        text += " " * (reserve - len(text))
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=str))
-    tmp.replace(path)
+    try:
+        tmp.write_text(text)
+        tmp.replace(path)
+        return
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        size = path.stat().st_size if path.exists() else 0
+        if not reserve or len(text.rstrip()) + 1 > size:
+            raise
+    body = text.rstrip() + "\n"
+    with open(path, "r+") as f:  # in place: no new blocks needed
+        f.write(body + " " * (size - len(body)))
+        f.flush()
+
+
+#: Room kept in manifest.json beyond its first content, for its updates (roster, rows, the
+#: reason of an abort; see :func:`write_json`) [bytes].
+MANIFEST_ROOM = 32 * 1024
+
+
+def read_manifest(out_dir: Path) -> dict[str, Any]:
+    return json.loads((Path(out_dir) / "manifest.json").read_text())
+
+
+def write_manifest(out_dir: Path, data: dict[str, Any]) -> None:
+    """Write manifest.json, keeping at least the room it held (see :func:`write_json`)."""
+    path = Path(out_dir) / "manifest.json"
+    size = path.stat().st_size if path.exists() else 0
+    need = len(json.dumps(data, indent=2, default=str)) + MANIFEST_ROOM
+    write_json(path, data, reserve=max(size, need))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import logging
+import os
 import platform
 import queue
 import signal
@@ -35,7 +36,13 @@ from pvcosim.bus.participant import (
 )
 from pvcosim.plan import RECORDER_WINDOW_MIN, Plan
 from pvcosim.services.controller.service import gather_houses
-from pvcosim.services.recorder.results import Metrics, TableWriter, finalize_tables, write_json
+from pvcosim.services.recorder.results import (
+    Metrics,
+    TableWriter,
+    finalize_tables,
+    write_json,
+    write_manifest,
+)
 from pvcosim.services.registry import INPUTS
 
 log = logging.getLogger("pvcosim.recorder")
@@ -126,6 +133,7 @@ class Recorder:
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
         self.next_minute = plan.first_minute
         self.stop_seen: dict[str, Any] | None = None  # a stop that came after an own error
+        self.write_error: str | None = None
         lookahead = int(plan.scenario["schedule"]["lookahead_min"])
         self.check = schema.InboundCheck(plan, "recorder", RECORDER_WINDOW_MIN + lookahead + 1)
         self.whole_minute = DeferredExit()
@@ -150,8 +158,10 @@ class Recorder:
             "weather_source": None,
             "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "status": "running",
+            # who writes this folder: `pvcosim recover` tells a dead recorder from a live one
+            "recorder": {"host": platform.node(), "pid": os.getpid()},
         }
-        write_json(self.out / "manifest.json", self.manifest)
+        write_manifest(self.out, self.manifest)
 
     def wire(self) -> None:
         run = self.plan.run_id
@@ -254,8 +264,12 @@ class Recorder:
                 if tag in ("status", "stop"):
                     sch = schema.status_schema(msg) if tag == "status" else schema.STOP
                     self.check.control(key, msg, sch)
-            except schema.MessageError as exc:
-                detail = f"{self.bus.name}: {exc}"
+            except (schema.MessageError, OSError) as exc:
+                if isinstance(exc, OSError):
+                    self.write_error = f"cannot write the results in {self.out}: {exc}"
+                    detail = f"{self.bus.name}: {self.write_error} (minute {self.next_minute})"
+                else:
+                    detail = f"{self.bus.name}: {exc}"
                 self.bus.publish(
                     topics.report(self.plan.run_id, self.bus.name),
                     self.next_minute,
@@ -266,7 +280,7 @@ class Recorder:
             if tag == "status" and msg.get("event") == "start":
                 self.manifest["services"] = msg.get("roster")
                 self.manifest["weather_source"] = msg.get("weather_source")
-                write_json(self.out / "manifest.json", self.manifest)
+                write_manifest(self.out, self.manifest)
                 if self.status_sub is not None:
                     self.status_sub.undeclare()
                     self.status_sub = None
@@ -298,29 +312,55 @@ class Recorder:
         # (Ignored, not blocked: Zenoh's threads would take a blocked process-wide signal.)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        # Whatever has arrived is recorded: complete minutes still queued or pending.
-        while True:
+        # Whatever has arrived is recorded: complete minutes still queued or pending (unless
+        # writing is what failed).
+        if self.write_error is None:
             try:
-                tag, key, msg = self.bus.inbox.get_nowait()
-            except queue.Empty:
-                break
-            if tag == "data":
-                self._take(key, msg)
-        self._drain(report=False)
+                while True:
+                    try:
+                        tag, key, msg = self.bus.inbox.get_nowait()
+                    except queue.Empty:
+                        break
+                    if tag == "data":
+                        self._take(key, msg)
+                self._drain(report=False)
+            except schema.MessageError as exc:
+                log.error("%s: not recorded: %s", self.bus.name, exc)
+            except OSError as exc:
+                self.write_error = f"cannot write the results in {self.out}: {exc}"
         for w in self.writers.values():
-            w.close()
-        rows = finalize_tables(self.out)
-        ok = bool(stop and stop.get("ok"))
+            try:
+                w.close()
+            except OSError as exc:
+                log.error("%s: %s", self.bus.name, exc)
+        try:
+            rows = finalize_tables(self.out)
+        except OSError as exc:
+            rows = None
+            self.manifest["tables"] = (
+                f"not merged ({exc}): the complete minutes are in parts/; "
+                f"`pvcosim recover {self.out}` merges them once there is room"
+            )
+        ok = bool(stop and stop.get("ok")) and self.write_error is None
         self.manifest["status"] = "completed" if ok else "aborted"
         if not ok:
-            self.manifest["abort_reason"] = stop.get("reason") if stop else error
+            reason = stop.get("reason") if stop else None
+            self.manifest["abort_reason"] = (
+                self.write_error
+                or reason
+                or error
+                or "the recorder was stopped before the run ended (no stop from the orchestrator)"
+            )
         if stop and stop.get("roster"):
             self.manifest["services"] = stop["roster"]
         self.manifest["rows"] = rows
         self.manifest["finished_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-        write_json(self.out / "manifest.json", self.manifest)
-        metrics = self.metrics.as_dict(stop.get("wall_s") if stop else None)
-        write_json(self.out / "metrics.json", metrics)
+        try:
+            write_manifest(self.out, self.manifest)
+            metrics = self.metrics.as_dict(stop.get("wall_s") if stop else None)
+            write_json(self.out / "metrics.json", metrics)
+        except OSError as exc:
+            log.error("%s: cannot write manifest.json or metrics.json: %s", self.bus.name, exc)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,98 @@
+"""``pvcosim recover DIR``: make a results folder honest after its recorder stopped.
+
+A recorder that finishes writes the tables as Parquet and a manifest that says "completed" or
+"aborted" with the reason. One that was killed, or lost its host, leaves its tables as Arrow
+streams in ``parts/`` and a manifest that still says "running". :func:`recover` merges the
+streams (every whole minute; a torn last batch is dropped, see
+:func:`pvcosim.services.recorder.results.finalize_tables`) and marks the manifest "aborted"
+with what happened. It refuses while the recorder still runs on this host. ``pvcosim report``
+runs it on such a folder before it draws anything.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+from pvcosim.services.recorder.results import finalize_tables, read_manifest, write_manifest
+
+
+class RecoverError(RuntimeError):
+    """A folder that cannot be recovered (now); the message says why."""
+
+
+def recorder_alive(manifest: dict[str, Any]) -> bool | None:
+    """True/False if the folder's recorder runs on this host or not; None if it ran
+    elsewhere (this host cannot tell)."""
+    rec = manifest.get("recorder") or {}
+    if rec.get("host") != platform.node():
+        return None
+    pid = rec.get("pid")
+    try:
+        cmdline = Path(f"/proc/{int(pid)}/cmdline").read_bytes()
+    except (OSError, TypeError, ValueError):
+        return False
+    return b"pvcosim.services.recorder" in cmdline
+
+
+def needs_recovery(out_dir: str | Path) -> bool:
+    d = Path(out_dir)
+    if (d / "parts").exists():
+        return True
+    try:
+        return read_manifest(d).get("status") == "running"
+    except (OSError, ValueError):
+        return False
+
+
+def recover(out_dir: str | Path, reason: str | None = None, force: bool = False) -> dict:
+    """Merge what a stopped recorder left and mark the manifest; returns the manifest.
+
+    Parameters
+    ----------
+    out_dir : path
+        The results folder.
+    reason : str, optional
+        Why the run stopped, if known (the launcher passes its failure).
+    force : bool
+        Recover a folder whose recorder ran on another host (that host cannot be asked).
+    """
+    d = Path(out_dir)
+    try:
+        manifest = read_manifest(d)
+    except (OSError, ValueError) as exc:
+        raise RecoverError(
+            f"{d}: no readable manifest.json ({exc}): not a results folder"
+        ) from None
+    running = manifest.get("status") == "running"
+    if running:
+        alive = recorder_alive(manifest)
+        rec = manifest.get("recorder") or {}
+        if alive:
+            raise RecoverError(
+                f"{d}: its recorder (pid {rec.get('pid')}) is still running: the run is not over"
+            )
+        if alive is None and not force:
+            raise RecoverError(
+                f"{d}: its recorder ran on host {rec.get('host')!r}; make sure it stopped, "
+                "then run again with --force"
+            )
+    if (d / "parts").exists():
+        manifest["rows"] = finalize_tables(d)
+        manifest.pop("tables", None)
+    if not running and manifest.get("status") != "completed" and reason:
+        # The recorder knew only that it was stopped; the launcher knows why.
+        if "no stop from the orchestrator" in str(manifest.get("abort_reason")):
+            manifest["abort_reason"] = reason
+    if running:
+        manifest["status"] = "aborted"
+        found = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        manifest["abort_reason"] = reason or (
+            f"the recorder (pid {(manifest.get('recorder') or {}).get('pid')}) stopped before "
+            f"it finished (found by pvcosim recover at {found}); the tables hold every minute "
+            "it had recorded whole"
+        )
+    write_manifest(d, manifest)
+    return manifest
