@@ -56,12 +56,15 @@ def weather_problems(s: dict[str, Any], minutes_from_0: int) -> list[str]:
     problem of ``weather``, not an orchestrator dying at start-up."""
     from pvcosim.physics.weather import load_weather
 
+    spec = dict(s["weather"])
     try:
-        load_weather(dict(s["weather"]), s["run"]["seed"], minutes_from_0)
-    except (ValueError, OSError, KeyError, IndexError, TypeError, UnicodeDecodeError) as exc:
-        return [f"weather: {exc}"]
-    except Exception as exc:  # noqa: BLE001 - a parser's own error on a broken file
-        return [f"weather: cannot read the weather file: {type(exc).__name__}: {exc}"]
+        load_weather(spec, s["run"]["seed"], minutes_from_0)
+    except Exception as exc:  # noqa: BLE001 - a parser's own error on a broken file, too
+        text = str(exc) if isinstance(exc, ValueError | OSError) else f"{type(exc).__name__}: {exc}"
+        path = spec.get("path")
+        if path and str(Path(str(path)).name) not in text:  # name the file it came from
+            text = f"{path}: {text}"
+        return [f"weather: {text}"]
     return []
 
 

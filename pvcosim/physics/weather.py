@@ -968,7 +968,9 @@ def validate_weather_spec(spec: dict, minutes: int | None = None) -> list[str]:
             problems.append(f"weather.path: must be a file path string, got {spec['path']!r}")
         else:
             p = _resolve(spec)
-            if not p.is_file():
+            if p.exists() and not p.is_file():
+                problems.append(f"weather.path: not a file: {p}")
+            elif not p.is_file():
                 problems.append(f"weather.path: file not found: {p}")
     elif tmy_source:
         file_problems, year = _validate_tmy_file(spec, source)
