@@ -9,6 +9,7 @@ run (user + system, read from /proc while it runs; start-up included), which sho
 Writes ``benchmarks/results/<scenario>_day.json`` and prints a table.
 
     python benchmarks/case1_day.py [--houses 100] [--pools 1 2] [--repeat 1] [--scenario case3]
+        [--compare-python OTHER_CHECKOUT/.venv/bin/python]
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -38,16 +40,21 @@ def _cpu_s(pid: int) -> tuple[str | None, float] | None:
         return None
     if "--name" in argv:
         name = argv[argv.index("--name") + 1]
+    elif "pvcosim.bus.router" in argv:
+        name = "router"
     else:
-        name = "launcher (router)" if "run" in argv else None
+        name = "launcher" if "run" in argv else None
     return name, (int(stat[11]) + int(stat[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def one_run(houses: int, pools: int, minutes: int, scenario: str = "case1") -> dict:
+def one_run(
+    houses: int, pools: int, minutes: int, scenario: str = "case1", python: str = sys.executable
+) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         cmd = [
-            sys.executable,
+            python,
+            "-P",  # the interpreter's own pvcosim, never the one in the working directory
             "-m",
             "pvcosim",
             "run",
@@ -104,19 +111,39 @@ def main() -> None:
     ap.add_argument("--minutes", type=int, default=1440)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--scenario", default="case1", help="a shipped scenario (default case1)")
+    ap.add_argument(
+        "--compare-python",
+        default=None,
+        metavar="PYTHON",
+        help="also run every measurement with this interpreter's pvcosim (e.g. the venv of an "
+        "earlier checkout), alternated with this one so drift hits both alike",
+    )
     args = ap.parse_args()
-    rows = []
+    rows, baseline = [], []
     for h in args.houses:
         for k in args.pools:
-            runs = [one_run(h, k, args.minutes, args.scenario) for _ in range(args.repeat)]
-            best = min(runs, key=lambda r: r["lockstep_wall_s"])
-            rows.append(best)
-            print(
-                f"houses {h:6d}  pools {k}  day {best['lockstep_wall_s']:7.2f} s  "
-                f"command {best['command_s']:7.2f} s  {best['ms_per_minute']:6.2f} ms/minute",
-                flush=True,
-            )
-    write_result(f"{args.scenario}_day", {"rows": rows})
+            runs, base = [], []
+            for _ in range(args.repeat):
+                runs.append(one_run(h, k, args.minutes, args.scenario))
+                if args.compare_python:
+                    base.append(one_run(h, k, args.minutes, args.scenario, args.compare_python))
+            for label, got, into in (("this", runs, rows), ("baseline", base, baseline)):
+                if not got:
+                    continue
+                best = min(got, key=lambda r: r["lockstep_wall_s"])
+                best["all_lockstep_wall_s"] = [r["lockstep_wall_s"] for r in got]
+                into.append(best)
+                print(
+                    f"{label:8s} houses {h:6d}  pools {k}  day {best['lockstep_wall_s']:7.2f} s "
+                    f"(median {statistics.median(best['all_lockstep_wall_s']):.2f})  "
+                    f"command {best['command_s']:7.2f} s  {best['ms_per_minute']:6.2f} ms/minute",
+                    flush=True,
+                )
+    body = {"rows": rows}
+    if args.compare_python:
+        body["baseline_python"] = args.compare_python
+        body["baseline_rows"] = baseline
+    write_result(f"{args.scenario}_day", body)
 
 
 if __name__ == "__main__":

@@ -14,12 +14,12 @@ from __future__ import annotations
 import json
 import os
 import queue
+import select
 import shutil
 import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -149,7 +149,7 @@ class BusAccess:
     def credentials_file(self, name: str) -> Path:
         return security.write_identity(self.dir / f"{name}.json", self.identity(name))
 
-    def router_config(self) -> Path:
+    def router_config(self, log_file: Path, refused_file: Path) -> Path:
         """The router's configuration file (and its ``user:password`` dictionary)."""
         dictionary = security.write_private(
             self.dir / "users.txt", security.dictionary_text(self.passwords)
@@ -160,6 +160,8 @@ class BusAccess:
             "dictionary_file": str(dictionary),
             "access_control": security.access_control(self.plan, launchers),
             "tls": self.router_tls,
+            "log_file": str(log_file),
+            "refused_file": str(refused_file),
             "parent": os.getpid(),
             "remove_when_orphaned": [str(self.dir)]
             + ([str(self.monitor_file)] if self.monitor_file else []),
@@ -178,71 +180,52 @@ class BusAccess:
 
 @dataclass
 class RouterChild(Child):
-    """The router process; its log is read through a pipe by :meth:`pump` (a thread)."""
+    """The router process; it says on its standard output when it listens, and writes what it
+    refused into ``refused_file`` when it stops (pvcosim/bus/router.py)."""
 
-    refused: security.RefusalLog = field(default_factory=security.RefusalLog)
-    listening: threading.Event = field(default_factory=threading.Event)
-    lines: list[str] = field(default_factory=list)  # the last lines kept, for a failure
-    thread: threading.Thread | None = None
+    refused_file: Path | None = None
 
-    def pump(self) -> None:
-        """Read the router's log to its end: count refusals, keep what matters in
-        ``logs/router.log``. The router never waits on the disk: a full disk loses only log
-        lines (the launcher drops them), never a message of the run."""
-        sink = None
+    def refused(self) -> list[str]:
         try:
-            sink = open(self.log_path, "w")  # noqa: SIM115 - closed below, written line by line
-        except OSError:
-            pass
-        for raw in self.proc.stdout:
-            line = raw.decode(errors="replace").rstrip("\n")
-            if "router: listening on" in line:
-                self.listening.set()
-            if self.refused.feed(line):
-                self.lines = (self.lines + [line])[-20:]
-                if sink is not None:
-                    try:
-                        sink.write(line + "\n")
-                        sink.flush()
-                    except OSError:
-                        sink = None  # the disk is full: keep counting, stop writing
-        if sink is not None:
-            try:
-                sink.close()
-            except OSError:
-                pass
-
-    def tail(self, lines: int = 12) -> str:
-        return "\n".join("    | " + ln for ln in self.lines[-lines:])
+            return list(json.loads(self.refused_file.read_text()))
+        except (OSError, ValueError, TypeError, AttributeError):
+            return []
 
 
 def start_router(access: BusAccess, log_dir: Path, timeout_s: float) -> RouterChild:
-    """Start the run's router as a process and wait until it listens (its first log line).
+    """Start the run's router as a process and wait until it listens (its first line).
 
     Raises :class:`LaunchError` naming the endpoint if it cannot listen."""
     log_dir.mkdir(parents=True, exist_ok=True)
-    cmd = [sys.executable, "-P", "-m", "pvcosim.bus.router", str(access.router_config())]
+    log_path = log_dir / "router.log"
+    refused_file = access.dir / "refused.json"
+    cfg = access.router_config(log_file=log_path, refused_file=refused_file)
+    cmd = [sys.executable, "-P", "-m", "pvcosim.bus.router", str(cfg)]
     proc = subprocess.Popen(
         cmd,
         stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
+        stderr=subprocess.STDOUT,  # until the router takes its stderr over (start-up errors)
         stdin=subprocess.DEVNULL,
         start_new_session=True,
     )
-    router = RouterChild("router", "router", proc, log_dir / "router.log")
-    router.thread = threading.Thread(target=router.pump, name="router-log", daemon=True)
-    router.thread.start()
+    router = RouterChild("router", "router", proc, log_path, refused_file)
     deadline = time.monotonic() + max(timeout_s, 10.0)
-    while not router.listening.wait(0.02):
-        if proc.poll() is not None or time.monotonic() > deadline:
+    said: list[str] = []
+    while True:
+        left = deadline - time.monotonic()
+        ready, _, _ = select.select([proc.stdout], [], [], max(0.0, min(left, 0.5)))
+        line = proc.stdout.readline().decode(errors="replace").strip() if ready else ""
+        if line:
+            said.append(line)
+        if "router: listening on" in line:
+            return router
+        if (ready and not line) or proc.poll() is not None or left <= 0:
             stop_children([router])
-            router.thread.join(timeout=5)
-            why = router.lines[-1] if router.lines else f"exited with code {proc.returncode}"
+            why = said[-1] if said else f"exited with code {proc.returncode}"
             raise LaunchError(
                 f"launcher: cannot listen on {access.router}: {why} "
                 "(another run on that port? see --router)"
             )
-    return router
 
 
 def spawn(
@@ -437,11 +420,8 @@ def supervise(
             stop_children([router_child])  # last: the services leave the bus first
         for s, handler in previous.items():
             signal.signal(s, handler)
+        refused = router_child.refused() if router_child is not None else []
         access.close()
-    refused = []
-    if router_child is not None:
-        router_child.thread.join(timeout=10)  # the log's end: every refusal counted
-        refused = router_child.refused.summary()
     if failure is not None:
         if refused:
             failure += "\nthe router refused: " + "; ".join(refused)

@@ -301,6 +301,40 @@ def test_a_stopped_orchestrator_is_named_as_such(tmp_path, router_endpoint, clea
     assert "service pv" not in stderr and "no input within" not in stderr, stderr
     for name, pid in roster.items():
         assert not pid_alive(pid), f"{name} (pid {pid}) left behind"
+    # The recorder was still running: its whole minutes are kept, the manifest says why.
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "aborted" and manifest["abort_reason"], manifest
+    system = pd.read_parquet(out / "system.parquet")
+    house = pd.read_parquet(out / "house.parquet")
+    assert len(system) >= 1 and set(house.minute) == set(system.minute)
+
+
+def test_services_that_exit_0_before_the_launcher_reads_the_stop_do_not_fail_it(
+    tmp_path, router_endpoint, cleanup
+):
+    """The launcher held (SIGSTOP) near the end of a run: the run completes, every service
+    exits 0 while the launcher cannot look, and once it runs again it reports "completed"
+    (exit 0), not a service that "exited with code 0"."""
+    procs, pids = cleanup
+    out = tmp_path / "run"
+    proc = launch(out, router_endpoint, "--houses", "10", "--minutes", "300", "--warmup", "0",
+                  "--set", "houses.prewarm_days=0")  # fmt: skip
+    procs.append(proc)
+    watcher = Watcher(out)
+    try:
+        wait_for(lambda: watcher.minute_seen() >= 250, 120, "minute 250")
+        roster = roster_pids(out)
+        pids.extend(roster.values())
+        proc.send_signal(signal.SIGSTOP)
+    finally:
+        watcher.close()
+    try:
+        wait_for(lambda: not any(pid_alive(p) for p in roster.values()), 30, "the services")
+    finally:
+        proc.send_signal(signal.SIGCONT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert json.loads((out / "manifest.json").read_text())["status"] == "completed"
 
 
 def test_a_recorder_killed_with_its_launcher_is_found_out_later(tmp_path, router_endpoint, cleanup):

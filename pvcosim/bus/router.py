@@ -3,13 +3,19 @@
 CONFIG is a JSON file the launcher writes (0600, in its private folder): ``listen`` (endpoint),
 ``dictionary_file`` (the ``user:password`` lines), ``access_control`` (the policy of
 :func:`pvcosim.bus.security.access_control`), ``tls`` (CA, certificate and key paths, or
-empty), ``parent`` (the launcher's pid) and ``remove_when_orphaned`` (paths). The router logs
-what it refuses (:data:`~pvcosim.bus.security.ROUTER_LOG_FILTER`) on its standard error, which
-the launcher sends to ``logs/router.log`` and reads back at the end of the run. It runs until
-SIGTERM or SIGINT, or until its launcher is gone (killed with SIGKILL, it could not stop the
-router): then it removes the run's keys (``remove_when_orphaned``: the launcher's private
-folder and the monitor's credentials) and exits, and the services, seeing the router vanish,
-exit too.
+empty), ``log_file`` (what the router refused and its warnings), ``refused_file`` (written at
+the end: the refusals counted, JSON), ``parent`` (the launcher's pid) and
+``remove_when_orphaned`` (paths).
+
+The router tells the launcher it listens with one line on its original standard output and
+writes nothing there afterwards. Zenoh's log (:data:`~pvcosim.bus.security.ROUTER_LOG_FILTER`,
+written to standard output) goes to a pipe read by a thread of this process, which counts the
+refusals and keeps only the lines that matter in ``log_file``: the router never waits on
+anyone else's reading, nor on a disk (a full disk loses log lines, never a message of the
+run). It runs until SIGTERM or SIGINT, or until its launcher is gone (killed with SIGKILL, it
+could not stop the router): then it removes the run's keys (``remove_when_orphaned``: the
+launcher's private folder and the monitor's credentials) and exits, and the services, seeing
+it vanish, exit too.
 """
 
 from __future__ import annotations
@@ -24,7 +30,31 @@ from pathlib import Path
 
 import zenoh
 
-from pvcosim.bus.security import ROUTER_LOG_FILTER, router_config
+from pvcosim.bus.security import ROUTER_LOG_FILTER, RefusalLog, router_config
+
+
+def pump(fd: int, log_file: str | None, refused: RefusalLog) -> None:
+    """Read the log pipe to its end: count refusals, keep the lines that matter."""
+    sink = None
+    if log_file:
+        try:
+            sink = open(log_file, "w")  # noqa: SIM115 - written line by line, closed below
+        except OSError:
+            sink = None
+    with os.fdopen(fd, "rb") as src:
+        for raw in src:
+            line = raw.decode(errors="replace").rstrip("\n")
+            if refused.feed(line) and sink is not None:
+                try:
+                    sink.write(line + "\n")
+                    sink.flush()
+                except OSError:
+                    sink = None  # the disk is full: go on counting, stop writing
+    if sink is not None:
+        try:
+            sink.close()
+        except OSError:
+            pass
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,6 +64,18 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     with open(argv[0]) as f:
         cfg = json.load(f)
+    # Zenoh's log (it writes to standard output) and Python's stderr into a pipe this process
+    # reads itself; the launcher's pipe (the original stdout) hears only "listening".
+    to_launcher = os.fdopen(os.dup(1), "w")
+    r, w = os.pipe()
+    os.dup2(w, 1)
+    os.dup2(w, 2)
+    os.close(w)
+    sys.stdout = open(1, "w", buffering=1, closefd=False)  # noqa: SIM115 - the process's
+    sys.stderr = open(2, "w", buffering=1, closefd=False)  # noqa: SIM115 - standard streams
+    refused = RefusalLog()
+    reader = threading.Thread(target=pump, args=(r, cfg.get("log_file"), refused), daemon=True)
+    reader.start()
     zenoh.init_log_from_env_or(ROUTER_LOG_FILTER)
     conf = router_config(cfg["listen"], cfg["dictionary_file"], cfg["access_control"], cfg["tls"])
     stop = threading.Event()
@@ -42,11 +84,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         session = zenoh.open(conf)
     except zenoh.ZError as exc:
-        print(f"router: cannot listen on {cfg['listen']}: {exc}", file=sys.stderr, flush=True)
+        print(f"router: cannot listen on {cfg['listen']}: {exc}", file=to_launcher, flush=True)
         return 3
     parent = int(cfg.get("parent") or os.getppid())
     try:
-        print(f"router: listening on {cfg['listen']}", file=sys.stderr, flush=True)
+        print(f"router: listening on {cfg['listen']}", file=to_launcher, flush=True)
+        to_launcher.close()
         while not stop.wait(0.5):
             if os.getppid() != parent:
                 print("router: the launcher is gone; removing the run's keys", file=sys.stderr)
@@ -58,6 +101,16 @@ def main(argv: list[str] | None = None) -> int:
                 break
     finally:
         session.close()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.close(1)  # the pipe's only writers: the reader sees its end
+        os.close(2)
+        reader.join(timeout=10)
+        if cfg.get("refused_file"):
+            try:
+                Path(cfg["refused_file"]).write_text(json.dumps(refused.summary()))
+            except OSError:
+                pass
     return 0
 
 

@@ -18,6 +18,7 @@ is the second line should the first ever be misconfigured.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -198,25 +199,37 @@ def _array_problems(name: str, v: Any, spec: Field, n: int) -> list[str]:
     if spec.kind == "float" and not np.isfinite(v).all():
         bad = int((~np.isfinite(v)).sum())
         return [f"{name} holds {bad} value(s) that are not finite (NaN or inf)"]
-    if spec.values is not None and not np.isin(v, spec.values).all():
-        return [f"{name} holds values outside {list(spec.values)}"]
+    if spec.values is not None:
+        ok = v == spec.values[0]
+        for x in spec.values[1:]:
+            ok |= v == x
+        if not ok.all():
+            return [f"{name} holds values outside {list(spec.values)}"]
     return []
 
 
-def _scalar_problems(name: str, v: Any, spec: Field) -> list[str]:
-    ok = {
-        "float": isinstance(v, float | int) and not isinstance(v, bool),
-        "int": isinstance(v, int) and not isinstance(v, bool),
-        "bool": isinstance(v, bool),
-        "str": isinstance(v, str),
-        "list": isinstance(v, list),
-        "counts": isinstance(v, dict)
+def _is_counts(v: Any) -> bool:
+    return (
+        isinstance(v, dict)
         and all(isinstance(k, str) for k in v)
-        and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v.values()),
-    }[spec.kind]
-    if not ok:
+        and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v.values())
+    )
+
+
+_SCALAR_OK = {
+    "float": lambda v: type(v) is float or (type(v) is int),
+    "int": lambda v: type(v) is int,
+    "bool": lambda v: type(v) is bool,
+    "str": lambda v: type(v) is str,
+    "list": lambda v: type(v) is list,
+    "counts": _is_counts,
+}
+
+
+def _scalar_problems(name: str, v: Any, spec: Field) -> list[str]:
+    if not _SCALAR_OK[spec.kind](v):
         return [f"{name} must be {spec.kind}, got {type(v).__name__}"]
-    if spec.kind == "float" and not np.isfinite(v):
+    if spec.kind == "float" and not math.isfinite(v):
         return [f"{name} is not finite ({v})"]
     if spec.values is not None and v not in spec.values:
         return [f"{name} is {v!r}, not one of {list(spec.values)}"]
@@ -271,12 +284,12 @@ class InboundCheck:
             self.producers.setdefault(topic, set()).update(plan.names_of(producer_kind))
         feeder = feeder_of(plan.scenario)
         self.bus_ids = np.asarray(feeder.bus, dtype=np.int64)
-        self.pool_houses = {
-            p["name"]: np.asarray(p["houses"], dtype=np.int64)
-            for p in plan.participants
-            if p["kind"] == "building_pool"
-        }
-        self.house_bus = plan.house_bus
+        self.pool_houses = {}  # pool -> (its house ids, their buses)
+        for p in plan.participants:
+            if p["kind"] == "building_pool":
+                ids = np.asarray(p["houses"], dtype=np.int64)
+                self.pool_houses[p["name"]] = (ids, plan.house_bus[ids - 1])
+        self._command_houses = np.zeros(0, dtype=np.int64)
 
     def data(self, key: str, msg: Any, next_minute: int) -> int:
         """Check a ``data/<topic>/<sender>`` message; returns its minute or raises
@@ -299,7 +312,7 @@ class InboundCheck:
         if not problems and topic in DATA:
             lengths = {"buses": len(self.bus_ids), "houses": self.plan.n_houses}
             if topic == "houses":
-                lengths["pool"] = len(self.pool_houses[sender])
+                lengths["pool"] = len(self.pool_houses[sender][0])
             problems += field_problems(msg, DATA[topic], lengths)
             if not problems:
                 problems += self._values(topic, sender, msg)
@@ -333,14 +346,19 @@ class InboundCheck:
         """What the plan fixes: house ids, their buses, the feeder's buses."""
         problems = []
         if topic == "houses":
-            ids = self.pool_houses[sender]
+            ids, buses = self.pool_houses[sender]
             if not np.array_equal(msg["house"], ids):
                 problems.append(f"house ids are not {sender}'s houses")
-            elif not np.array_equal(msg["bus"], self.house_bus[ids - 1]):
+            elif not np.array_equal(msg["bus"], buses):
                 problems.append("bus of a house is not the plan's")
         elif topic == "commands":
-            if not np.array_equal(np.sort(msg["house"]), np.arange(1, self.plan.n_houses + 1)):
-                problems.append(f"house ids are not every house 1..{self.plan.n_houses} once")
+            house = msg["house"]
+            # the order is the controller's; the same as last minute's needs no sort
+            if not np.array_equal(house, self._command_houses):
+                if not np.array_equal(np.sort(house), np.arange(1, self.plan.n_houses + 1)):
+                    problems.append(f"house ids are not every house 1..{self.plan.n_houses} once")
+                else:
+                    self._command_houses = np.array(house)
         elif topic in ("pv", "grid") and not np.array_equal(msg["bus"], self.bus_ids):
             problems.append("bus numbers are not the feeder's")
         return problems
