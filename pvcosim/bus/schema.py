@@ -96,20 +96,14 @@ GRID = {
     **_fields("float", None, "v_control_pu", "p_loss_kw", "lin_err_max_pu", "lin_err_mean_pu"),
 }
 
+#: The flexibility available and procured [kW, nominal powers] (also the recorder's columns).
+FLEX_KW = (
+    "flex_hvac_up_kw", "flex_hvac_down_kw", "flex_dhw_up_kw", "flex_dhw_down_kw",
+    "used_hvac_up_kw", "used_hvac_down_kw", "used_dhw_up_kw", "used_dhw_down_kw",
+)  # fmt: skip
+
 FLEX = {
-    **_fields(
-        "float",
-        None,
-        "flex_hvac_up_kw",
-        "flex_hvac_down_kw",
-        "flex_dhw_up_kw",
-        "flex_dhw_down_kw",
-        "used_hvac_up_kw",
-        "used_hvac_down_kw",
-        "used_dhw_up_kw",
-        "used_dhw_down_kw",
-        "hvac_setpoint_c",
-    ),  # fmt: skip
+    **_fields("float", None, *FLEX_KW, "hvac_setpoint_c"),
     "groups": Field("counts"),
     "v_pred_pu": Field("float", nullable=True),
 }
@@ -322,7 +316,9 @@ class InboundCheck:
             )
         return int(msg["minute"])
 
-    def _envelope(self, msg: dict, sender: str, next_minute: int) -> list[str]:
+    def _envelope(self, msg: dict, sender: str, next_minute: int | None) -> list[str]:
+        """Run, sender and minute of a message (the minute inside the lockstep's window when
+        ``next_minute``, the receiver's, is given)."""
         problems = []
         if msg.get("run") != self.run_id:
             problems.append(f"run is {msg.get('run')!r}, not {self.run_id!r}")
@@ -331,6 +327,8 @@ class InboundCheck:
         m = msg.get("minute")
         if not isinstance(m, int) or isinstance(m, bool):
             problems.append(f"minute must be an integer, got {type(m).__name__}")
+        elif next_minute is None:
+            pass
         elif not self.first <= m <= self.last:
             problems.append(f"minute {m} is outside the run ({self.first}..{self.last})")
         elif m < next_minute - 1:
@@ -374,13 +372,7 @@ class InboundCheck:
         problems = []
         if sender != "orchestrator" and sender not in {p["name"] for p in self.plan.participants}:
             problems.append(f"{sender!r} is no participant of the plan")
-        if msg.get("run") != self.run_id:
-            problems.append(f"run is {msg.get('run')!r}, not {self.run_id!r}")
-        if msg.get("sender") != sender:
-            problems.append(f"sender field {msg.get('sender')!r} is not {sender!r}")
-        m = msg.get("minute")
-        if not isinstance(m, int) or isinstance(m, bool):
-            problems.append(f"minute must be an integer, got {type(m).__name__}")
+        problems += self._envelope(msg, sender, None)
         problems += field_problems(msg, schema, {}, optional)
         if problems:
             raise MessageError(f"refused {where}: " + "; ".join(problems))

@@ -60,16 +60,7 @@ HOUSE_COLUMNS = (
     "hvac_setpoint_c",
     "occupants",
 )
-FLEX_COLUMNS = (
-    "flex_hvac_up_kw",
-    "flex_hvac_down_kw",
-    "flex_dhw_up_kw",
-    "flex_dhw_down_kw",
-    "used_hvac_up_kw",
-    "used_hvac_down_kw",
-    "used_dhw_up_kw",
-    "used_dhw_down_kw",
-)
+FLEX_COLUMNS = schema.FLEX_KW
 PACKAGES = (
     "pvcosim",
     "eclipse-zenoh",
