@@ -26,8 +26,10 @@ from pathlib import Path
 from typing import Any
 
 import zenoh
+from zenoh.handlers import RingChannel
 
 from pvcosim.bus import schema, security, topics
+from pvcosim.bus.codec import decode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session
 from pvcosim.bus.participant import Bus
 from pvcosim.bus.security import Identity
@@ -288,6 +290,120 @@ def stop_children(children: list[Child], grace_s: float = GRACE_S) -> None:
             c.proc.wait()
 
 
+class Watch:
+    """The launcher's watch over a running share of the run (one per :func:`supervise`).
+
+    It follows the orchestrator's minute lines (newest only, from Zenoh's ring buffer) and
+    waits for ``ctl/stop``; the first cause of a failure wins: a stop that is not ok, the
+    router gone, a service that exited non-zero (or 0 but no stop came within 5 s), or an
+    orchestrator silent past 1.5x the timeout (named as stopped if its process is).
+    """
+
+    def __init__(self, plan: Plan, bus: Bus, status, children: list[Child], timeout_s: float):
+        self.plan = plan
+        self.bus = bus
+        self.status = status
+        self.children = children
+        self.timeout_s = timeout_s
+        self.check = schema.InboundCheck(plan, "launcher", ahead_min=0)
+        self.failure: str | None = None
+        self.stop_msg: dict[str, Any] | None = None
+        self.minute_done = 0
+        self.heard = time.monotonic()  # the orchestrator's last status
+        self.started = False
+        self.orch = next((c for c in children if c.kind == "orchestrator"), None)
+
+    def _status(self, bar: Progress) -> None:
+        newest = None
+        while (sample := self.status.try_recv()) is not None:
+            newest = sample
+        if newest is None:
+            return
+        key = str(newest.key_expr)
+        try:
+            msg = decode(newest.payload.to_bytes())
+        except Exception as exc:  # noqa: BLE001 - garbage: refused just below
+            msg = {"_decode_error": repr(exc)}
+        self.check.control(key, msg, schema.status_schema(msg))
+        self.heard = time.monotonic()
+        self.started = True
+        if msg.get("event") == "minute":
+            self.minute_done = int(msg["minute"]) - self.plan.first_minute + 1
+            bar.update(self.minute_done, float(msg["wall_s"]))
+
+    def _exited(self) -> str | None:
+        """The failure of a service that ended, if it is one."""
+        exited = [c for c in self.children if c.proc.poll() is not None]
+        if not exited:
+            return None
+        bad = [c for c in exited if c.proc.returncode != 0]
+        if not bad and self.exited_ok_since is None:
+            # A service that exits 0 has seen the stop; ours may still be on its way.
+            self.exited_ok_since = time.monotonic()
+        late = self.exited_ok_since is not None and time.monotonic() - self.exited_ok_since > 5
+        first = (bad or exited)[0]
+        if (bad or late) and self.orch is not None and process_state(self.orch) == "T":
+            # the services gave up waiting: the stopped orchestrator is the cause
+            return silent_orchestrator(
+                self.orch, time.monotonic() - self.heard, self.plan, self.minute_done
+            )
+        if bad or (late and first.kind != "recorder"):
+            code = first.proc.returncode
+            how = f"killed by signal {-code}" if code < 0 else f"exited with code {code}"
+            return (
+                f"service {first.name} ({first.kind}, pid {first.proc.pid}) {how} "
+                f"{where(self.plan, self.minute_done)}\n{first.tail()}"
+            )
+        return None
+
+    def run(self, bar: Progress, router_child: Child | None) -> None:
+        """Watch until the run stops or fails (``failure``, ``stop_msg``)."""
+        self.exited_ok_since: float | None = None
+        dead_since: float | None = None
+        while True:
+            # The orchestrator names a silent participant after timeout_s and stops the
+            # run; silent itself for longer (and before the services' own backstop, 2x
+            # the timeout), it is the cause. Before minute 0 it waits for the joins.
+            limit = 1.5 * self.timeout_s + (0.0 if self.started else JOIN_TIMEOUT_S)
+            silent = time.monotonic() - self.heard
+            if self.failure is None and silent > limit:
+                self.failure = silent_orchestrator(self.orch, silent, self.plan, self.minute_done)
+                return
+            try:
+                self._status(bar)
+                _tag, key, msg = self.bus.get(timeout=0.2)
+                self.check.control(key, msg, schema.STOP)
+                self.stop_msg = msg
+                if not msg.get("ok"):
+                    self.failure = str(msg.get("reason", "run aborted"))
+                break
+            except queue.Empty:
+                pass
+            except schema.MessageError as exc:
+                self.failure = f"launcher: {exc} {where(self.plan, self.minute_done)}"
+                return
+            if router_child is not None and router_child.proc.poll() is not None:
+                code = router_child.proc.returncode
+                self.failure = self.failure or (
+                    f"the router (pid {router_child.proc.pid}) stopped with code {code} "
+                    f"{where(self.plan, self.minute_done)}\n{router_child.tail()}"
+                )
+                return
+            if self.failure is None and (why := self._exited()) is not None:
+                self.failure = why
+                dead_since = time.monotonic()
+            if self.failure is not None and dead_since is not None:
+                # Give the orchestrator a moment to name the failure itself, then stop.
+                if time.monotonic() - dead_since > 2.0 or all(
+                    c.proc.poll() is not None for c in self.children
+                ):
+                    return
+        # The run stopped: the services leave by themselves.
+        deadline = time.monotonic() + self.timeout_s
+        while time.monotonic() < deadline and any(c.proc.poll() is None for c in self.children):
+            time.sleep(0.05)
+
+
 def supervise(
     plan: Plan,
     plan_path: Path,
@@ -301,19 +417,17 @@ def supervise(
     progress: bool,
 ) -> tuple[dict[str, Any], list[str]]:
     """Start ``specs`` as processes (and the router, on its host) and watch them until the run
-    stops.
+    stops (:class:`Watch`).
 
     Returns the orchestrator's stop message and what the router refused (only known on the
-    router's host; see :func:`pvcosim.bus.security.refusals`); raises :class:`LaunchError`
+    router's host; see :class:`pvcosim.bus.security.RefusalLog`); raises :class:`LaunchError`
     on failure, naming the first cause and the minute the launcher last saw completed.
     """
-    router = access.router
     children: list[Child] = []
     router_child: RouterChild | None = None
     bar = Progress(plan.minutes, enabled=progress)
+    watch: Watch | None = None
     failure: str | None = None
-    stop_msg: dict[str, Any] | None = None
-    minute_done = 0
     access.write_monitor()
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -327,90 +441,29 @@ def supervise(
         try:
             session_cm = open_session(conf)
         except zenoh.ZError as exc:
-            raise LaunchError(f"launcher: cannot reach the router at {router}: {exc}") from None
+            raise LaunchError(
+                f"launcher: cannot reach the router at {access.router}: {exc}"
+            ) from None
         with session_cm as session:
             bus = Bus(session, plan.run_id, access.launcher)
-            check = schema.InboundCheck(plan, "launcher", ahead_min=0)
             # The minute lines tell the launcher where the run is (for its own messages too).
-            bus.subscribe(topics.status(plan.run_id), "status")
+            # They wait in Zenoh's ring buffer and only the newest is read, 5 times a second:
+            # no Python work per minute (the stop comes through the queue, at once).
+            status = session.declare_subscriber(topics.status(plan.run_id), RingChannel(8))
             bus.subscribe(topics.stop(plan.run_id), "stop")
-            for spec in specs:
-                cred = access.credentials_file(spec["name"])
-                children.append(spawn(plan_path, spec, router, log_dir, log_level, timeout_s, cred))
-            dead_since: float | None = None
-            exited_ok_since: float | None = None
-            heard = time.monotonic()  # the orchestrator's last status
-            started = False
-            orch = next((c for c in children if c.kind == "orchestrator"), None)
-            while True:
-                # The orchestrator names a silent participant after timeout_s and stops the
-                # run; silent itself for longer (and before the services' own backstop, 2x
-                # the timeout), it is the cause. Before minute 0 it waits for the joins.
-                limit = 1.5 * timeout_s + (0.0 if started else JOIN_TIMEOUT_S)
-                if failure is None and time.monotonic() - heard > limit:
-                    failure = silent_orchestrator(orch, time.monotonic() - heard, plan, minute_done)
-                    break
-                try:
-                    tag, key, msg = bus.get(timeout=0.2)
-                    sch = schema.status_schema(msg) if tag == "status" else schema.STOP
-                    check.control(key, msg, sch)
-                    if tag == "status":
-                        heard = time.monotonic()
-                        started = True
-                    if tag == "status" and msg.get("event") == "minute":
-                        minute_done = int(msg["minute"]) - plan.first_minute + 1
-                        bar.update(minute_done, float(msg["wall_s"]))
-                    elif tag == "stop":
-                        stop_msg = msg
-                        if not msg.get("ok"):
-                            failure = str(msg.get("reason", "run aborted"))
-                        break
-                except queue.Empty:
-                    pass
-                except schema.MessageError as exc:
-                    failure = f"launcher: {exc} {where(plan, minute_done)}"
-                    break
-                if router_child is not None and router_child.proc.poll() is not None:
-                    code = router_child.proc.returncode
-                    failure = failure or (
-                        f"the router (pid {router_child.proc.pid}) stopped with code {code} "
-                        f"{where(plan, minute_done)}\n{router_child.tail()}"
+            try:
+                for spec in specs:
+                    cred = access.credentials_file(spec["name"])
+                    children.append(
+                        spawn(plan_path, spec, access.router, log_dir, log_level, timeout_s, cred)
                     )
-                    break
-                exited = [c for c in children if c.proc.poll() is not None]
-                bad = [c for c in exited if c.proc.returncode != 0]
-                if exited and not bad and exited_ok_since is None:
-                    # A service that exits 0 has seen the stop; ours may still be on its way.
-                    exited_ok_since = time.monotonic()
-                if exited and failure is None:
-                    late = exited_ok_since is not None and time.monotonic() - exited_ok_since > 5
-                    first = (bad or exited)[0]
-                    if (bad or late) and orch is not None and process_state(orch) == "T":
-                        # the services gave up waiting: the stopped orchestrator is the cause
-                        failure = silent_orchestrator(
-                            orch, time.monotonic() - heard, plan, minute_done
-                        )
-                        break
-                    if bad or (late and first.kind != "recorder"):
-                        code = first.proc.returncode
-                        how = (
-                            f"killed by signal {-code}" if code < 0 else f"exited with code {code}"
-                        )
-                        failure = (
-                            f"service {first.name} ({first.kind}, pid {first.proc.pid}) {how} "
-                            f"{where(plan, minute_done)}\n{first.tail()}"
-                        )
-                        dead_since = time.monotonic()
-                if failure is not None and dead_since is not None:
-                    # Give the orchestrator a moment to name the failure itself, then stop.
-                    if time.monotonic() - dead_since > 2.0 or all(
-                        c.proc.poll() is not None for c in children
-                    ):
-                        break
-            if stop_msg is not None:
-                deadline = time.monotonic() + timeout_s
-                while time.monotonic() < deadline and any(c.proc.poll() is None for c in children):
-                    time.sleep(0.05)
+                watch = Watch(plan, bus, status, children, timeout_s)
+                watch.run(bar, router_child)
+                failure = watch.failure
+            finally:
+                while status.try_recv() is not None:  # drained: the close never waits on it
+                    pass
+                status.undeclare()
     except KeyboardInterrupt as exc:
         failure = f"interrupted ({exc.args[0] if exc.args else 'SIGINT'})"
     finally:
@@ -426,8 +479,8 @@ def supervise(
         if refused:
             failure += "\nthe router refused: " + "; ".join(refused)
         raise LaunchError(failure)
-    assert stop_msg is not None
-    return stop_msg, refused
+    assert watch is not None and watch.stop_msg is not None
+    return watch.stop_msg, refused
 
 
 def settle_results(out: Path, failure: str) -> None:
