@@ -624,9 +624,11 @@ def test_another_published_feeder_runs_end_to_end(tmp_path, router_endpoint):
 
 def test_a_power_flow_that_does_not_converge_stops_the_run(tmp_path, router_endpoint):
     """No stale result after non-convergence (pandapower #705): the run stops, naming the grid,
-    the minute and the worst mismatch."""
-    scenario = variant(  # each house scaled ~100x: far past the feeder's loadability
-        tmp_path / "overload.toml", CASE1, ("count = 100", "count = 100\nhouse_peak_kw = 0.04")
+    the minute and the worst mismatch. (One Newton-Raphson iteration from a flat start cannot
+    reach the 1e-6 kVA tolerance; an overload far past the feeder's loadability would need a
+    house reference peak outside its physical range, which is refused before minute 0.)"""
+    scenario = variant(
+        tmp_path / "one_iteration.toml", CASE1, ("[grid]", "[grid]\nmax_iterations = 1")
     )
     res = cli(
         "run",
