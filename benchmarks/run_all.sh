@@ -25,4 +25,7 @@ $py benchmarks/monitor_overhead.py --repeat 5
 $py benchmarks/monitor_overhead.py --repeat 5 --houses 1000
 $py benchmarks/powerflow_bench.py
 $py benchmarks/zenoh_hops.py
+$py benchmarks/security_cost.py --n 2000 --repeat 3
+# the day against an earlier checkout (OTHER: a venv where that checkout is installed):
+#   $py benchmarks/case1_day.py --houses 100 1000 --pools 1 --repeat 3 --compare-python OTHER/bin/python
 .venv/bin/pvcosim run deploy/scenarios/community10000.toml --warmup 0 --out out/bench/community10000
