@@ -54,6 +54,7 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
     try:
         mon_cred = monitor_credentials(out)
         assert mon_cred.stat().st_mode & 0o777 == 0o600
+        mon_password = security.read_identity(mon_cred).password
         wait_for(lambda: len(children_of(proc.pid)) >= 7, 30, "the router and 6 services")
         pv_cred = credentials_of(proc.pid, "pv")
         # Nothing secret on a command line: only the path of a 0600 file.
@@ -109,9 +110,12 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
                    for r in refused), refused  # fmt: skip
     assert any("without credentials" in r for r in refused), refused
     assert any("wrong password" in r for r in refused), refused
-    # The run's keys are gone with the run.
+    # The run's keys are gone with the run, and no password is in what stays.
     assert not (out / "monitor.json").exists()
     assert not pv_cred.exists()
+    for f in [out / "manifest.json", out / "plan.json", *(out / "logs").glob("*.log")]:
+        text = f.read_text(errors="replace")
+        assert pv_ident.password not in text and mon_password not in text, f
 
 
 def owner_session(proc, name: str):
