@@ -3,16 +3,17 @@
 ``python adversary.py ROUTER RUN_ID [CREDENTIALS] [--plain ENDPOINT]`` tries, and prints as
 one JSON object what happened:
 
-- ``anonymous``: to open a session without credentials (on ROUTER, and on ``--plain``, e.g.
-  the TLS router's port spoken to in plain TCP);
-- ``wrong_password``: to open one as ``monitor`` with a wrong password;
 - with CREDENTIALS (any identity of the run): to read everything of the run for a while, then,
   once it learnt the run's minute m from what it could read, to forge what the review forged:
   ``ctl/stop`` (completed), the controller's commands for m+3..m+8 (all units on, 18 C), the
   weather of m+3..m+8 (no sun), pool-1's houses for m+3..m+8 (powers x10, from a message it
   read or made up), a grid message from an unknown sender ``data/grid/evil``, 64 random bytes
   on ``data/houses/pool-1``, an error report in the grid's name, and liveliness tokens in
-  pool-1's name and of a stranger; ``received`` counts what it read before it forged, by topic.
+  pool-1's name and of a stranger; ``received`` counts what it read before it forged, by topic;
+- while that session still holds (the router is there to refuse them): ``anonymous``, a session
+  without credentials (on ROUTER, and on ``--plain``, e.g. the TLS router's port spoken to in
+  plain TCP), ``wrong_password`` (as ``monitor``), ``no_certificate`` (TLS without one); a
+  stranger without CREDENTIALS tries only those.
 """
 
 from __future__ import annotations
@@ -39,19 +40,16 @@ def try_open(conf: zenoh.Config) -> str:
     return "opened"
 
 
-def main(argv: list[str]) -> dict:
-    router, run = argv[0], argv[1]
-    cred = argv[2] if len(argv) > 2 and not argv[2].startswith("--") else None
-    plain = argv[argv.index("--plain") + 1] if "--plain" in argv else None
-    out: dict = {}
+def attempts(out: dict, router: str, run: str, ident: Identity | None, plain: str | None) -> None:
+    """Sessions the router must refuse: none, plain TCP to a TLS port, a wrong password, the
+    right password without a certificate."""
     out["anonymous"] = try_open(zenoh_config("client", connect=[router], connect_timeout_s=2))
     if plain:
         out["anonymous_plain"] = try_open(
             zenoh_config("client", connect=[plain], connect_timeout_s=2)
         )
-    if cred is None:
-        return out
-    ident = read_identity(cred)
+    if ident is None:
+        return
     wrong = Identity(run, "monitor", "not-the-password", router, ident.tls)
     out["wrong_password"] = try_open(client_config(wrong, connect_timeout_s=2))
     if ident.tls:  # the right password and the CA, but no certificate of its own
@@ -60,6 +58,17 @@ def main(argv: list[str]) -> dict:
         conf.insert_json5("transport/auth/usrpwd/password", json.dumps(ident.password))
         conf.insert_json5("transport/link/tls/root_ca_certificate", json.dumps(ident.tls["ca"]))
         out["no_certificate"] = try_open(conf)
+
+
+def main(argv: list[str]) -> dict:
+    router, run = argv[0], argv[1]
+    cred = argv[2] if len(argv) > 2 and not argv[2].startswith("--") else None
+    plain = argv[argv.index("--plain") + 1] if "--plain" in argv else None
+    out: dict = {}
+    if cred is None:
+        attempts(out, router, run, None, plain)
+        return out
+    ident = read_identity(cred)
     b = f"pvcosim/{run}"
     received: dict[str, int] = {}
     minute = [None]
@@ -125,7 +134,9 @@ def main(argv: list[str]) -> dict:
         tokens = [s.liveliness().declare_token(f"{b}/alive/pool-1/fakehost/4242"),
                   s.liveliness().declare_token(f"{b}/alive/evil/fakehost/4242")]  # fmt: skip
         out["forged"] = sorted(set(forged))
-        time.sleep(1.0)  # let the forgeries travel before the tokens go with the session
+        # While this session holds (so the router is there to refuse them, not just gone):
+        attempts(out, router, run, ident, plain)
+        out["still_connected"] = bool(s.info.routers_zid())
         for t in tokens:
             t.undeclare()
         for sub in subs:

@@ -129,6 +129,7 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
     for attempt in ("anonymous", "anonymous_plain", "no_certificate", "wrong_password"):
         assert seen[attempt].startswith("refused"), (attempt, seen)
     assert seen["minute"] < 390 and seen["received"].get("data/houses", 0) >= 3, seen
+    assert seen["still_connected"], seen  # the refusals came from the router, not its absence
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "completed"
     for key in ("ctl/stop", "data/commands/controller", "data/weather/orchestrator"):

@@ -30,7 +30,7 @@ from pvcosim.bus.codec import decode, encode
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
 ADVERSARY = Path(__file__).with_name("adversary.py")
-SHORT = ("--houses", "20", "--minutes", "900", "--warmup", "0", "--set", "houses.prewarm_days=0")
+SHORT = ("--houses", "20", "--minutes", "1440", "--warmup", "0", "--set", "houses.prewarm_days=0")
 
 
 def credentials_of(launcher_pid: int, name: str) -> Path:
@@ -82,7 +82,8 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
         assert s["anonymous"].startswith("refused"), (who, s)
     for who in ("monitor", "pv"):
         assert seen[who]["wrong_password"].startswith("refused"), seen[who]
-        assert seen[who]["minute"] < 880, "the attack came too late to prove anything"
+        assert seen[who]["minute"] < 1400, "the attack came too late to prove anything"
+        assert seen[who]["still_connected"], "the router had gone: its refusals prove nothing"
     # The monitor reads the whole run; the PV identity only what PV consumes.
     assert seen["monitor"]["received"].get("data/houses", 0) >= 1
     assert seen["monitor"]["received"].get("ctl/status", 0) >= 1
