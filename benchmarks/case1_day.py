@@ -141,7 +141,8 @@ def main() -> None:
                 )
     body = {"rows": rows}
     if args.compare_python:
-        body["baseline_python"] = args.compare_python
+        # which installation, not where it lay on this machine
+        body["baseline"] = "the pvcosim of --compare-python (an earlier checkout's venv)"
         body["baseline_rows"] = baseline
     write_result(f"{args.scenario}_day", body)
 

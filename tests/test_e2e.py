@@ -963,14 +963,8 @@ def test_a_full_disk_stops_the_run_and_keeps_every_whole_minute(tmp_path, router
         assert "recorder" in err and "No space left on device" in err, err
         assert "Traceback" not in err, err
         manifest = json.loads((out / "manifest.json").read_text())
-        log = (out / "logs" / "recorder.log").read_text()
-        assert manifest["status"] == "aborted", (manifest["status"], log)
-        brief = {
-            k: v for k, v in manifest.items() if k not in ("scenario", "participants", "packages")
-        }
-        if "No space left on device" not in str(manifest.get("abort_reason")):
-            Path("/tmp/zp/fail.txt").write_text(err + "\n" + json.dumps(brief, indent=1))
-        assert "No space left on device" in str(manifest.get("abort_reason")), brief
+        assert manifest["status"] == "aborted", manifest["status"]
+        assert "No space left on device" in str(manifest.get("abort_reason")), manifest
         # The user makes room; the folder is then settled.
         (disk / "filler").unlink()
         if (out / "parts").exists():
