@@ -332,11 +332,3 @@ class RefusalLog:
         """One line per kind of refusal, with a count, e.g. ``"put on pvcosim/r/ctl/stop by
         monitor (2 times)"``."""
         return [f"{t} ({n} time{'s' if n != 1 else ''})" for t, n in self.counts.items()]
-
-
-def refusals(log_text: str) -> list[str]:
-    """What the router refused, from the text of its log (:class:`RefusalLog`)."""
-    r = RefusalLog()
-    for line in log_text.splitlines():
-        r.feed(line)
-    return r.summary()
