@@ -19,9 +19,18 @@ ALWAYS = ("orchestrator", "recorder", "pv", "grid", "controller")
 
 MIN_PER_DAY = 1440
 
-#: How many minutes the recorder may lag behind the simulation (the orchestrator holds the
-#: release back beyond that).
+#: How many minutes the recorder may lag behind the simulation besides two blocks
+#: (:attr:`Plan.recorder_window`; the orchestrator holds the release back beyond that).
 RECORDER_WINDOW_MIN = 30
+
+#: A simulator reports its progress at the end of every block and, within a long block, at
+#: least this often [s] (the orchestrator's timeout counts from the last report it heard).
+REPORT_EVERY_S = 1.0
+
+#: A simulator that has waited this long for its inputs reports the minutes it stepped since
+#: its last report [s]: so the orchestrator, should the run stall, knows where everyone is and
+#: names the one the others wait on. The recorder, idle as long, writes what it holds.
+IDLE_REPORT_S = 0.2
 
 
 def data_minute(minute: int) -> int:
@@ -122,6 +131,46 @@ class Plan:
             and self.first_minute <= minute < last
             and (r is None or minute > r)
         )
+
+    @property
+    def last_minute(self) -> int:
+        """The last stepped minute."""
+        return self.first_minute + self.minutes - 1
+
+    @property
+    def block_min(self) -> int:
+        """Minutes of one release block (``schedule.block_min``): the orchestrator sends the
+        weather of a block in one message and the simulators report once a block."""
+        return int(self.scenario["schedule"].get("block_min", 1))
+
+    def block_end(self, minute: int) -> int:
+        """The last minute of the block that holds ``minute``: blocks of :attr:`block_min`
+        minutes counted from :attr:`first_minute`, the last one cut at the run's end (a resumed
+        run keeps the same blocks; its first one starts at the minute it resumes with)."""
+        b = self.block_min
+        end = self.first_minute + ((minute - self.first_minute) // b + 1) * b - 1
+        return min(end, self.last_minute)
+
+    @property
+    def ahead_min(self) -> int:
+        """How many minutes beyond a simulator's next minute a producer can be at most.
+
+        The orchestrator releases whole blocks up to ``schedule.lookahead_min`` plus one block
+        beyond the last minute every simulator reported, and the slowest simulator may have
+        reported a block before the one it is in: so a producer is at most ``lookahead + 2
+        blocks`` ahead of anyone (one minute more than the release is never needed)."""
+        return int(self.scenario["schedule"]["lookahead_min"]) + 2 * self.block_min
+
+    @property
+    def recorder_window(self) -> int:
+        """How many minutes the recorder may lag behind the simulators' reports: it reports
+        once a block too."""
+        return RECORDER_WINDOW_MIN + 2 * self.block_min
+
+    def reports_at(self, minute: int) -> bool:
+        """Whether a simulator reports ``minute`` whatever the time since its last report:
+        the end of a block (the run's last minute is one)."""
+        return minute == self.block_end(minute)
 
     @property
     def warmup_min(self) -> int:

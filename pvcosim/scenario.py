@@ -49,6 +49,11 @@ DEFAULTS: dict[str, Any] = {
         # takes the orchestrator's round trip off the critical path. 0 is strict lockstep (k+1
         # released only after every simulator reported k); results are identical for any value.
         "lookahead_min": 1,
+        # Minutes of one release block: the orchestrator sends a block's weather in one message
+        # and every simulator reports its progress once a block (and at least every second), so
+        # the bus carries per minute only the interface variables. Results are identical for
+        # any value (the data dependencies order the steps, not the reports).
+        "block_min": 10,
     },
     "weather": {
         "source": "synthetic",
@@ -180,6 +185,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "run.start_minute": (0, YEAR_MIN, False),
     "run.warmup_min": (0, 7 * 1440, False),
     "schedule.lookahead_min": (0, 60, False),
+    "schedule.block_min": (1, 60, False),
     "houses.count": (0, 100_000, True),  # 10,000 is measured (docs/performance.md)
     "houses.hvac_setpoint_c": (10.0, 35.0, False),
     "houses.hvac_heating_setpoint_c": (10.0, 35.0, False),

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from pvcosim.bus import schema
 from pvcosim.bus.codec import decode, encode
@@ -28,7 +30,8 @@ def valid(topic: str, minute: int = NEXT) -> dict:
     """A message of ``topic`` that passes every check."""
     sender = SENDER[topic]
     pool = np.asarray(PLAN.participant("pool-2")["houses"]) if topic == "houses" else None
-    n = {"pool": None if pool is None else len(pool), "houses": PLAN.n_houses, "buses": 33}
+    n = {"pool": None if pool is None else len(pool), "houses": PLAN.n_houses, "buses": 33,
+         "block": PLAN.block_end(minute) - minute + 1}  # fmt: skip
     msg = {"run": "r1", "minute": minute, "sender": sender}
     for name, f in schema.DATA[topic].items():
         if f.length is None:
@@ -45,6 +48,8 @@ def valid(topic: str, minute: int = NEXT) -> dict:
         msg["house"] = np.arange(1, 21)
     if topic in ("pv", "grid"):
         msg["bus"] = np.arange(1, 34)
+    if topic == "weather":
+        msg["minutes"] = n["block"]
     return decode(encode(msg))  # as a receiver gets it
 
 
@@ -170,6 +175,33 @@ def test_control_messages_are_checked():
     with pytest.raises(schema.MessageError, match="status is 'fine'"):
         c.control("pvcosim/r1/ctl/report/grid", {**report, "status": "fine"}, schema.REPORT,
                   schema.REPORT_OPTIONAL)  # fmt: skip
+
+
+def test_a_weather_block_is_checked_whole_and_taken_minute_by_minute():
+    """The orchestrator's weather of a block is one message; a receiver checks its length
+    against the plan's block and takes one message of floats per minute."""
+    assert PLAN.block_min == 10 and PLAN.block_end(NEXT) - NEXT + 1 == 10
+    m = valid("weather")
+    m["t_out_c"] = np.arange(10.0) + 20.0
+    c = schema.InboundCheck(PLAN, "building_pool", ahead_min=30)
+    got = c.messages("pvcosim/r1/data/weather/orchestrator", m, NEXT)
+    assert [k for k, _ in got] == list(range(NEXT, NEXT + 10))
+    for i, (k, w) in enumerate(got):
+        assert w["t_out_c"] == 20.0 + i and type(w["t_out_c"]) is float
+        assert set(w) == {"run", "minute", "sender", *schema.WEATHER_FIELDS} and w["minute"] == k
+    short = valid("weather")
+    short["minutes"] = 9
+    refused("weather", short, "minutes is 9, not 10 (the plan's block from minute 100)")
+    late = valid("weather", minute=NEXT + 1)  # a block starts where the plan's blocks do
+    assert late["minutes"] == 9
+    assert len(c.messages("pvcosim/r1/data/weather/orchestrator", late, NEXT)) == 9
+
+
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), max_size=300))
+def test_finiteness_is_the_same_as_numpys(values):
+    v = np.asarray(values, dtype=float)
+    with np.errstate(over="ignore"):  # squares beyond 1e308: the exact check decides
+        assert schema._all_finite(v) == bool(np.isfinite(v).all())
 
 
 def test_identical_messages_compare_equal_and_changed_ones_do_not():

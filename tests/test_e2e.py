@@ -783,17 +783,19 @@ def test_a_feeder_file_with_a_thousand_buses_runs_end_to_end(tmp_path, router_en
 
 
 def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_endpoint):
-    """schedule.lookahead_min only takes the orchestrator's round trip off the critical path:
-    the data dependencies (commands of k applied at k+1) order the steps, so strict lockstep
-    (0) and a release 3 minutes ahead give identical tables. Case 3: commands and setpoints
-    active, so a step taken on the wrong minute's commands would show."""
+    """schedule.lookahead_min and schedule.block_min set only how the orchestrator releases
+    minutes and how often the simulators report: the data dependencies (commands of k applied
+    at k+1) order the steps, so strict lockstep in blocks of one minute, a release 3 minutes
+    ahead in blocks of 7 (40 minutes: the last block cut short) and the default give
+    identical tables. Case 3: commands and setpoints active, so a step taken on the wrong
+    minute's commands would show."""
     case3 = ROOT / "deploy" / "scenarios" / "case3.toml"
     tables = {}
-    for ahead in (0, 3):
+    for ahead, block in ((0, 1), (3, 7), (1, 10)):
         scenario = variant(
             tmp_path / f"ahead{ahead}.toml",
             case3,
-            ("[run]", f"[schedule]\nlookahead_min = {ahead}\n\n[run]"),
+            ("[run]", f"[schedule]\nlookahead_min = {ahead}\nblock_min = {block}\n\n[run]"),
             ("minutes = 1440", "minutes = 1440\nstart_minute = 1080"),  # evening: support on
         )
         out = tmp_path / f"ahead{ahead}"
@@ -806,6 +808,7 @@ def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_e
     assert used.sum() > 0, "the controller never acted: the comparison would prove little"
     for t in ("bus", "house", "system"):
         assert_frame_equal(tables[0][t], tables[3][t], check_exact=True)
+        assert_frame_equal(tables[0][t], tables[1][t], check_exact=True)
 
 
 def test_a_warm_up_equals_the_same_minutes_of_an_earlier_start(tmp_path, router_endpoint):

@@ -24,12 +24,37 @@ def _columns(table, k):
     return {"minute": np.full(n, k), "x": np.full(n, 1 - k / 1e3)}
 
 
+def _put(writer, columns):
+    """One minute written as its own batch (the recorder writes a block's minutes at once)."""
+    writer.append(columns)
+    writer.flush()
+
+
 def _write_minutes(out, minutes, tables=TABLES):
     writers = {t: TableWriter(out, t) for t in tables}
     for k in minutes:
         for t in tables:
-            writers[t].append(_columns(t, k))
+            _put(writers[t], _columns(t, k))
     return writers
+
+
+def test_rows_are_written_at_a_flush_as_one_batch(tmp_path):
+    """Appended minutes wait for the flush (the recorder's block end), then go as one record
+    batch; a close writes what is left."""
+    from pvcosim.services.recorder.results import read_stream
+
+    w = TableWriter(tmp_path, "bus")
+    for k in range(3):
+        w.append(_columns("bus", k))
+    assert not w.path.exists() or read_stream(w.path) is None
+    w.flush()
+    w.flush()  # nothing new: no empty batch
+    table = read_stream(w.path)
+    assert table.num_rows == 9 and len(table.to_batches()) == 1
+    assert table["minute"].to_pylist() == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+    w.append(_columns("bus", 3))
+    w.close()
+    assert read_stream(w.path)["minute"].to_pylist()[-3:] == [3, 3, 3]
 
 
 def test_streams_are_merged_into_parquet(tmp_path):
@@ -59,7 +84,7 @@ def test_a_crash_keeps_every_complete_minute(tmp_path):
 def test_a_minute_in_some_tables_only_is_dropped(tmp_path):
     # Killed (or out of disk) between two tables of minute 4: bus has it, house and system not.
     w = _write_minutes(tmp_path, range(4))
-    w["bus"].append(_columns("bus", 4))
+    _put(w["bus"], _columns("bus", 4))
     assert finalize_tables(tmp_path) == {"bus": 12, "house": 8, "system": 4}
 
 
@@ -109,7 +134,7 @@ def test_each_day_becomes_its_own_parquet_file_as_it_ends(tmp_path):
         for t in TABLES:
             if k == 1440:
                 writers[t].roll(1)
-            writers[t].append(_columns(t, k))
+            _put(writers[t], _columns(t, k))
         if k == 1440:
             assert day_file(tmp_path, "house", 0).is_file()
             assert not (tmp_path / "parts" / "house-d0000.arrows").exists()
@@ -132,7 +157,7 @@ def test_a_crash_on_the_second_day_keeps_the_first_whole(tmp_path):
                 writers[t].roll(1)
             if k == 1442 and t != "bus":
                 continue  # minute 1442 reached the bus table only
-            writers[t].append(_columns(t, k))
+            _put(writers[t], _columns(t, k))
     assert finalize_tables(tmp_path) == {"bus": 12, "house": 8, "system": 4}
     assert sorted(set(pd.read_parquet(tmp_path / "system.parquet")["minute"])) == [
         1438, 1439, 1440, 1441,

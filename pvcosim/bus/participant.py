@@ -2,13 +2,15 @@
 
 A participant declares its subscriptions, then its liveliness token (the join signal the
 orchestrator waits for; host and pid ride in the token's key). The orchestrator releases
-minutes on ``ctl/tick``; a participant steps minute k once k is released and it holds every
-input it needs for minute k, calls the model's ``step``, publishes the outputs stamped with k,
-and reports. Which minute of an input is needed follows the stage schedule: an input produced
-in an earlier stage is taken from minute k, one produced in the same or a later stage from
-minute k-1 (the paper's loose coupling, where the controller's commands of minute k take effect
-at minute k+1). So the stages order the steps through their data: the grid's step of k waits
-for the pools' and PV's outputs of k, the pools' step of k+1 for the controller's commands of k.
+minutes (their weather, a block at a time, and ``ctl/tick`` where needed); a participant steps
+minute k once k is released and it holds every input it needs for minute k, calls the model's
+``step``, publishes the outputs stamped with k, and reports its progress at the end of each
+block (:meth:`~pvcosim.plan.Plan.reports_at`) or when a second passed since its last report.
+Which minute of an input is needed follows the stage schedule: an input produced in an earlier
+stage is taken from minute k, one produced in the same or a later stage from minute k-1 (the
+paper's loose coupling, where the controller's commands of minute k take effect at minute k+1).
+So the stages order the steps through their data: the grid's step of k waits for the pools' and
+PV's outputs of k, the pools' step of k+1 for the controller's commands of k.
 
 Callbacks from Zenoh only put decoded messages on one queue; the service's main thread does
 all the work. Sessions are always closed (``with`` block, SIGTERM turned into SystemExit), so a
@@ -36,7 +38,7 @@ from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
 from pvcosim.bus.security import CredentialsError, client_config, read_identity
 from pvcosim.checkpoint import CheckpointError
-from pvcosim.plan import Plan
+from pvcosim.plan import IDLE_REPORT_S, REPORT_EVERY_S, Plan
 
 log = logging.getLogger("pvcosim")
 
@@ -60,6 +62,13 @@ class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
     def __init__(self, message: dict[str, Any]):
         self.message = message
         super().__init__(message.get("reason", "stopped"))
+
+
+def direct(callback) -> zenoh.handlers.Callback:
+    """``callback`` run by Zenoh's receiving thread itself. By default zenoh-python hands
+    every sample to a Python thread of its own to run the callback, one thread wake-up more
+    per message; these callbacks only decode and queue, so they need none."""
+    return zenoh.handlers.Callback(callback, indirect=False)
 
 
 class Bus:
@@ -95,7 +104,7 @@ class Bus:
                 msg = {"_decode_error": repr(exc)}
             self.inbox.put((tag, str(sample.key_expr), msg))
 
-        sub = self.session.declare_subscriber(key, callback)
+        sub = self.session.declare_subscriber(key, direct(callback))
         self._subscribers.append(sub)
         return sub
 
@@ -106,7 +115,7 @@ class Bus:
             what = "join" if sample.kind == zenoh.SampleKind.PUT else "leave"
             self.inbox.put((tag, str(sample.key_expr), what))
 
-        sub = self.session.liveliness().declare_subscriber(key, callback, history=history)
+        sub = self.session.liveliness().declare_subscriber(key, direct(callback), history=history)
         self._subscribers.append(sub)
 
     def announce(self) -> None:
@@ -241,8 +250,10 @@ class ParticipantLoop:
         self.last_minute = plan.first_minute + plan.minutes - 1
         self.wants_tick = needs_release(plan, model.kind)
         # No producer can be further ahead than the orchestrator releases (see Orchestrator).
-        lookahead = int(plan.scenario["schedule"]["lookahead_min"])
-        self.check = schema.InboundCheck(plan, model.kind, ahead_min=lookahead + 1)
+        self.check = schema.InboundCheck(plan, model.kind, ahead_min=plan.ahead_min)
+        self.compute_s = 0.0  # since the last report
+        self.reported_at = time.monotonic()
+        self.reported = plan.start_stepping - 1  # the last minute reported
         # Without ticks the same-minute inputs do the releasing (see needs_release).
         self.released = plan.first_minute - 1 if self.wants_tick else self.last_minute
         if plan.resume_minute is not None:
@@ -292,17 +303,17 @@ class ParticipantLoop:
     def _handle(self, tag: str, key: str, msg: Any) -> None:
         """Process one queued item."""
         if tag == "data":
-            minute = self.check.data(key, msg, self.next_minute)
             topic, sender = topic_and_sender(key)
             series = self.store.setdefault((topic, sender), {})
-            held = series.get(minute)
-            if held is None:
-                series[minute] = msg
-            elif not schema.same_message(held, msg):
-                raise schema.MessageError(
-                    f"refused {key} (sender {sender}): a second, different message for "
-                    f"minute {minute}"
-                )
+            for minute, m in self.check.messages(key, msg, self.next_minute):
+                held = series.get(minute)
+                if held is None:
+                    series[minute] = m
+                elif not schema.same_message(held, m):
+                    raise schema.MessageError(
+                        f"refused {key} (sender {sender}): a second, different message for "
+                        f"minute {minute}"
+                    )
         elif tag == "tick":
             self.check.control(key, msg, {})
             self.released = max(self.released, int(msg["minute"]))
@@ -381,14 +392,22 @@ class ParticipantLoop:
             detail = f"{self.model.name}: step failed at minute {minute}: {exc}"
             log.error("%s\n%s", detail, traceback.format_exc())
             raise self.fail(minute, detail) from exc
-        compute_s = time.perf_counter() - t0
+        self.compute_s += time.perf_counter() - t0
         for topic, payload in outputs.items():
             self.bus.publish(topics.data(run, topic, self.model.name), minute, payload)
+        if self.plan.reports_at(minute) or time.monotonic() - self.reported_at >= REPORT_EVERY_S:
+            self.report(minute)
+
+    def report(self, minute: int) -> None:
+        """Report every minute up to ``minute`` stepped, with their compute time."""
         self.bus.publish(
-            topics.report(run, self.model.name),
+            topics.report(self.plan.run_id, self.model.name),
             minute,
-            {"status": "ok", "compute_s": compute_s},
+            {"status": "ok", "compute_s": self.compute_s},
         )
+        self.compute_s = 0.0
+        self.reported_at = time.monotonic()
+        self.reported = minute
 
     def run(self) -> dict[str, Any]:
         """Step released minutes until the orchestrator stops the run; returns the stop message."""
@@ -404,9 +423,14 @@ class ParticipantLoop:
             )
             waiting_for_inputs = started and self.next_minute <= self.released
             limit = backstop_s if waiting_for_inputs else idle_s
+            left = max(0.0, since + limit - time.monotonic())
+            unreported = self.next_minute - 1 > self.reported
             try:
-                item = self.bus.get(timeout=max(0.0, since + limit - time.monotonic()))
+                item = self.bus.get(timeout=min(left, IDLE_REPORT_S) if unreported else left)
             except queue.Empty:
+                if unreported and left > IDLE_REPORT_S:
+                    self.report(self.next_minute - 1)  # waited: say how far this one got
+                    continue
                 if waiting_for_inputs:
                     what = ", ".join(
                         f"{t} from {s} (minute {m})" for t, s, m in self._missing(self.next_minute)

@@ -59,10 +59,19 @@ def _fields(kind: str, length: str | None, *names: str, **extra) -> dict[str, Fi
     return {n: Field(kind, length, **extra) for n in names}
 
 
-WEATHER = _fields(
-    "float", None, "ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c",
+WEATHER_FIELDS = (
+    "ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c",
     "sun_zenith_deg", "sun_azimuth_deg", "t_ground_c",
 )  # fmt: skip
+
+#: The weather of one minute, as a receiver's model gets it.
+WEATHER = _fields("float", None, *WEATHER_FIELDS)
+
+#: The weather of one release block on the bus: ``minute`` is the block's first minute,
+#: ``minutes`` its length, each field an array of that length (the orchestrator's block of the
+#: plan, :meth:`pvcosim.plan.Plan.block_end`). A receiver checks the block whole, then takes it
+#: as one message of :data:`WEATHER` per minute (:meth:`InboundCheck.messages`).
+WEATHER_BLOCK = {"minutes": Field("int"), **_fields("float", "block", *WEATHER_FIELDS)}
 
 HOUSES = {
     **_fields("int", "pool", "house", "bus", "hvac_lockout_min", "dhw_lockout_min"),
@@ -131,7 +140,7 @@ COMMANDS = {
 
 #: Interface variables: ``data/<topic>/<sender>``.
 DATA = {
-    "weather": WEATHER,
+    "weather": WEATHER_BLOCK,
     "houses": HOUSES,
     "pv": PV,
     "grid": GRID,
@@ -197,6 +206,19 @@ def field_problems(
     return problems
 
 
+def _all_finite(v: np.ndarray) -> bool:
+    """Whether every value of a float vector is finite.
+
+    The sum of squares is finite when every value is and is NaN or infinite once one is not
+    (NaN and infinities raise no floating-point warning there); only values beyond about
+    1e154 make it overflow, and then the exact ``isfinite`` decides. A third of the time of
+    ``isfinite().all()`` for a valid message.
+    """
+    if math.isfinite(float(np.dot(v, v))):
+        return True
+    return bool(np.isfinite(v).all())
+
+
 def _array_problems(name: str, v: Any, spec: Field, n: int) -> list[str]:
     if not isinstance(v, np.ndarray):
         return [f"{name} must be an array of {n}, got {type(v).__name__}"]
@@ -204,7 +226,7 @@ def _array_problems(name: str, v: Any, spec: Field, n: int) -> list[str]:
         return [f"{name} must have {n} values, got shape {v.shape}"]
     if v.dtype.kind not in _ARRAY_KINDS[spec.kind]:
         return [f"{name} must be {spec.kind} values, got dtype {v.dtype.str}"]
-    if spec.kind == "float" and not np.isfinite(v).all():
+    if spec.kind == "float" and not _all_finite(v):
         bad = int((~np.isfinite(v)).sum())
         return [f"{name} holds {bad} value(s) that are not finite (NaN or inf)"]
     if spec.values is not None:
@@ -332,6 +354,12 @@ class InboundCheck:
             lengths = {"buses": len(self.bus_ids), "houses": self.plan.n_houses}
             if topic == "houses":
                 lengths["pool"] = len(self.pool_houses[sender][0])
+            elif topic == "weather":
+                lengths["block"] = want = self.plan.block_end(msg["minute"]) - msg["minute"] + 1
+                n = msg.get("minutes")
+                if type(n) is int and n != want:
+                    problems.append(f"minutes is {n}, not {want} (the plan's block from minute "
+                                    f"{msg['minute']})")  # fmt: skip
             problems += field_problems(msg, DATA[topic], lengths)
             if not problems:
                 problems += self._values(topic, sender, msg)
@@ -340,6 +368,22 @@ class InboundCheck:
                 f"refused {where} at minute {msg.get('minute')!r}: " + "; ".join(problems)
             )
         return int(msg["minute"])
+
+    def messages(self, key: str, msg: Any, next_minute: int) -> list[tuple[int, dict]]:
+        """Check a ``data/<topic>/<sender>`` message (:meth:`data`); ``(minute, message)`` of
+        every minute it holds: itself, or a weather block's minutes as one :data:`WEATHER`
+        message each (floats, the envelope of its minute)."""
+        minute = self.data(key, msg, next_minute)
+        if not key.endswith("/weather/orchestrator"):
+            return [(minute, msg)]
+        cols = [(f, msg[f].tolist()) for f in WEATHER_FIELDS]
+        out = []
+        for i in range(msg["minutes"]):
+            m = {"run": msg["run"], "minute": minute + i, "sender": msg["sender"]}
+            for f, values in cols:
+                m[f] = values[i]
+            out.append((minute + i, m))
+        return out
 
     def _envelope(self, msg: dict, sender: str, next_minute: int | None) -> list[str]:
         """Run, sender and minute of a message (the minute inside the lockstep's window when

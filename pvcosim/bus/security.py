@@ -299,6 +299,12 @@ class RefusalLog:
         self.counts[text] = self.counts.get(text, 0) + 1
 
     def feed(self, raw: str) -> bool:
+        if " is authorized to " in raw:
+            # A permission granted: never a refusal, never kept. Most lines are these (one
+            # for every message the router takes in and one for every copy it sends out), so
+            # they are dropped before any parsing. The user names of the clients come from the
+            # caching blocks' refusals, which every client has (no one may query).
+            return False
         line = _ANSI.sub("", raw)
         tm = _THREAD.search(line)
         thread = tm.group(1) if tm else ""

@@ -1,14 +1,16 @@
 """The lockstep orchestrator: the paper's master algorithm as a process on the bus.
 
 It knows the expected participants from the plan and waits for every one to join (liveliness
-tokens, with history, so a join cannot be missed). It then releases minutes: for minute k it
-publishes the weather of k and ``ctl/tick {minute: k}`` (the tick only if some simulator has no
-same-minute input, see ``needs_release``). Each simulator steps k once k is released and its
-inputs have arrived (the stage schedule fixes which inputs are of k and which
-of k-1, so the grid's step of k follows the pools' and PV's, and the pools' step of k+1 follows
-the controller's commands of k). The orchestrator keeps the release at most
-``schedule.lookahead_min`` minutes beyond the last minute every simulator has reported, and
-the recorder at most ``recorder_window`` minutes behind.
+tokens, with history, so a join cannot be missed). It then releases minutes a block at a time
+(``schedule.block_min``): for a block it publishes the block's weather in one message and, if
+some simulator has no same-minute input (see ``needs_release``), ``ctl/tick {minute: the
+block's last}``. Each simulator steps k once k is released and its inputs have arrived (the
+stage schedule fixes which inputs are of k and which of k-1, so the grid's step of k follows
+the pools' and PV's, and the pools' step of k+1 follows the controller's commands of k), and
+reports at the end of each block. The orchestrator keeps the release at most
+``schedule.lookahead_min`` minutes and one block beyond the last minute every simulator has
+reported (rounded up to a block's end), and the recorder at most ``Plan.recorder_window``
+minutes behind; it publishes ``ctl/status`` once a block.
 
 A participant that reports an error, whose token vanishes (process died, host lost) or that
 stays silent past the timeout stops the run: the orchestrator publishes ``ctl/stop`` with a
@@ -25,17 +27,15 @@ import socket
 import time
 from typing import Any
 
+import numpy as np
+
 from pvcosim.bus import schema, topics
 from pvcosim.bus.participant import Bus, BusError, needs_release
-from pvcosim.plan import RECORDER_WINDOW_MIN, Plan, data_minute
+from pvcosim.bus.schema import WEATHER_FIELDS
+from pvcosim.plan import Plan, data_minute
 from pvcosim.weather.sources import Weather
 
 log = logging.getLogger("pvcosim.orchestrator")
-
-WEATHER_FIELDS = (
-    "ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c",
-    "sun_zenith_deg", "sun_azimuth_deg", "t_ground_c",
-)  # fmt: skip
 
 
 class RunAborted(BusError):
@@ -54,7 +54,8 @@ class Orchestrator:
     weather : Weather
         Weather of the run, indexed by minute k from midnight.
     timeout_s : float
-        How long a stage may take before the silent participants are named and the run stopped.
+        How long the run may go without a report before the silent participants are named and
+        the run stopped [s].
     join_timeout_s : float
         How long to wait for every participant to join before minute 0.
     recorder_window : int
@@ -68,14 +69,14 @@ class Orchestrator:
         weather: Weather,
         timeout_s: float,
         join_timeout_s: float,
-        recorder_window: int = RECORDER_WINDOW_MIN,
+        recorder_window: int | None = None,
     ):
         self.bus = bus
         self.plan = plan
         self.weather = weather
         self.timeout_s = timeout_s
         self.join_timeout_s = join_timeout_s
-        self.recorder_window = recorder_window
+        self.recorder_window = plan.recorder_window if recorder_window is None else recorder_window
         self.expected = [p["name"] for p in plan.participants if p["kind"] != "orchestrator"]
         self.kind_of = {p["name"]: p["kind"] for p in plan.participants}
         me = self.bus.name
@@ -89,6 +90,7 @@ class Orchestrator:
         }
         self.gone: set[str] = set()
         self.lookahead = int(plan.scenario["schedule"]["lookahead_min"])
+        self.block = plan.block_min
         # Simulators (everyone with a stage); the recorder is an observer.
         stages = {n: plan.stage_of(self.kind_of[n]) for n in self.expected}
         self.stage_of = {n: st for n, st in stages.items() if st is not None}
@@ -97,7 +99,9 @@ class Orchestrator:
         self.send_ticks = any(needs_release(plan, self.kind_of[n]) for n in self.simulators)
         start = plan.start_stepping  # first_minute, or after the checkpoint resumed from
         self.reported = {n: start - 1 for n in self.simulators}
-        self.compute_s: dict[int, dict[str, float]] = {}
+        #: Each simulator's compute time per minute over its last report's minutes [s].
+        self.timing_s: dict[str, float] = {}
+        self.heard = 0.0  # when the last report came (the timeouts count from it)
         self.released = start - 1
         self.recorded = start - 1
         self.checkpoints_due: list[int] = []  # saved by the services, not yet marked complete
@@ -150,20 +154,26 @@ class Orchestrator:
             minute = int(msg["minute"])
             if self.kind_of.get(sender) == "recorder":
                 self.recorded = max(self.recorded, minute)
+                self.heard = time.monotonic()
             elif sender in self.reported:
-                if minute != self.reported[sender] + 1:
+                # A report covers every minute since the sender's last one (a block, or less
+                # when the block is slow), and none that was not released.
+                before = self.reported[sender]
+                if not before < minute <= self.released:
                     raise RunAborted(
-                        f"participant {sender} reported minute {minute} after "
-                        f"{self.reported[sender]} {self._where()}"
+                        f"participant {sender} reported minute {minute} after {before} "
+                        f"(released: up to {self.released}) {self._where()}"
                     )
                 self.reported[sender] = minute
-                self.compute_s.setdefault(minute, {})[sender] = float(msg.get("compute_s", 0.0))
+                self.timing_s[sender] = float(msg.get("compute_s", 0.0)) / (minute - before)
+                self.heard = time.monotonic()
 
     def _wait(self, done, what, timeout_s: float) -> None:
-        """Process events until ``done()``; abort naming ``what()`` after ``timeout_s``."""
-        deadline = time.monotonic() + timeout_s
+        """Process events until ``done()``; abort naming ``what()`` once ``timeout_s`` passed
+        since the wait began and since the last report (progress restarts the count)."""
+        began = time.monotonic()
         while not done():
-            left = deadline - time.monotonic()
+            left = max(began, self.heard) + timeout_s - time.monotonic()
             if left <= 0:
                 raise RunAborted(f"{what()} within {timeout_s:g} s {self._where()}")
             try:
@@ -196,18 +206,29 @@ class Orchestrator:
         )
 
     def release(self, upto: int) -> None:
-        """Publish the weather and the release of every minute up to ``upto``."""
+        """Publish the weather of every block up to the one that holds ``upto`` (one message
+        a block), and their release when a simulator waits for ``ctl/tick``."""
         run = self.plan.run_id
-        for k in range(self.released + 1, upto + 1):
-            d = data_minute(k)
-            w = {f: float(getattr(self.weather, f)[d]) for f in WEATHER_FIELDS}
-            self.bus.publish(topics.data(run, "weather", "orchestrator"), k, w)
-            if self.send_ticks:
-                self.bus.publish(topics.tick(run), k, {})
-            self.released = k
+        upto = min(upto, self.plan.last_minute)
+        if upto <= self.released:
+            return
+        while self.released < upto:
+            k0 = self.released + 1
+            k1 = self.plan.block_end(k0)
+            d = [data_minute(k) for k in range(k0, k1 + 1)]
+            w: dict[str, Any] = {"minutes": k1 - k0 + 1}
+            for f in WEATHER_FIELDS:
+                w[f] = np.asarray(getattr(self.weather, f), dtype=float)[d]
+            self.bus.publish(topics.data(run, "weather", "orchestrator"), k0, w)
+            self.released = k1
+        if self.send_ticks:
+            self.bus.publish(topics.tick(run), self.released, {})
 
     def silent(self, k: int) -> str:
-        """Who has not reported minute ``k``: the earliest stage's, the rest wait on them."""
+        """Who stalls the run: of those that have not reported the first minute someone still
+        owes (every simulator reports how far it got once it waits for inputs, so this is
+        where the run stands), the earliest stage's; the rest wait on them."""
+        k = min(k, min(self.reported.values()) + 1)
         quiet = [n for n in self.simulators if self.reported[n] < k]
         first = min(self.stage_of[n] for n in quiet)
         culprits = [n for n in quiet if self.stage_of[n] == first]
@@ -217,8 +238,8 @@ class Orchestrator:
             text += f" (waiting on it: {', '.join(waiting)})"
         return text
 
-    def await_minute(self, k: int) -> dict[str, float]:
-        """Wait until every simulator reported ``k``; returns their compute times [s]."""
+    def await_minute(self, k: int) -> None:
+        """Wait until every simulator reported ``k`` (and the recorder is close enough)."""
         self.minute = k
         self._wait(
             lambda: all(self.reported[n] >= k for n in self.simulators),
@@ -231,38 +252,41 @@ class Orchestrator:
             lambda: f"recorder fell behind (last recorded minute {self.recorded}) and sent nothing",
             self.timeout_s,
         )
-        return self.compute_s.pop(k, {})
 
     def run(self) -> float:
-        """Run every minute of the plan; returns the wall time of the minutes [s]."""
+        """Run every minute of the plan, block by block; returns the wall time of the minutes
+        [s]."""
         self.wire()
         self.join()
         t0 = time.monotonic()
-        last = self.plan.first_minute + self.plan.minutes - 1
+        last = self.plan.last_minute
         start = self.plan.start_stepping
-        self.release(min(start + self.lookahead, last))
+        self.release(start - 1 + self.lookahead + self.block)
         t_prev = t0
-        for k in range(start, last + 1):
-            timing = self.await_minute(k)
-            self.release(min(k + 1 + self.lookahead, last))
-            if self.plan.saves_checkpoint(k - 1):
-                self.checkpoints_due.append(k - 1)
+        k = start
+        while k <= last:
+            end = self.plan.block_end(k)
+            self.await_minute(end)
+            self.release(end + self.lookahead + self.block)
+            self.checkpoints_due += [c for c in range(k - 1, end) if self.plan.saves_checkpoint(c)]
             self.mark_checkpoints()
             now = time.monotonic()
+            timing = dict(self.timing_s)
             slowest = max(timing, key=timing.get, default="")
             self.bus.publish(
                 topics.status(self.plan.run_id),
-                k,
+                end,
                 {
                     "event": "minute",
                     "last_minute": last,
                     "wall_s": now - t0,
-                    "minute_s": now - t_prev,
+                    "minute_s": (now - t_prev) / (end - k + 1),
                     "timing_s": timing,
                     "slowest": slowest,
                 },
             )
             t_prev = now
+            k = end + 1
         self._wait(
             lambda: self.recorded >= last,
             lambda: f"recorder did not confirm the last minute {last} (at {self.recorded})",

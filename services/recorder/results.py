@@ -55,8 +55,10 @@ def day_of_file(path: Path) -> int:
 
 
 class TableWriter:
-    """Appends the rows of one table, one record batch per minute, to the day's Arrow IPC
-    stream; :meth:`roll` writes a finished day as Parquet and starts the next one."""
+    """Appends the rows of one table to the day's Arrow IPC stream, one record batch for the
+    minutes appended since the last :meth:`flush` (the recorder flushes once a block, before a
+    checkpoint and at least every second); :meth:`roll` writes a finished day as Parquet and
+    starts the next one."""
 
     def __init__(self, out_dir: Path, table: str, day: int = 0):
         self.out = Path(out_dir)
@@ -67,6 +69,7 @@ class TableWriter:
         self.sink = None
         self.writer = None
         self.schema: pa.Schema | None = None
+        self.pending: list[dict[str, np.ndarray]] = []  # appended, not yet written
 
     @property
     def path(self) -> Path:
@@ -74,6 +77,20 @@ class TableWriter:
         return self.dir / f"{self.table}-d{self.day:04d}.arrows"
 
     def append(self, columns: dict[str, np.ndarray]) -> None:
+        """Keep one minute's rows until the next :meth:`flush`."""
+        self.pending.append(columns)
+
+    def flush(self) -> None:
+        """Write the rows kept as one record batch (none kept: nothing). The rows are let go
+        before the write: a failed write is not tried again (a torn batch stays the stream's
+        last, which readers skip)."""
+        if not self.pending:
+            return
+        rows, self.pending = self.pending, []
+        if len(rows) == 1:
+            columns = rows[0]
+        else:
+            columns = {n: np.concatenate([np.atleast_1d(r[n]) for r in rows]) for n in rows[0]}
         if self.schema is None:  # the first minute fixes the schema
             batch = pa.record_batch({n: np.atleast_1d(v) for n, v in columns.items()})
             self.schema = batch.schema
@@ -96,6 +113,7 @@ class TableWriter:
         self.day = day
 
     def close(self) -> None:
+        self.flush()
         if self.writer is not None:
             self.writer.close()
             self.sink.close()
@@ -249,6 +267,7 @@ def cut_tables_after(out_dir: Path, minute: int, day: int | None) -> dict[str, T
             for batch in rows.to_batches():
                 w.append({name: batch.column(name).to_numpy(zero_copy_only=False)
                           for name in batch.schema.names})  # fmt: skip
+            w.flush()
         writers[t] = w
     days_csv = out_dir / "days.csv"
     if days_csv.exists():

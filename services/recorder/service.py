@@ -1,8 +1,10 @@
 """Recorder service: writes the results as they arrive (bus, house and system tables).
 
 An observer on the bus, in no stage: it subscribes to the interface variables of every
-simulator, and once it holds everything of minute k it appends the rows, reports minute k to
-the orchestrator (which lets the recorder lag by a bounded number of minutes) and moves on. On
+simulator, and once it holds everything of minute k it appends the rows and moves on. At the
+end of each block (or when a second passed since the last write) it writes the block's rows
+(one record batch per table) and reports the last minute written to the orchestrator, which
+lets the recorder lag by a bounded number of minutes. On
 ``ctl/stop`` it writes the last part files, merges them, and writes manifest.json and
 metrics.json (also when the run was aborted: what was computed is kept).
 """
@@ -35,7 +37,7 @@ from pvcosim.bus.participant import (
     topic_and_sender,
 )
 from pvcosim.bus.schema import gather_houses
-from pvcosim.plan import MIN_PER_DAY, RECORDER_WINDOW_MIN, Plan
+from pvcosim.plan import IDLE_REPORT_S, MIN_PER_DAY, REPORT_EVERY_S, Plan
 from pvcosim.services.recorder.results import (
     DailyMetrics,
     Metrics,
@@ -128,8 +130,9 @@ class Recorder:
         self.next_minute = plan.first_minute
         self.stop_seen: dict[str, Any] | None = None  # a stop that came after an own error
         self.write_error: str | None = None
-        lookahead = int(plan.scenario["schedule"]["lookahead_min"])
-        self.check = schema.InboundCheck(plan, "recorder", RECORDER_WINDOW_MIN + lookahead + 1)
+        self.check = schema.InboundCheck(plan, "recorder", plan.recorder_window + plan.ahead_min)
+        self.reported_at = time.monotonic()
+        self.written = plan.first_minute - 1  # the last minute in the files (and reported)
         self.whole_minute = DeferredExit()
         self.whole_minute.install()
         self.status_sub = None
@@ -189,6 +192,7 @@ class Recorder:
         self.record_names = saved["record_names"]
         self.writers = cut_tables_after(self.out, k, self.day)
         self.next_minute = k + 1
+        self.written = k
         try:
             self.manifest = read_manifest(self.out)
         except (OSError, ValueError) as exc:
@@ -292,34 +296,57 @@ class Recorder:
             k = self.next_minute
             with self.whole_minute:
                 if self.plan.saves_checkpoint(k - 1):
+                    self._flush()  # the tables hold every minute up to the checkpoint's
                     self._checkpoint(k - 1)
                 self._record(k, got)
                 del self.pending[k]
                 self.next_minute += 1
-            if report:
-                self.bus.publish(
-                    topics.report(self.plan.run_id, self.bus.name), k, {"status": "ok"}
-                )
+                if self.plan.reports_at(k) or time.monotonic() - self.reported_at >= REPORT_EVERY_S:
+                    self._write(report)
+
+    def _write(self, report: bool = True) -> None:
+        """Write the minutes recorded since the last write (one record batch per table) and
+        report the last of them: it and every one before it is in the files."""
+        self._flush()
+        self.reported_at = time.monotonic()
+        k = self.next_minute - 1
+        if report and k > self.written:
+            self.bus.publish(topics.report(self.plan.run_id, self.bus.name), k, {"status": "ok"})
+        self.written = k
+
+    def _flush(self) -> None:
+        """Write the minutes recorded since the last flush (one record batch per table)."""
+        for w in self.writers.values():
+            w.flush()
 
     def _take(self, key: str, msg: dict[str, Any]) -> None:
-        minute = self.check.data(key, msg, self.next_minute)
         topic, sender = topic_and_sender(key)
-        got = self.pending.setdefault(minute, {})
-        held = got.get((topic, sender))
-        if held is None:
-            got[(topic, sender)] = msg
-        elif not schema.same_message(held, msg):
-            raise schema.MessageError(
-                f"refused {key} (sender {sender}): a second, different message for minute {minute}"
-            )
+        for minute, m in self.check.messages(key, msg, self.next_minute):
+            got = self.pending.setdefault(minute, {})
+            held = got.get((topic, sender))
+            if held is None:
+                got[(topic, sender)] = m
+            elif not schema.same_message(held, m):
+                raise schema.MessageError(
+                    f"refused {key} (sender {sender}): a second, different message for "
+                    f"minute {minute}"
+                )
 
     def run(self, idle_s: float) -> dict[str, Any]:
         self.wire()
+        since = time.monotonic()
         while True:
+            left = max(0.0, since + idle_s - time.monotonic())
+            held = self.next_minute - 1 > self.written  # recorded, not yet written
             try:
-                tag, key, msg = self.bus.get(timeout=idle_s)
+                tag, key, msg = self.bus.get(timeout=min(left, IDLE_REPORT_S) if held else left)
             except queue.Empty:
+                if held and left > IDLE_REPORT_S:
+                    with self.whole_minute:
+                        self._write()  # nothing came for a while: write what is held
+                    continue
                 raise BusError(f"{self.bus.name}: nothing on the bus for {idle_s:g} s") from None
+            since = time.monotonic()
             try:
                 if tag == "data":
                     self._take(key, msg)
