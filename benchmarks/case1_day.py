@@ -9,7 +9,7 @@ run (user + system, read from /proc while it runs; start-up included), which sho
 Writes ``benchmarks/results/<scenario>_day.json`` and prints a table.
 
     python benchmarks/case1_day.py [--houses 100] [--pools 1 2] [--repeat 1] [--scenario case3]
-        [--compare-python OTHER_CHECKOUT/.venv/bin/python]
+        [--compare-python OTHER_CHECKOUT/.venv/bin/python] [--set KEY=VALUE ...] [--name NAME]
 """
 
 from __future__ import annotations
@@ -47,9 +47,8 @@ def _cpu_s(pid: int) -> tuple[str | None, float] | None:
     return name, (int(stat[11]) + int(stat[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def one_run(
-    houses: int, pools: int, minutes: int, scenario: str = "case1", python: str = sys.executable
-) -> dict:
+def one_run(houses: int, pools: int, minutes: int, scenario: str = "case1",
+            python: str = sys.executable, sets: tuple[str, ...] = ()) -> dict:  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         cmd = [
@@ -72,6 +71,7 @@ def one_run(
             "--router",
             f"tcp/127.0.0.1:{free_port()}",
             "--quiet",
+            *[a for kv in sets for a in ("--set", kv)],
         ]
         t0 = time.perf_counter()
         err_path = Path(tmp) / "stderr.txt"
@@ -118,15 +118,21 @@ def main() -> None:
         help="also run every measurement with this interpreter's pvcosim (e.g. the venv of an "
         "earlier checkout), alternated with this one so drift hits both alike",
     )
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a scenario override for every run (pvcosim run --set)")  # fmt: skip
+    ap.add_argument("--name", default=None, help="results file (default <scenario>_day)")
     args = ap.parse_args()
+    sets = tuple(args.set)
     rows, baseline = [], []
     for h in args.houses:
         for k in args.pools:
             runs, base = [], []
             for _ in range(args.repeat):
-                runs.append(one_run(h, k, args.minutes, args.scenario))
+                runs.append(one_run(h, k, args.minutes, args.scenario, sys.executable, sets))
                 if args.compare_python:
-                    base.append(one_run(h, k, args.minutes, args.scenario, args.compare_python))
+                    base.append(
+                        one_run(h, k, args.minutes, args.scenario, args.compare_python, sets)
+                    )
             for label, got, into in (("this", runs, rows), ("baseline", base, baseline)):
                 if not got:
                     continue
@@ -139,12 +145,12 @@ def main() -> None:
                     f"command {best['command_s']:7.2f} s  {best['ms_per_minute']:6.2f} ms/minute",
                     flush=True,
                 )
-    body = {"rows": rows}
+    body = {"rows": rows, "sets": list(sets)}
     if args.compare_python:
         # which installation, not where it lay on this machine
         body["baseline"] = "the pvcosim of --compare-python (an earlier checkout's venv)"
         body["baseline_rows"] = baseline
-    write_result(f"{args.scenario}_day", body)
+    write_result(args.name or f"{args.scenario}_day", body)
 
 
 if __name__ == "__main__":

@@ -85,7 +85,7 @@ def make_models(plan, names=None):
 
 
 def weather_of(plan):
-    from pvcosim.services.orchestrator.orchestrator import WEATHER_FIELDS
+    from pvcosim.bus.schema import WEATHER_FIELDS
     from pvcosim.weather.sources import load_weather
 
     s = plan.scenario

@@ -20,6 +20,7 @@ stopped service never hangs on Zenoh's callback threads.
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import queue
@@ -64,6 +65,21 @@ class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
         super().__init__(message.get("reason", "stopped"))
 
 
+#: Time stamps of a traced run (``PVCOSIM_TRACE_DIR`` set; ``benchmarks/minute_trace.py``):
+#: ``(monotonic ns, event, topic or minute)`` for every message received and every step.
+#: CLOCK_MONOTONIC is one clock for all processes of a machine, so the traces of the services
+#: line up. None (the default): nothing is kept.
+TRACE: list[tuple[int, str, Any]] | None = [] if os.environ.get("PVCOSIM_TRACE_DIR") else None
+
+
+def write_trace(name: str) -> None:
+    """Write this process's trace as ``<PVCOSIM_TRACE_DIR>/<name>.json`` (if traced)."""
+    if TRACE is not None:
+        path = os.path.join(os.environ["PVCOSIM_TRACE_DIR"], f"{name}.json")
+        with open(path, "w") as f:
+            json.dump(TRACE, f)
+
+
 def direct(callback) -> zenoh.handlers.Callback:
     """``callback`` run by Zenoh's receiving thread itself. By default zenoh-python hands
     every sample to a Python thread of its own to run the callback, one thread wake-up more
@@ -98,6 +114,8 @@ class Bus:
         (``undeclare()`` it to stop early; the session's close undeclares the rest)."""
 
         def callback(sample: zenoh.Sample, tag: str = tag) -> None:
+            if TRACE is not None:
+                TRACE.append((time.monotonic_ns(), "rx", str(sample.key_expr)))
             try:
                 msg = decode(sample.payload.to_bytes())
             except Exception as exc:  # noqa: BLE001 - a bad payload must not kill Zenoh's thread
@@ -382,6 +400,8 @@ class ParticipantLoop:
     def _step(self, minute: int, inputs: dict[str, dict[str, Any]]) -> None:
         run = self.plan.run_id
         t0 = time.perf_counter()
+        if TRACE is not None:
+            TRACE.append((time.monotonic_ns(), "step", minute))
         try:
             outputs = self.model.step(minute, inputs)
         except StepError as exc:
@@ -393,8 +413,12 @@ class ParticipantLoop:
             log.error("%s\n%s", detail, traceback.format_exc())
             raise self.fail(minute, detail) from exc
         self.compute_s += time.perf_counter() - t0
+        if TRACE is not None:
+            TRACE.append((time.monotonic_ns(), "stepped", minute))
         for topic, payload in outputs.items():
             self.bus.publish(topics.data(run, topic, self.model.name), minute, payload)
+        if TRACE is not None:
+            TRACE.append((time.monotonic_ns(), "published", minute))
         if self.plan.reports_at(minute) or time.monotonic() - self.reported_at >= REPORT_EVERY_S:
             self.report(minute)
 
@@ -523,6 +547,7 @@ def service_main(model_cls: type[Participant], argv: list[str] | None = None) ->
         with open_session(conf) as session:
             bus = Bus(session, plan.run_id, args.name)
             stop = ParticipantLoop(bus, plan, model, args.timeout).run()
+        write_trace(args.name)
         if not stop.get("ok", False):
             log.info("run aborted: %s", stop.get("reason"))
         return 0

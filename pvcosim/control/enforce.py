@@ -339,7 +339,7 @@ class StrategyRunner:
 
     def forecast(self, minute: int, horizon_min: int) -> dict[str, np.ndarray]:
         """The weather of minutes ``minute+1 .. minute+horizon_min`` (within the run)."""
-        from pvcosim.services.orchestrator.orchestrator import WEATHER_FIELDS
+        from pvcosim.bus.schema import WEATHER_FIELDS
 
         end = self.setup.last_minute
         ms = np.arange(minute + 1, min(minute + 1 + int(horizon_min), end), dtype=np.int64)
