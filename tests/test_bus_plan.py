@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pvcosim.bus import topics
 from pvcosim.bus.codec import decode, encode
@@ -295,3 +297,25 @@ def test_tap_move_sections_of_comparison_and_sensitivity_markdown():
     assert "share of the moves" not in sens
     plain = [dict(r, quantities=q()) for r in runs]
     assert "tap moves taken apart" not in comparison_markdown({**summary, "runs": plain})
+
+
+@given(
+    st.integers(1, 60),
+    st.integers(0, 120),
+    st.integers(1, 400),
+    st.integers(0, 500),
+)
+@settings(max_examples=60, deadline=None)
+def test_release_blocks_cover_the_run_once_in_order(block, warmup, minutes, start):
+    """The blocks of schedule.block_min minutes partition the stepped minutes: counted from the
+    first, each ends at the minute reports_at names, the last cut at the run's end."""
+    plan = make_plan(from_dict({"houses": {"count": 4}, "schedule": {"block_min": block},
+                                "run": {"minutes": minutes, "warmup_min": warmup,
+                                        "start_minute": start}}), "r")  # fmt: skip
+    ends = [k for k in plan.minute_range() if plan.reports_at(k)]
+    assert ends[-1] == plan.last_minute
+    starts = [plan.first_minute] + [e + 1 for e in ends[:-1]]
+    for a, e in zip(starts, ends, strict=True):
+        assert e - a + 1 == (block if e != plan.last_minute else e - a + 1) <= block
+        assert all(plan.block_end(k) == e for k in range(a, e + 1))
+    assert plan.ahead_min == 1 + 2 * block and plan.recorder_window == 30 + 2 * block
