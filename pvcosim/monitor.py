@@ -2,14 +2,16 @@
 
 A Zenoh client on the run's router under the run's read-only ``monitor`` identity (its
 credentials file: ``monitor.json`` in the results folder of a ``pvcosim run`` while it runs,
-``KEYS/monitor/credentials.json`` of ``pvcosim certs`` for a compose file). The router lets that
-identity subscribe to the run's keys and publish nothing, so attaching or detaching never
-changes a run. It shows one line per simulated minute with the feeder's lowest and highest
-voltage, the monitored bus, the SVR tap, the available and procured HVAC flexibility and the
-participant that held up the lockstep the longest, refreshed ten times a second. By default it
-subscribes only to what that line needs (the run's grid, flexibility, status and stop topics),
-so the router does not forward it the house arrays, and the samples wait in Zenoh's ring
-buffers between refreshes, so the monitor does no Python work per message. A key expression
+``KEYS/monitor/credentials.json`` of ``pvcosim certs`` for a compose file). The router lets
+that identity subscribe to the run's keys and publish nothing, so attaching or detaching never
+changes a run. It shows one line per block of simulated minutes (the orchestrator's status
+comes once a block, ``schedule.block_min``) for the block's last minute, with the feeder's
+lowest and highest voltage, the monitored bus, the SVR tap, the available and procured HVAC
+flexibility and the participant that held up the lockstep the longest, refreshed ten times a
+second. By default it subscribes only to what that line needs (the run's grid, flexibility,
+status and stop topics), so the router does not forward it the house arrays, and the samples
+wait in Zenoh's ring buffers between refreshes, so the monitor does no Python work per message.
+A key expression
 (``pvcosim/case1/data/houses/**``) adds a line per message on it: its scalars, and each
 array's mean and range.
 """
@@ -99,7 +101,8 @@ def monitor(
 
     Samples wait in Zenoh's own ring buffers (Rust side) and are drained at the display rate,
     so the monitor wakes ``1 / every_s`` times a second however fast the run goes, instead of
-    once per message: a slow run shows every minute, a fast one the newest at each refresh.
+    once per message: a slow run shows every block's status, a fast one the newest at each
+    refresh.
     """
     run = ident.run_id
     if key_expr is not None:
