@@ -31,20 +31,25 @@ from bench_common import free_port, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SEGMENTS = (
-    ("pool step", "pool", "step", "pool", "stepped"),
-    ("pool publish", "pool", "stepped", "pool", "published"),
-    ("hop pool -> grid", "pool", "published", "grid", "rx:houses"),
-    ("grid receive (decode, wake-up, check)", "grid", "rx:houses", "grid", "step"),
-    ("grid step", "grid", "step", "grid", "stepped"),
-    ("grid publish", "grid", "stepped", "grid", "published"),
-    ("hop grid -> controller", "grid", "published", "controller", "rx:grid"),
-    ("controller receive", "controller", "rx:grid", "controller", "step"),
-    ("controller step", "controller", "step", "controller", "stepped"),
-    ("controller publish", "controller", "stepped", "controller", "published"),
-    ("hop controller -> pool", "controller", "published", "pool", "rx:commands"),
-    ("pool receive", "pool", "rx:commands", "pool", "step+1"),
-)
+#: The critical path: each stage, the topic it sends on, and the stage that waits for it.
+CHAIN = (("pool", "houses", "grid"), ("grid", "grid", "controller"),
+         ("controller", "commands", "pool"))  # fmt: skip
+
+
+def segments() -> list[tuple[str, str, str, str, str]]:
+    """``(label, service, event, service, event)`` of every segment along :data:`CHAIN`: a
+    stage's step, its publishing, the hop to the next and the next one's receiving (the pool's
+    receiving ends at its step of the next minute)."""
+    out = []
+    for me, topic, nxt in CHAIN:
+        to_step = "step+1" if nxt == "pool" else "step"
+        out += [
+            (f"{me} step", me, "step", me, "stepped"),
+            (f"{me} publish", me, "stepped", me, "published"),
+            (f"hop {me} -> {nxt}", me, "published", nxt, f"rx:{topic}"),
+            (f"{nxt} receive (decode, wake-up, check)", nxt, f"rx:{topic}", nxt, to_step),
+        ]
+    return out
 
 
 def events(trace: list, first: int) -> dict[str, dict[int, int]]:
@@ -71,7 +76,7 @@ def analyse(traces: dict[str, list], first: int, skip: int) -> dict[str, dict[st
     ev["pool"]["step+1"] = {k - 1: t for k, t in ev["pool"]["step"].items()}
     minutes = sorted(set(ev["controller"]["published"]))[skip:-1]
     rows = {}
-    for label, a, ea, b, eb in SEGMENTS:
+    for label, a, ea, b, eb in segments():
         d = np.array([(ev[b][eb][k] - ev[a][ea][k]) / 1e3 for k in minutes])
         rows[label] = {"median_us": float(np.median(d)), "p90_us": float(np.percentile(d, 90))}
     period = np.diff([ev["pool"]["step"][k] for k in minutes]) / 1e3

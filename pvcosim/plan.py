@@ -123,7 +123,7 @@ class Plan:
         this run's, not the one it resumed from, and not after the last minute)."""
         from pvcosim.checkpoint import is_checkpoint
 
-        last = self.first_minute + self.minutes - 1
+        last = self.last_minute
         r = self.resume_minute
         return (
             self.checkpoint_dir is not None
@@ -167,10 +167,11 @@ class Plan:
         once a block too."""
         return RECORDER_WINDOW_MIN + 2 * self.block_min
 
-    def reports_at(self, minute: int) -> bool:
-        """Whether a simulator reports ``minute`` whatever the time since its last report:
-        the end of a block (the run's last minute is one)."""
-        return minute == self.block_end(minute)
+    def reports_at(self, minute: int, since_report_s: float) -> bool:
+        """Whether a simulator (or the recorder) that has just stepped (recorded) ``minute``
+        reports it: at the end of a block (the run's last minute is one), or when
+        :data:`REPORT_EVERY_S` passed since its last report."""
+        return minute == self.block_end(minute) or since_report_s >= REPORT_EVERY_S
 
     @property
     def warmup_min(self) -> int:

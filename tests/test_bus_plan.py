@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from pvcosim.bus import topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.grid.placement import assign_houses, bus_loads, house_load_scale
-from pvcosim.plan import PlanError, compress_ids, make_plan, parse_ids, split_houses
+from pvcosim.plan import REPORT_EVERY_S, PlanError, compress_ids, make_plan, parse_ids, split_houses
 from pvcosim.scenario import DEFAULTS, ScenarioError, from_dict
 
 
@@ -312,10 +312,14 @@ def test_release_blocks_cover_the_run_once_in_order(block, warmup, minutes, star
     plan = make_plan(from_dict({"houses": {"count": 4}, "schedule": {"block_min": block},
                                 "run": {"minutes": minutes, "warmup_min": warmup,
                                         "start_minute": start}}), "r")  # fmt: skip
-    ends = [k for k in plan.minute_range() if plan.reports_at(k)]
+    ends = [k for k in plan.minute_range() if plan.reports_at(k, 0.0)]
     assert ends[-1] == plan.last_minute
     starts = [plan.first_minute] + [e + 1 for e in ends[:-1]]
     for a, e in zip(starts, ends, strict=True):
         assert e - a + 1 == (block if e != plan.last_minute else e - a + 1) <= block
         assert all(plan.block_end(k) == e for k in range(a, e + 1))
     assert plan.ahead_min == 1 + 2 * block and plan.recorder_window == 30 + 2 * block
+    # within a block a report is due once a second has passed since the last
+    assert all(plan.reports_at(k, REPORT_EVERY_S) for k in plan.minute_range())
+    inside = [k for k in plan.minute_range() if k not in ends]
+    assert not any(plan.reports_at(k, 0.99 * REPORT_EVERY_S) for k in inside)

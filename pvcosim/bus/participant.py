@@ -39,7 +39,7 @@ from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
 from pvcosim.bus.security import CredentialsError, client_config, read_identity
 from pvcosim.checkpoint import CheckpointError
-from pvcosim.plan import IDLE_REPORT_S, REPORT_EVERY_S, Plan
+from pvcosim.plan import IDLE_REPORT_S, Plan
 
 log = logging.getLogger("pvcosim")
 
@@ -265,7 +265,7 @@ class ParticipantLoop:
         self.store: dict[tuple[str, str], dict[int, Any]] = {}
         self.lags = input_lags(plan, model.kind)
         self.next_minute = plan.first_minute
-        self.last_minute = plan.first_minute + plan.minutes - 1
+        self.last_minute = plan.last_minute
         self.wants_tick = needs_release(plan, model.kind)
         # No producer can be further ahead than the orchestrator releases (see Orchestrator).
         self.check = schema.InboundCheck(plan, model.kind, ahead_min=plan.ahead_min)
@@ -324,14 +324,7 @@ class ParticipantLoop:
             topic, sender = topic_and_sender(key)
             series = self.store.setdefault((topic, sender), {})
             for minute, m in self.check.messages(key, msg, self.next_minute):
-                held = series.get(minute)
-                if held is None:
-                    series[minute] = m
-                elif not schema.same_message(held, m):
-                    raise schema.MessageError(
-                        f"refused {key} (sender {sender}): a second, different message for "
-                        f"minute {minute}"
-                    )
+                schema.keep_once(series, minute, m, key, minute)
         elif tag == "tick":
             self.check.control(key, msg, {})
             self.released = max(self.released, int(msg["minute"]))
@@ -419,7 +412,7 @@ class ParticipantLoop:
             self.bus.publish(topics.data(run, topic, self.model.name), minute, payload)
         if TRACE is not None:
             TRACE.append((time.monotonic_ns(), "published", minute))
-        if self.plan.reports_at(minute) or time.monotonic() - self.reported_at >= REPORT_EVERY_S:
+        if self.plan.reports_at(minute, time.monotonic() - self.reported_at):
             self.report(minute)
 
     def report(self, minute: int) -> None:

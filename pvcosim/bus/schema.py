@@ -277,6 +277,19 @@ def _scalar_problems(name: str, v: Any, spec: Field) -> list[str]:
     return []
 
 
+def keep_once(held: dict, slot: Any, msg: dict[str, Any], key: str, minute: int) -> None:
+    """Keep ``msg`` in ``held[slot]`` unless one is there already: the same message again is
+    ignored, a different one for the same minute refused (:class:`MessageError`)."""
+    old = held.get(slot)
+    if old is None:
+        held[slot] = msg
+    elif not same_message(old, msg):
+        raise MessageError(
+            f"refused {key} (sender {msg.get('sender')}): a second, different message for "
+            f"minute {minute}"
+        )
+
+
 def same_message(a: dict[str, Any], b: dict[str, Any]) -> bool:
     """Whether two decoded messages are identical (arrays compared value by value)."""
     if a.keys() != b.keys():
@@ -319,7 +332,7 @@ class InboundCheck:
         self.run_id = plan.run_id
         self.ahead_min = int(ahead_min)
         self.first = plan.first_minute
-        self.last = plan.first_minute + plan.minutes - 1
+        self.last = plan.last_minute
         self.producers: dict[str, set[str]] = {}
         for topic, producer_kind in registry.INPUTS.get(kind, ()):
             self.producers.setdefault(topic, set()).update(plan.names_of(producer_kind))

@@ -58,8 +58,6 @@ class Orchestrator:
         the run stopped [s].
     join_timeout_s : float
         How long to wait for every participant to join before minute 0.
-    recorder_window : int
-        How many minutes the recorder may lag behind the simulation.
     """
 
     def __init__(
@@ -69,14 +67,12 @@ class Orchestrator:
         weather: Weather,
         timeout_s: float,
         join_timeout_s: float,
-        recorder_window: int | None = None,
     ):
         self.bus = bus
         self.plan = plan
         self.weather = weather
         self.timeout_s = timeout_s
         self.join_timeout_s = join_timeout_s
-        self.recorder_window = plan.recorder_window if recorder_window is None else recorder_window
         self.expected = [p["name"] for p in plan.participants if p["kind"] != "orchestrator"]
         self.kind_of = {p["name"]: p["kind"] for p in plan.participants}
         me = self.bus.name
@@ -248,7 +244,7 @@ class Orchestrator:
         )
         # The recorder may lag, but only so far.
         self._wait(
-            lambda: self.recorded >= k - self.recorder_window,
+            lambda: self.recorded >= k - self.plan.recorder_window,
             lambda: f"recorder fell behind (last recorded minute {self.recorded}) and sent nothing",
             self.timeout_s,
         )

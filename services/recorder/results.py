@@ -87,10 +87,7 @@ class TableWriter:
         if not self.pending:
             return
         rows, self.pending = self.pending, []
-        if len(rows) == 1:
-            columns = rows[0]
-        else:
-            columns = {n: np.concatenate([np.atleast_1d(r[n]) for r in rows]) for n in rows[0]}
+        columns = {n: np.concatenate([np.atleast_1d(r[n]) for r in rows]) for n in rows[0]}
         if self.schema is None:  # the first minute fixes the schema
             batch = pa.record_batch({n: np.atleast_1d(v) for n, v in columns.items()})
             self.schema = batch.schema

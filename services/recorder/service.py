@@ -37,7 +37,7 @@ from pvcosim.bus.participant import (
     topic_and_sender,
 )
 from pvcosim.bus.schema import gather_houses
-from pvcosim.plan import IDLE_REPORT_S, MIN_PER_DAY, REPORT_EVERY_S, Plan
+from pvcosim.plan import IDLE_REPORT_S, MIN_PER_DAY, Plan
 from pvcosim.services.recorder.results import (
     DailyMetrics,
     Metrics,
@@ -301,7 +301,7 @@ class Recorder:
                 self._record(k, got)
                 del self.pending[k]
                 self.next_minute += 1
-                if self.plan.reports_at(k) or time.monotonic() - self.reported_at >= REPORT_EVERY_S:
+                if self.plan.reports_at(k, time.monotonic() - self.reported_at):
                     self._write(report)
 
     def _write(self, report: bool = True) -> None:
@@ -322,15 +322,7 @@ class Recorder:
     def _take(self, key: str, msg: dict[str, Any]) -> None:
         topic, sender = topic_and_sender(key)
         for minute, m in self.check.messages(key, msg, self.next_minute):
-            got = self.pending.setdefault(minute, {})
-            held = got.get((topic, sender))
-            if held is None:
-                got[(topic, sender)] = m
-            elif not schema.same_message(held, m):
-                raise schema.MessageError(
-                    f"refused {key} (sender {sender}): a second, different message for "
-                    f"minute {minute}"
-                )
+            schema.keep_once(self.pending.setdefault(minute, {}), (topic, sender), m, key, minute)
 
     def run(self, idle_s: float) -> dict[str, Any]:
         self.wire()
