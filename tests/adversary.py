@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import threading
 import time
 
 import numpy as np
@@ -93,6 +94,17 @@ def main(argv: list[str]) -> dict:
             s.declare_subscriber(f"{b}/**", on),
             s.declare_subscriber(f"{b}/data/weather/*", on),
         ]
+
+        def refused_while_connected() -> None:
+            # The sessions the router must refuse, while this one holds (so the router is
+            # there to refuse them, not just gone). Each may take its 2 s connect timeout, so
+            # they start now, beside the reading and the forgeries below: a short, fast run
+            # could end before the last of them if they waited for its fifth minute.
+            attempts(out, router, run, ident, plain)
+            out["still_connected"] = bool(s.info.routers_zid())
+
+        refusals = threading.Thread(target=refused_while_connected)
+        refusals.start()
         deadline = time.monotonic() + 60
         while (minute[0] is None or minute[0] < 5) and time.monotonic() < deadline:
             time.sleep(0.02)
@@ -134,9 +146,7 @@ def main(argv: list[str]) -> dict:
         tokens = [s.liveliness().declare_token(f"{b}/alive/pool-1/fakehost/4242"),
                   s.liveliness().declare_token(f"{b}/alive/evil/fakehost/4242")]  # fmt: skip
         out["forged"] = sorted(set(forged))
-        # While this session holds (so the router is there to refuse them, not just gone):
-        attempts(out, router, run, ident, plain)
-        out["still_connected"] = bool(s.info.routers_zid())
+        refusals.join()
         for t in tokens:
             t.undeclare()
         for sub in subs:
