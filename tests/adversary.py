@@ -106,7 +106,10 @@ def main(argv: list[str]) -> dict:
         refusals = threading.Thread(target=refused_while_connected)
         refusals.start()
         deadline = time.monotonic() + 60
-        while (minute[0] is None or minute[0] < 5) and time.monotonic() < deadline:
+        # Under way: the weather (all a PV identity reads) goes out in blocks, up to two blocks
+        # and the lookahead (21 minutes by default) before the minutes stepped, so minute 45
+        # means the simulators are past minute 20 and the house states have flowed.
+        while (minute[0] is None or minute[0] < 45) and time.monotonic() < deadline:
             time.sleep(0.02)
         m = minute[0] if minute[0] is not None else 0
         out["minute"] = m
