@@ -42,8 +42,6 @@ from pvcosim.services.recorder.results import read_manifest, write_manifest
 from pvcosim.services.registry import MODULES
 
 GRACE_S = 5.0
-#: How long the orchestrator waits for every participant to join (its --join-timeout) [s].
-JOIN_TIMEOUT_S = 120.0
 
 
 class LaunchError(RuntimeError):
@@ -414,7 +412,7 @@ class Watch:
             # The orchestrator names a silent participant after timeout_s and stops the
             # run; silent itself for longer (and before the services' own backstop, 2x
             # the timeout), it is the cause. Before minute 0 it waits for the joins.
-            limit = 1.5 * self.timeout_s + (0.0 if self.started else JOIN_TIMEOUT_S)
+            limit = 1.5 * self.timeout_s + (0.0 if self.started else self.plan.join_timeout_s)
             silent = time.monotonic() - self.heard
             if self.failure is None and silent > limit:
                 self.failure = silent_orchestrator(self.orch, silent, self.plan, self.minute_done)

@@ -28,6 +28,7 @@ from zenoh.handlers import RingChannel
 
 from pvcosim.bus.codec import decode
 from pvcosim.bus.config import open_session
+from pvcosim.bus.schema import unbatch
 from pvcosim.bus.security import Identity, client_config
 
 
@@ -184,11 +185,13 @@ def _drain(sub) -> list[tuple[str, bytes]]:
 
 
 def _decoded(samples):
-    """``(key, message)`` of each pvcosim message among ``(key, payload)`` pairs."""
+    """``(key, message)`` of each pvcosim message among ``(key, payload)`` pairs, a batch's
+    minutes one by one (:func:`pvcosim.bus.schema.unbatch`)."""
     for key, payload in samples:
         try:
             msg = decode(payload)
         except Exception:  # noqa: BLE001 - not a pvcosim payload: ignore it
             continue
         if isinstance(msg, dict) and "minute" in msg:
-            yield key, msg
+            for m in unbatch(msg):
+                yield key, m

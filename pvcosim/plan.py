@@ -7,6 +7,7 @@ schedule and the house-to-bus placement. A plan is plain JSON.
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,16 @@ REPORT_EVERY_S = 1.0
 #: its last report [s]: so the orchestrator, should the run stall, knows where everyone is and
 #: names the one the others wait on. The recorder, idle as long, writes what it holds.
 IDLE_REPORT_S = 0.2
+
+
+#: The orchestrator waits this long for every participant to join [s], and more for the
+#: building pools' set-up (:attr:`Plan.join_timeout_s`).
+JOIN_TIMEOUT_S = 120.0
+
+#: The set-up time a building pool is allowed per house and pre-warm-up minute [s]: 5 us, about
+#: 2.5 times what the eleven-node house takes here (a pool of 10,000 houses pre-warms its three
+#: days, 43 million house-minutes, in about 90 s on this machine).
+JOIN_S_PER_HOUSE_MINUTE = 5e-6
 
 
 def data_minute(minute: int) -> int:
@@ -151,15 +162,73 @@ class Plan:
         end = self.first_minute + ((minute - self.first_minute) // b + 1) * b - 1
         return min(end, self.last_minute)
 
+    def _data_edges(self) -> set[tuple[str, str]]:
+        """``(producer kind, consumer kind)`` of every input between two simulators."""
+        from pvcosim.services.registry import inputs_of
+
+        kinds = {p["kind"] for p in self.participants} - {"orchestrator", "recorder"}
+        return {(p, c) for c in kinds for _, p in inputs_of(self.scenario, c) if p in kinds}
+
+    @functools.cached_property
+    def batched_kinds(self) -> frozenset[str]:
+        """The simulator kinds that publish their outputs a block at a time.
+
+        Those with no chain of inputs from their outputs back to themselves (no feedback:
+        in Cases 1 and 2 every simulator, with voltage support the PV only), when a block is
+        longer than a minute. Nothing of theirs is waited for within the block by anyone it
+        depends on, so one message a block instead of one a minute changes no step (the
+        pools -> grid -> controller chain then runs a block apart, see
+        :attr:`pipeline_blocks`).
+        """
+        if self.block_min == 1:
+            return frozenset()
+        edges = self._data_edges()
+
+        def reaches(a: str, b: str) -> bool:
+            seen, todo = set(), [a]
+            while todo:
+                x = todo.pop()
+                for c in {c for p, c in edges if p == x} - seen:
+                    if c == b:
+                        return True
+                    seen.add(c)
+                    todo.append(c)
+            return False
+
+        kinds = {p["kind"] for p in self.participants} - {"orchestrator", "recorder"}
+        return frozenset(k for k in kinds if not reaches(k, k))
+
+    @functools.cached_property
+    def pipeline_blocks(self) -> int:
+        """The longest chain of inputs between batched simulators, in hops (pools -> grid ->
+        controller: 2). Each of them starts a block when the one before it has sent the block
+        whole, so the last is that many blocks behind the first; the orchestrator releases as
+        many blocks more, to keep every one of them busy."""
+        batched = self.batched_kinds
+        edges = {(p, c) for p, c in self._data_edges() if p in batched and c in batched}
+
+        def longest(k: str) -> int:  # the graph of batched kinds has no cycle
+            return max((1 + longest(c) for p, c in edges if p == k), default=0)
+
+        return max((longest(k) for k in batched), default=0)
+
+    @property
+    def release_ahead_min(self) -> int:
+        """How far beyond the last minute every simulator reported the orchestrator releases:
+        ``schedule.lookahead_min`` plus one block and :attr:`pipeline_blocks` blocks more
+        (rounded up to a block's end)."""
+        lookahead = int(self.scenario["schedule"]["lookahead_min"])
+        return lookahead + (1 + self.pipeline_blocks) * self.block_min
+
     @property
     def ahead_min(self) -> int:
         """How many minutes beyond a simulator's next minute a producer can be at most.
 
-        The orchestrator releases whole blocks up to ``schedule.lookahead_min`` plus one block
-        beyond the last minute every simulator reported, and the slowest simulator may have
-        reported a block before the one it is in: so a producer is at most ``lookahead + 2
-        blocks`` ahead of anyone (one minute more than the release is never needed)."""
-        return int(self.scenario["schedule"]["lookahead_min"]) + 2 * self.block_min
+        The orchestrator releases whole blocks up to :attr:`release_ahead_min` beyond the last
+        minute every simulator reported, and the slowest simulator may have reported a block
+        before the one it is in: so a producer is at most one block more ahead of anyone (one
+        minute more than the release is never needed)."""
+        return self.release_ahead_min + self.block_min
 
     @property
     def recorder_window(self) -> int:
@@ -172,6 +241,23 @@ class Plan:
         reports it: at the end of a block (the run's last minute is one), or when
         :data:`REPORT_EVERY_S` passed since its last report."""
         return minute == self.block_end(minute) or since_report_s >= REPORT_EVERY_S
+
+    @property
+    def join_timeout_s(self) -> float:
+        """How long the orchestrator waits for every participant to join [s], and everyone who
+        joined for the start: :data:`JOIN_TIMEOUT_S`, and the largest pool's set-up (its
+        pre-warm-up days and one more for its FMU instances) at
+        :data:`JOIN_S_PER_HOUSE_MINUTE`, so that a big pool's set-up is not taken for a hang."""
+        b = minute_bounds(self.scenario)
+        minutes = b["first"] - b["prewarm_from"] + MIN_PER_DAY
+        pools = [len(p["houses"]) for p in self.participants if p["kind"] == "building_pool"]
+        return JOIN_TIMEOUT_S + JOIN_S_PER_HOUSE_MINUTE * max(pools, default=0) * minutes
+
+    def start_wait_s(self, timeout_s: float) -> float:
+        """How long a service that joined waits for the run's first message [s]: as long as
+        the orchestrator waits for the joins (:attr:`join_timeout_s`) and its ``timeout_s``
+        more, at least the ``max(3 timeout_s, 30)`` it waits for anything once the run goes."""
+        return max(3 * timeout_s, 30.0, self.join_timeout_s + timeout_s)
 
     @property
     def warmup_min(self) -> int:

@@ -51,8 +51,9 @@ DEFAULTS: dict[str, Any] = {
         "lookahead_min": 1,
         # Minutes of one release block: the orchestrator sends a block's weather in one message
         # and every simulator reports its progress once a block (and at least every second), so
-        # the bus carries per minute only the interface variables. Results are identical for
-        # any value (the data dependencies order the steps, not the reports).
+        # the bus carries per minute only the interface variables; a simulator outside any
+        # feedback loop sends a block's outputs in one message (Plan.batched_kinds). Results
+        # are identical for any value (the data dependencies order the steps, not the reports).
         "block_min": 10,
     },
     "weather": {

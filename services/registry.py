@@ -17,6 +17,26 @@ INPUTS: dict[str, tuple[tuple[str, str], ...]] = {
     ),
 }
 
+
+def inputs_of(scenario: dict, kind: str) -> tuple[tuple[str, str], ...]:
+    """What a participant of ``kind`` consumes in ``scenario`` (none for a kind not in
+    :data:`INPUTS`, such as the orchestrator): :data:`INPUTS`, less the
+    controller's commands for the pools where the strategy is ``"none"`` (Cases 1 and 2).
+
+    That strategy never commands (every unit left to its thermostat, every house on its own
+    setpoint), which a pool takes the same as no commands message at all. Without the input
+    the pools do not wait for the controller of the minute before: the chain pools -> grid ->
+    controller becomes a pipeline (the pools step k+1 while the grid solves k and the
+    controller sorts k-1), with the same results.
+    """
+    if kind == "building_pool":
+        from pvcosim.control.enforce import strategy_of
+
+        if strategy_of(scenario) == "none":
+            return tuple(i for i in INPUTS[kind] if i[0] != "commands")
+    return INPUTS.get(kind, ())
+
+
 # What every kind publishes: ``data/<topic>/<its name>`` (besides ``ctl/report/<its name>``;
 # the orchestrator also ``ctl/tick``, ``ctl/stop`` and ``ctl/status``). The router's access
 # control lets each participant put on these keys only (pvcosim/bus/security.py).

@@ -96,6 +96,46 @@ def test_plan_rejects_bad_compose_services():
     assert "house 3 is in both p1 and p2" in text and "house 11" in text and "5-10" in text
 
 
+def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as_long():
+    """A pool of 10,000 houses pre-warms for about 90 s before it joins; the orchestrator waits
+    for joins 120 s and 5 us per house and pre-warm-up minute (and a day for the FMU
+    instances) of the largest pool, and a service that joined waits as long for the start
+    (it gave up after 90 s before, and a one-pool 10,000-house run failed)."""
+    import queue
+
+    from pvcosim.bus.participant import BusError, Participant, ParticipantLoop
+
+    def plan(houses, pools):
+        return make_plan(from_dict({"houses": {"count": houses}, "deploy": {"pools": pools}}), "t")
+
+    assert plan(100, 1).join_timeout_s == pytest.approx(120 + 5e-6 * 100 * 4 * 1440)
+    assert plan(10000, 1).join_timeout_s == pytest.approx(408.0)
+    assert plan(10000, 4).join_timeout_s == pytest.approx(120 + 5e-6 * 2500 * 4 * 1440)
+
+    class Silent:  # a bus on which nothing ever comes
+        def __init__(self):
+            self.inbox, self.waits = queue.Queue(), []
+
+        def subscribe(self, *a, **kw):
+            pass
+
+        watch_liveliness = announce = subscribe
+
+        def get(self, timeout):
+            self.waits.append(timeout)
+            raise queue.Empty
+
+    class Grid(Participant):
+        kind = "grid"
+
+    big = plan(10000, 1)
+    bus = Silent()
+    loop = ParticipantLoop(bus=bus, plan=big, model=Grid(big, "grid"), timeout_s=30.0)
+    with pytest.raises(BusError, match="nothing from the orchestrator for 438 s"):
+        loop.run()
+    assert bus.waits == [pytest.approx(438.0)]
+
+
 def test_defaults_schedule_is_the_papers_order():
     assert DEFAULTS["schedule"]["stages"] == [["building_pool", "pv"], ["grid"], ["controller"]]
 
@@ -103,7 +143,9 @@ def test_defaults_schedule_is_the_papers_order():
 def test_input_minutes_follow_the_stage_schedule():
     from pvcosim.bus.participant import needed_inputs
 
-    s = from_dict({"houses": {"count": 4}, "deploy": {"pools": 2}})
+    s = from_dict(
+        {"houses": {"count": 4}, "deploy": {"pools": 2}, "controller": {"mode": "voltage_support"}}
+    )
     plan = make_plan(s, "t")
     # Paper order: pools and PV, grid, controller. Pools take weather of k, commands of k-1.
     assert sorted(needed_inputs(plan, "building_pool", 5)) == [
@@ -122,6 +164,12 @@ def test_input_minutes_follow_the_stage_schedule():
     assert first == -DEFAULTS["run"]["warmup_min"]
     assert ("commands", "controller", None) in needed_inputs(plan, "building_pool", first)
     assert ("commands", "controller", -1) in needed_inputs(plan, "building_pool", 0)
+    # Without voltage support (Cases 1 and 2, strategy "none") the pools take no commands:
+    # nothing waits for the controller, the chain pools -> grid -> controller pipelines.
+    none = make_plan(from_dict({"houses": {"count": 4}, "deploy": {"pools": 2}}), "t")
+    assert needed_inputs(none, "building_pool", 5) == [("weather", "orchestrator", 5)]
+    assert sorted(needed_inputs(none, "grid", 5)) == sorted(needed_inputs(plan, "grid", 5))
+    assert needed_inputs(none, "controller", 5) == needed_inputs(plan, "controller", 5)
     # Fully parallel schedule: everyone on the others' minute k-1 values, weather still of k.
     par = from_dict(
         {
@@ -318,7 +366,12 @@ def test_release_blocks_cover_the_run_once_in_order(block, warmup, minutes, star
     for a, e in zip(starts, ends, strict=True):
         assert e - a + 1 == (block if e != plan.last_minute else e - a + 1) <= block
         assert all(plan.block_end(k) == e for k in range(a, e + 1))
-    assert plan.ahead_min == 1 + 2 * block and plan.recorder_window == 30 + 2 * block
+    # Case 1's chain pools -> grid -> controller batches (two hops) once a block is longer
+    # than a minute: released two blocks further
+    assert plan.pipeline_blocks == (2 if block > 1 else 0)
+    assert plan.release_ahead_min == 1 + (1 + plan.pipeline_blocks) * block
+    assert plan.ahead_min == plan.release_ahead_min + block
+    assert plan.recorder_window == 30 + 2 * block
     # within a block a report is due once a second has passed since the last
     assert all(plan.reports_at(k, REPORT_EVERY_S) for k in plan.minute_range())
     inside = [k for k in plan.minute_range() if k not in ends]

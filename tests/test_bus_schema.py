@@ -18,7 +18,14 @@ from pvcosim.bus.codec import decode, encode
 from pvcosim.plan import make_plan
 from pvcosim.scenario import from_dict
 
-PLAN = make_plan(from_dict({"houses": {"count": 20}, "deploy": {"pools": 2}}), "r1")
+# Voltage support: the pools take commands, and pools, grid and controller (a feedback loop)
+# send a minute at a time; the PV may batch (test_batches_...).
+PLAN = make_plan(
+    from_dict(
+        {"houses": {"count": 20}, "deploy": {"pools": 2}, "controller": {"mode": "voltage_support"}}
+    ),
+    "r1",
+)
 CONSUMER = {"weather": "building_pool", "houses": "grid", "pv": "grid", "grid": "controller",
             "flex": "recorder", "commands": "building_pool"}  # fmt: skip
 SENDER = {"weather": "orchestrator", "houses": "pool-2", "pv": "pv", "grid": "grid",
@@ -195,6 +202,70 @@ def test_a_weather_block_is_checked_whole_and_taken_minute_by_minute():
     late = valid("weather", minute=NEXT + 1)  # a block starts where the plan's blocks do
     assert late["minutes"] == 9
     assert len(c.messages("pvcosim/r1/data/weather/orchestrator", late, NEXT)) == 9
+
+
+def batch_of(topic: str, minute: int, n: int) -> dict:
+    """A batch of ``n`` valid payloads of ``topic`` from ``minute`` on, as sent."""
+    payloads = []
+    for i in range(n):
+        p = valid(topic, minute + i)
+        for envelope in ("run", "minute", "sender"):
+            del p[envelope]
+        if topic == "pv":
+            p["p_pv_kw"] = np.full(33, float(i))  # tell the minutes apart
+        payloads.append(p)
+    head = {"run": "r1", "minute": minute, "sender": SENDER[topic]}
+    return decode(encode({**head, schema.BATCH: payloads}))
+
+
+def test_batches_are_checked_minute_by_minute_and_taken_as_their_minutes():
+    """A simulator with no feedback to itself sends a block's outputs in one message (the PV
+    here; in Cases 1 and 2 every simulator): every payload is checked as a message of its
+    minute would be, and is taken as one."""
+    assert PLAN.batched_kinds == {"pv"}
+    c = schema.InboundCheck(PLAN, "grid", ahead_min=PLAN.ahead_min)
+    key = "pvcosim/r1/data/pv/pv"
+    got = c.messages(key, batch_of("pv", NEXT, 10), NEXT)
+    assert [k for k, _ in got] == list(range(NEXT, NEXT + 10))
+    for i, (k, m) in enumerate(got):
+        one = valid("pv", k)
+        one["p_pv_kw"] = np.full(33, float(i))
+        assert schema.same_message(m, one), k
+    # a minute at a time is taken from a batching sender too (an external one need not batch)
+    assert c.messages(key, valid("pv"), NEXT)[0][1]["minute"] == NEXT
+    # the rest of a block (a sender that waited mid-block sends what it held)
+    assert len(c.messages(key, batch_of("pv", NEXT + 4, 6), NEXT)) == 6
+
+    def no(msg, *needles, sender="pv", topic="pv", consumer=c, next_minute=NEXT):
+        k = f"pvcosim/r1/data/{topic}/{sender}"
+        with pytest.raises(schema.MessageError) as e:
+            consumer.messages(k, msg, next_minute)
+        for n in needles:
+            assert n in str(e.value), str(e.value)
+
+    no(batch_of("pv", NEXT, 11), "a list of 1 to 10 minutes", "got 11")
+    no(batch_of("pv", NEXT + 4, 7), "a list of 1 to 6 minutes")  # past the block's end
+    no(batch_of("pv", NEXT, 0), "got 0")
+    assert PLAN.ahead_min == 21  # the block from 120 starts inside the window, ends beyond
+    no(batch_of("pv", 120, 3), "minute 122 was not released yet", "nobody can be more than 21")
+    bad = batch_of("pv", NEXT, 10)
+    bad[schema.BATCH][3]["p_pv_kw"] = np.where(np.arange(33) == 7, np.nan, 1.0)
+    bad[schema.BATCH][6]["bus"] = np.arange(33)
+    no(bad, "minute 103: p_pv_kw holds 1 value(s) that are not finite",
+       "minute 106: bus numbers are not the feeder's")  # fmt: skip
+    stamped = batch_of("pv", NEXT, 2)
+    stamped[schema.BATCH][1]["minute"] = 7
+    no(stamped, "minute 101: minute belong to the batch")
+    extra = batch_of("pv", NEXT, 2)
+    extra["p_pv_kw"] = np.zeros(33)
+    no(extra, "unknown field(s) p_pv_kw")
+    junk = batch_of("pv", NEXT, 2)
+    junk[schema.BATCH] = "x"
+    no(junk, "got str")
+    # the grid feeds back through the controller here: its messages go a minute at a time
+    grid = batch_of("grid", NEXT, 2)
+    ctl = schema.InboundCheck(PLAN, "controller", ahead_min=PLAN.ahead_min)
+    no(grid, "a batch from grid, which feeds back", sender="grid", topic="grid", consumer=ctl)
 
 
 @given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), max_size=300))

@@ -99,7 +99,8 @@ def test_a_run_killed_mid_day_resumes_to_the_same_tables(uninterrupted, tmp_path
             time.sleep(0.02)
         roster = json.loads((out / "manifest.json").read_text())["services"]
         pid = next(s["pid"] for s in roster if s["name"] == victim)
-        time.sleep(0.4)  # on into the next four hours
+        # at once: the run is already on into the next four hours (it passes them in well under
+        # a second; the checkpoint is marked complete only once every service is past it)
         os.kill(pid, signal.SIGKILL)
         _, err = proc.communicate(timeout=120)
     finally:

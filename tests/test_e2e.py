@@ -26,6 +26,7 @@ from pandas.testing import assert_frame_equal
 from procs import kill_quietly, pid_alive, variant
 
 from pvcosim.bus.codec import decode
+from pvcosim.bus.schema import unbatch
 from pvcosim.bus.security import client_config, read_identity
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,8 +94,9 @@ class Watcher:
 
     def _on(self, sample: zenoh.Sample) -> None:
         msg = decode(sample.payload.to_bytes())
-        with self.lock:
-            self.samples.append((str(sample.key_expr), msg))
+        key = str(sample.key_expr)
+        with self.lock:  # a batch (Case 1's simulators send a block at once) minute by minute
+            self.samples.extend((key, m) for m in unbatch(msg))
 
     def minute_seen(self) -> int:
         with self.lock:
@@ -782,19 +784,22 @@ def test_a_feeder_file_with_a_thousand_buses_runs_end_to_end(tmp_path, router_en
     assert metrics["n_houses"] == 300 and metrics["monitored_bus"] == 1000
 
 
-def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_endpoint):
+@pytest.mark.parametrize("case", ["case3", "case1"])
+def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_endpoint, case):
     """schedule.lookahead_min and schedule.block_min set only how the orchestrator releases
-    minutes and how often the simulators report: the data dependencies (commands of k applied
-    at k+1) order the steps, so strict lockstep in blocks of one minute, a release 3 minutes
-    ahead in blocks of 7 (40 minutes: the last block cut short) and the default give
-    identical tables. Case 3: commands and setpoints active, so a step taken on the wrong
-    minute's commands would show."""
-    case3 = ROOT / "deploy" / "scenarios" / "case3.toml"
+    minutes, how often the simulators report and how many minutes a batching simulator sends
+    at once: the data dependencies (commands of k applied at k+1) order the steps, so strict
+    lockstep in blocks of one minute (nothing batched), a release 3 minutes ahead in blocks of
+    7 (40 minutes: the last block cut short) and the default give identical tables. Case 3:
+    commands and setpoints active, so a step taken on the wrong minute's commands would show
+    (the PV batches); Case 1: every simulator batches, the chain pools -> grid -> controller a
+    pipeline."""
+    scenario_file = ROOT / "deploy" / "scenarios" / f"{case}.toml"
     tables = {}
     for ahead, block in ((0, 1), (3, 7), (1, 10)):
         scenario = variant(
             tmp_path / f"ahead{ahead}.toml",
-            case3,
+            scenario_file,
             ("[run]", f"[schedule]\nlookahead_min = {ahead}\nblock_min = {block}\n\n[run]"),
             ("minutes = 1440", "minutes = 1440\nstart_minute = 1080"),  # evening: support on
         )
@@ -805,7 +810,8 @@ def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_e
             t: pd.read_parquet(out / f"{t}.parquet") for t in ("bus", "house", "system")
         }
     used = tables[0]["system"][["used_hvac_up_kw", "used_hvac_down_kw"]].to_numpy()
-    assert used.sum() > 0, "the controller never acted: the comparison would prove little"
+    if case == "case3":
+        assert used.sum() > 0, "the controller never acted: the comparison would prove little"
     for t in ("bus", "house", "system"):
         assert_frame_equal(tables[0][t], tables[3][t], check_exact=True)
         assert_frame_equal(tables[0][t], tables[1][t], check_exact=True)

@@ -179,6 +179,66 @@ def test_every_shipped_strategy_gives_well_formed_commands_over_random_states(na
             assert set(out[topic]) == set(fields), (topic, set(out[topic]) ^ set(fields))
 
 
+@pytest.mark.parametrize("date", ["2019-01-15", "2019-07-15"])
+def test_the_none_strategy_never_commands_so_the_pools_need_not_wait_for_it(date):
+    """Cases 1 and 2 (strategy "none"): the pools take no commands message
+    (``registry.inputs_of``) and the controller sends none. That keeps the results only if
+    the strategy never commands: a pool fed the controller's commands of every minute before
+    steps exactly as one fed none, over an hour of a winter and a summer day in "auto" (and
+    one fed commands does not: the comparison can tell)."""
+    from pvcosim.bus.schema import gather_houses
+    from pvcosim.houses.pool import HousePool
+    from pvcosim.plan import data_minute
+    from pvcosim.services.controller.service import ControllerService
+    from pvcosim.services.registry import inputs_of
+    from pvcosim.weather.sources import load_weather
+
+    s = from_dict(
+        {
+            "run": {"minutes": 60, "warmup_min": 0},
+            "houses": {"count": 8, "hvac_mode": "auto"},
+            "weather": {"date": date},
+        }
+    )
+    plan = make_plan(s, "t")
+    assert inputs_of(s, "building_pool") == (("weather", "orchestrator"),)
+    controller = ControllerService(plan, "controller")
+    controller.setup()
+    weather = load_weather(dict(s["weather"]), s["run"]["seed"], 1440)
+    ids = np.arange(1, 9)
+    pools = [HousePool(s, ids, plan.house_bus[ids - 1], prewarm=False) for _ in range(3)]
+    alone, told, pushed = pools
+    on = {"house": ids, "hvac_cmd": np.ones(8, np.int8), "dhw_cmd": np.ones(8, np.int8),
+          "hvac_setpoint_c": None}  # fmt: skip
+    rng = np.random.default_rng(5)
+    moved = False
+    try:
+        commands = None
+        for k in range(60):
+            w = weather.at(data_minute(8 * 60 + k))
+            a, b = alone.step(k, w, None), told.step(k, w, commands)
+            for key in a:
+                np.testing.assert_array_equal(a[key], b[key], err_msg=f"{key} at minute {k}")
+            moved |= not np.array_equal(pushed.step(k, w, on)["p_kw"], a["p_kw"])
+            g = grid_msg(rng.uniform(0.9, 1.1))
+            commands = controller.runner.step(k, gather_houses({"pool-1": b}), g, w)["commands"]
+            assert not commands["hvac_cmd"].any() and not commands["dhw_cmd"].any()
+            assert commands["hvac_setpoint_c"] is None
+    finally:
+        for pool in pools:
+            pool.close()
+    assert moved, "commands did not move any unit: the comparison would prove nothing"
+    inputs = {"houses": {"pool-1": b}, "grid": {"grid": g}, "weather": {"orchestrator": w}}
+    assert set(controller.step(60, inputs)) == {"flex"}, "commands nobody takes"
+    # With voltage support the pools wait for the commands, and the controller sends them.
+    support = small_plan(n=8)
+    assert ("commands", "controller") in inputs_of(support.scenario, "building_pool")
+    controller = ControllerService(support, "controller")
+    controller.setup()
+    inputs["grid"] = {"grid": grid_msg(1.0)}
+    assert set(controller.step(0, inputs)) == {"flex", "commands"}
+
+
 # ---------------------------------------------------------------------- shipped strategies
 def _drive(strategy, v_house, minutes, **opts):
     plan = small_plan(n=4, strategy=strategy, options=opts)

@@ -10,7 +10,9 @@ Which minute of an input is needed follows the stage schedule: an input produced
 stage is taken from minute k, one produced in the same or a later stage from minute k-1 (the
 paper's loose coupling, where the controller's commands of minute k take effect at minute k+1).
 So the stages order the steps through their data: the grid's step of k waits for the pools' and
-PV's outputs of k, the pools' step of k+1 for the controller's commands of k.
+PV's outputs of k, the pools' step of k+1 for the controller's commands of k. A simulator outside
+any feedback loop (:attr:`~pvcosim.plan.Plan.batched_kinds`) holds its outputs and publishes them
+a block at a time (at the block's end, when it reports, and before it waits for inputs).
 
 Callbacks from Zenoh only put decoded messages on one queue; the service's main thread does
 all the work. Sessions are always closed (``with`` block, SIGTERM turned into SystemExit), so a
@@ -206,7 +208,7 @@ def input_lags(plan: Plan, kind: str) -> list[tuple[str, str, int]]:
 
     my_stage = plan.stage_of(kind)
     out = []
-    for topic, producer_kind in registry.INPUTS[kind]:
+    for topic, producer_kind in registry.inputs_of(plan.scenario, kind):
         p_stage = plan.stage_of(producer_kind)
         same_minute = my_stage is None or (p_stage is not None and p_stage < my_stage)
         for sender in plan.names_of(producer_kind):
@@ -269,6 +271,10 @@ class ParticipantLoop:
         self.wants_tick = needs_release(plan, model.kind)
         # No producer can be further ahead than the orchestrator releases (see Orchestrator).
         self.check = schema.InboundCheck(plan, model.kind, ahead_min=plan.ahead_min)
+        # Outputs held to go a block at a time (Plan.batched_kinds): (first minute, {topic:
+        # [payload of each minute since]}).
+        self.batched = model.kind in plan.batched_kinds
+        self.held: tuple[int, dict[str, list[dict[str, Any]]]] | None = None
         self.compute_s = 0.0  # since the last report
         self.reported_at = time.monotonic()
         self.reported = plan.start_stepping - 1  # the last minute reported
@@ -305,9 +311,7 @@ class ParticipantLoop:
 
     def wire(self) -> None:
         run = self.plan.run_id
-        from pvcosim.services import registry
-
-        for topic in sorted({t for t, _ in registry.INPUTS[self.model.kind]}):
+        for topic in sorted({t for t, _, _ in self.lags}):
             self.bus.subscribe(topics.data_all(run, topic), "data")
         if self.wants_tick:
             self.bus.subscribe(topics.tick(run), "tick")
@@ -408,15 +412,42 @@ class ParticipantLoop:
         self.compute_s += time.perf_counter() - t0
         if TRACE is not None:
             TRACE.append((time.monotonic_ns(), "stepped", minute))
-        for topic, payload in outputs.items():
-            self.bus.publish(topics.data(run, topic, self.model.name), minute, payload)
-        if TRACE is not None:
-            TRACE.append((time.monotonic_ns(), "published", minute))
+        if self.batched:
+            if self.held is None:
+                self.held = (minute, {topic: [] for topic in outputs})
+            elif outputs.keys() != self.held[1].keys():
+                raise self.fail(minute, f"{self.model.name}: step returned {sorted(outputs)} at "
+                                f"minute {minute}, {sorted(self.held[1])} before")  # fmt: skip
+            for topic, payload in outputs.items():
+                self.held[1][topic].append(payload)
+            if minute == self.plan.block_end(minute):
+                self.send_held()
+        else:
+            for topic, payload in outputs.items():
+                self.bus.publish(topics.data(run, topic, self.model.name), minute, payload)
+            if TRACE is not None:
+                TRACE.append((time.monotonic_ns(), "published", minute))
         if self.plan.reports_at(minute, time.monotonic() - self.reported_at):
             self.report(minute)
 
+    def send_held(self) -> None:
+        """Publish the outputs held since the last batch, one message a topic
+        (:data:`pvcosim.bus.schema.BATCH`: the payloads of ``first``, ``first + 1``, ...)."""
+        if self.held is None:
+            return
+        first, held = self.held
+        self.held = None
+        for topic, payloads in held.items():
+            key = topics.data(self.plan.run_id, topic, self.model.name)
+            self.bus.publish(key, first, {schema.BATCH: payloads})
+        if TRACE is not None:
+            n = max(map(len, held.values()), default=1)
+            TRACE.append((time.monotonic_ns(), "published", first + n - 1))
+
     def report(self, minute: int) -> None:
-        """Report every minute up to ``minute`` stepped, with their compute time."""
+        """Report every minute up to ``minute`` stepped (and its outputs sent), with their
+        compute time."""
+        self.send_held()
         self.bus.publish(
             topics.report(self.plan.run_id, self.model.name),
             minute,
@@ -430,6 +461,7 @@ class ParticipantLoop:
         """Step released minutes until the orchestrator stops the run; returns the stop message."""
         self.wire()
         idle_s = max(3 * self.timeout_s, 30.0)
+        before_s = self.plan.start_wait_s(self.timeout_s)
         backstop_s = 2 * self.timeout_s
         since = time.monotonic()  # start of the present wait
         while True:
@@ -439,9 +471,12 @@ class ParticipantLoop:
                 m >= first for series in self.store.values() for m in series
             )
             waiting_for_inputs = started and self.next_minute <= self.released
-            limit = backstop_s if waiting_for_inputs else idle_s
+            # before the start, as long as the orchestrator waits for the others to join
+            limit = backstop_s if waiting_for_inputs else idle_s if started else before_s
             left = max(0.0, since + limit - time.monotonic())
             unreported = self.next_minute - 1 > self.reported
+            if self.held is not None and self.bus.inbox.empty():
+                self.send_held()  # nobody waits for what this one holds while it waits
             try:
                 item = self.bus.get(timeout=min(left, IDLE_REPORT_S) if unreported else left)
             except queue.Empty:
@@ -457,7 +492,7 @@ class ParticipantLoop:
                         f"at minute {self.next_minute}: {what}"
                     ) from None
                 raise BusError(
-                    f"{self.model.name}: nothing from the orchestrator for {idle_s:g} s"
+                    f"{self.model.name}: nothing from the orchestrator for {limit:g} s"
                 ) from None
             try:
                 self._handle(*item)

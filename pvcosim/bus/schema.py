@@ -138,6 +138,13 @@ COMMANDS = {
     "hvac_setpoint_c": Field("float", "houses", nullable=True),  # null: houses keep their own
 }
 
+#: The field of a batched message: the per-minute payloads (without ``run``, ``minute`` and
+#: ``sender``) of the minutes ``minute``, ``minute + 1``, ... of one block, in order. The
+#: simulators of :attr:`pvcosim.plan.Plan.batched_kinds` send their outputs so (a message of
+#: one minute from them is taken too: an external one need not batch), the others never; a
+#: receiver checks every payload, then takes each as the message of its minute.
+BATCH = "batch"
+
 #: Interface variables: ``data/<topic>/<sender>``.
 DATA = {
     "weather": WEATHER_BLOCK,
@@ -309,6 +316,19 @@ def same_message(a: dict[str, Any], b: dict[str, Any]) -> bool:
     return True
 
 
+def unbatch(msg: Any) -> list[Any]:
+    """The messages of one minute each that a data message holds: itself, or a
+    :data:`BATCH`'s payloads, each with the envelope of its minute. No check (the receivers'
+    is :meth:`InboundCheck.messages`); what is not a batch of mappings stays as it is."""
+    if not isinstance(msg, dict):
+        return [msg]
+    batch, m0 = msg.get(BATCH), msg.get("minute")
+    if type(batch) is not list or type(m0) is not int:
+        return [msg]
+    head = {"run": msg.get("run"), "sender": msg.get("sender")}
+    return [{**p, **head, "minute": m0 + i} for i, p in enumerate(batch) if type(p) is dict]
+
+
 class InboundCheck:
     """The checks one participant runs on what it receives (see the module notes).
 
@@ -334,8 +354,10 @@ class InboundCheck:
         self.first = plan.first_minute
         self.last = plan.last_minute
         self.producers: dict[str, set[str]] = {}
-        for topic, producer_kind in registry.INPUTS.get(kind, ()):
+        for topic, producer_kind in registry.inputs_of(plan.scenario, kind):
             self.producers.setdefault(topic, set()).update(plan.names_of(producer_kind))
+        batched = plan.batched_kinds
+        self.batched = {p["name"] for p in plan.participants if p["kind"] in batched}
         feeder = feeder_of(plan.scenario)
         self.bus_ids = np.asarray(feeder.bus, dtype=np.int64)
         self.pool_houses = {}  # pool -> (its house ids, their buses)
@@ -367,14 +389,23 @@ class InboundCheck:
             lengths = {"buses": len(self.bus_ids), "houses": self.plan.n_houses}
             if topic == "houses":
                 lengths["pool"] = len(self.pool_houses[sender][0])
-            elif topic == "weather":
-                lengths["block"] = want = self.plan.block_end(msg["minute"]) - msg["minute"] + 1
+            if BATCH in msg or topic == "weather":  # the rest of the plan's block
+                block = self.plan.block_end(msg["minute"]) - msg["minute"] + 1
+            if topic == "weather":
+                lengths["block"] = block
                 n = msg.get("minutes")
-                if type(n) is int and n != want:
-                    problems.append(f"minutes is {n}, not {want} (the plan's block from minute "
+                if type(n) is int and n != block:
+                    problems.append(f"minutes is {n}, not {block} (the plan's block from minute "
                                     f"{msg['minute']})")  # fmt: skip
-            problems += field_problems(msg, DATA[topic], lengths)
-            if not problems:
+                problems += field_problems(msg, DATA[topic], lengths)
+            elif BATCH in msg and sender in self.batched:
+                problems += self._batch_problems(topic, sender, msg, lengths, block, next_minute)
+            elif BATCH in msg:
+                problems.append(f"a batch from {sender}, which feeds back to itself in this plan: "
+                                "its messages go a minute at a time")  # fmt: skip
+            else:
+                problems += field_problems(msg, DATA[topic], lengths)
+            if not problems and BATCH not in msg:
                 problems += self._values(topic, sender, msg)
         if problems:
             raise MessageError(
@@ -382,11 +413,41 @@ class InboundCheck:
             )
         return int(msg["minute"])
 
+    def _batch_problems(
+        self, topic: str, sender: str, msg: dict, lengths: dict, block: int, next_minute: int
+    ) -> list[str]:
+        """Every problem of a :data:`BATCH` message: its form, then each minute's payload."""
+        unknown = [str(f) for f in msg if f not in (BATCH, "run", "minute", "sender")]
+        if unknown:
+            return [f"unknown field(s) {', '.join(unknown)} (a batch holds only {BATCH})"]
+        batch = msg.get(BATCH)
+        if type(batch) is not list or not 1 <= len(batch) <= block:
+            got = len(batch) if type(batch) is list else type(batch).__name__
+            return [f"{sender} sends a batch (a list of 1 to {block} minutes, the rest of the "
+                    f"plan's block), got {got}"]  # fmt: skip
+        last = msg["minute"] + len(batch) - 1
+        if next_minute is not None and last > next_minute + self.ahead_min:
+            return [self._not_released(last, next_minute)]
+        problems = []
+        for i, payload in enumerate(batch):
+            where = f"minute {msg['minute'] + i}: "
+            if type(payload) is not dict:
+                problems.append(where + f"not a mapping of fields ({type(payload).__name__})")
+                continue
+            if envelope := [f for f in ("run", "minute", "sender") if f in payload]:
+                problems.append(where + f"{', '.join(envelope)} belong to the batch, not a minute")
+                continue
+            p = field_problems(payload, DATA[topic], lengths)
+            problems += [where + x for x in p or self._values(topic, sender, payload)]
+        return problems
+
     def messages(self, key: str, msg: Any, next_minute: int) -> list[tuple[int, dict]]:
         """Check a ``data/<topic>/<sender>`` message (:meth:`data`); ``(minute, message)`` of
-        every minute it holds: itself, or a weather block's minutes as one :data:`WEATHER`
-        message each (floats, the envelope of its minute)."""
+        every minute it holds: itself, a batch's payloads with the envelope of their minute,
+        or a weather block's minutes as one :data:`WEATHER` message each (floats)."""
         minute = self.data(key, msg, next_minute)
+        if BATCH in msg:
+            return [(m["minute"], m) for m in unbatch(msg)]
         if not key.endswith("/weather/orchestrator"):
             return [(minute, msg)]
         cols = [(f, msg[f].tolist()) for f in WEATHER_FIELDS]
@@ -416,11 +477,14 @@ class InboundCheck:
         elif m < next_minute - 1:
             problems.append(f"minute {m} was already used (this participant is at {next_minute})")
         elif m > next_minute + self.ahead_min:
-            problems.append(
-                f"minute {m} was not released yet (this participant is at {next_minute}, "
-                f"nobody can be more than {self.ahead_min} ahead)"
-            )
+            problems.append(self._not_released(m, next_minute))
         return problems
+
+    def _not_released(self, m: int, next_minute: int) -> str:
+        return (
+            f"minute {m} was not released yet (this participant is at {next_minute}, "
+            f"nobody can be more than {self.ahead_min} ahead)"
+        )
 
     def _values(self, topic: str, sender: str, msg: dict) -> list[str]:
         """What the plan fixes: house ids, their buses, the feeder's buses."""

@@ -1,6 +1,7 @@
 """Building pool service: a set of houses, their FMUs and their thermostats on the bus.
 
-Each minute k: take the weather of k and the controller's commands of k-1, step the pool's
+Each minute k: take the weather of k and the controller's commands of k-1 (none where the
+strategy is ``"none"``: :func:`pvcosim.services.registry.inputs_of`), step the pool's
 houses (:class:`pvcosim.houses.pool.HousePool`) and publish their state. A pool may hold any
 subset of the houses; every random draw is keyed by (seed, house id), so a house behaves the
 same in whichever pool or host it runs.
@@ -27,7 +28,8 @@ class BuildingPool(Participant):
 
     def step(self, minute, inputs):
         weather = inputs["weather"]["orchestrator"]
-        commands = next(iter(inputs["commands"].values()))
+        # None: no commands yet (the first minute), or none in this run (registry.inputs_of)
+        commands = next(iter(inputs.get("commands", {}).values()), None)
         return {"houses": self.pool.step(minute, weather, commands)}
 
     def checkpoint_state(self):

@@ -7,8 +7,9 @@ by default, :mod:`pvcosim.control.strategies`), checks and enforces the commands
 setpoints within the houses' limits) and publishes the community's available flexibility
 (Fig. 9) and the commands, which take effect at minute k+1. A strategy that raises or returns
 malformed commands stops the run with its name, the minute and the problem. With
-``controller.mode = "none"`` (Cases 1 and 2) the strategy is ``"none"``: no command, the same
-exchange.
+``controller.mode = "none"`` (Cases 1 and 2) the strategy is ``"none"``: no command; the
+controller publishes only the flexibility, and the pools step without waiting for it
+(:func:`pvcosim.services.registry.inputs_of`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 from pvcosim.bus.participant import Participant, service_main
 from pvcosim.bus.schema import gather_houses
 from pvcosim.control.enforce import StrategyRunner
+from pvcosim.services.registry import inputs_of
 
 
 class ControllerService(Participant):
@@ -23,14 +25,20 @@ class ControllerService(Participant):
 
     def setup(self) -> None:
         self.runner = StrategyRunner(self.plan)
+        pools_take = inputs_of(self.plan.scenario, "building_pool")
+        self.sends_commands = ("commands", "controller") in pools_take
 
     def step(self, minute, inputs):
         if any(m is None for m in inputs["houses"].values()):
             # A lagged input (fully parallel schedule) at the first minute: nothing to sort.
-            return self.runner.idle()
-        grid = next(iter(inputs["grid"].values()))
-        weather = inputs["weather"]["orchestrator"]
-        return self.runner.step(minute, gather_houses(inputs["houses"]), grid, weather)
+            out = self.runner.idle()
+        else:
+            grid = next(iter(inputs["grid"].values()))
+            weather = inputs["weather"]["orchestrator"]
+            out = self.runner.step(minute, gather_houses(inputs["houses"]), grid, weather)
+        if not self.sends_commands:
+            del out["commands"]
+        return out
 
     def checkpoint_state(self):
         return self.runner.strategy_state()

@@ -25,7 +25,10 @@ log = logging.getLogger("pvcosim.orchestrator")
 def main(argv: list[str] | None = None) -> int:
     parser = common_arguments(argparse.ArgumentParser(prog="pvcosim-orchestrator"))
     parser.add_argument(
-        "--join-timeout", type=float, default=120.0, help="seconds to wait for every participant"
+        "--join-timeout",
+        type=float,
+        default=None,
+        help="seconds to wait for every participant (default: the plan's join_timeout_s)",
     )
     args = parser.parse_args(argv)
     setup_logging(args.log_level, args.name)
@@ -36,7 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     conf = session_config(args, plan.run_id)
     with open_session(conf) as session:
         bus = Bus(session, plan.run_id, args.name)
-        orch = Orchestrator(bus, plan, weather, args.timeout, args.join_timeout)
+        join_s = plan.join_timeout_s if args.join_timeout is None else args.join_timeout
+        orch = Orchestrator(bus, plan, weather, args.timeout, join_s)
         try:
             wall = orch.run()
         except BusError as exc:

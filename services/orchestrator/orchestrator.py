@@ -9,7 +9,8 @@ stage schedule fixes which inputs are of k and which of k-1, so the grid's step 
 the pools' and PV's, and the pools' step of k+1 follows the controller's commands of k), and
 reports at the end of each block. The orchestrator keeps the release at most
 ``schedule.lookahead_min`` minutes and one block beyond the last minute every simulator has
-reported (rounded up to a block's end), and the recorder at most ``Plan.recorder_window``
+reported (rounded up to a block's end; more blocks where simulators send theirs a block at a time,
+``Plan.release_ahead_min``), and the recorder at most ``Plan.recorder_window``
 minutes behind; it publishes ``ctl/status`` once a block.
 
 A participant that reports an error, whose token vanishes (process died, host lost) or that
@@ -85,8 +86,6 @@ class Orchestrator:
             }
         }
         self.gone: set[str] = set()
-        self.lookahead = int(plan.scenario["schedule"]["lookahead_min"])
-        self.block = plan.block_min
         # Simulators (everyone with a stage); the recorder is an observer.
         stages = {n: plan.stage_of(self.kind_of[n]) for n in self.expected}
         self.stage_of = {n: st for n, st in stages.items() if st is not None}
@@ -257,13 +256,13 @@ class Orchestrator:
         t0 = time.monotonic()
         last = self.plan.last_minute
         start = self.plan.start_stepping
-        self.release(start - 1 + self.lookahead + self.block)
+        self.release(start - 1 + self.plan.release_ahead_min)
         t_prev = t0
         k = start
         while k <= last:
             end = self.plan.block_end(k)
             self.await_minute(end)
-            self.release(end + self.lookahead + self.block)
+            self.release(end + self.plan.release_ahead_min)
             self.checkpoints_due += [c for c in range(k - 1, end) if self.plan.saves_checkpoint(c)]
             self.mark_checkpoints()
             now = time.monotonic()

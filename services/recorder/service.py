@@ -324,11 +324,15 @@ class Recorder:
         for minute, m in self.check.messages(key, msg, self.next_minute):
             schema.keep_once(self.pending.setdefault(minute, {}), (topic, sender), m, key, minute)
 
-    def run(self, idle_s: float) -> dict[str, Any]:
+    def run(self, idle_s: float, before_s: float) -> dict[str, Any]:
+        """Record until the stop; ``idle_s``: how long nothing may come once the run started,
+        ``before_s`` before (``Plan.start_wait_s``)."""
         self.wire()
         since = time.monotonic()
         while True:
-            left = max(0.0, since + idle_s - time.monotonic())
+            started = self.next_minute > self.plan.first_minute or self.pending
+            limit = idle_s if started else before_s
+            left = max(0.0, since + limit - time.monotonic())
             held = self.next_minute - 1 > self.written  # recorded, not yet written
             try:
                 tag, key, msg = self.bus.get(timeout=min(left, IDLE_REPORT_S) if held else left)
@@ -337,7 +341,7 @@ class Recorder:
                     with self.whole_minute:
                         self._write()  # nothing came for a while: write what is held
                     continue
-                raise BusError(f"{self.bus.name}: nothing on the bus for {idle_s:g} s") from None
+                raise BusError(f"{self.bus.name}: nothing on the bus for {limit:g} s") from None
             since = time.monotonic()
             try:
                 if tag == "data":
@@ -462,7 +466,8 @@ def main(argv: list[str] | None = None) -> int:
     with open_session(conf) as session:
         rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
         try:
-            stop = rec.run(idle_s=max(3 * args.timeout, 30.0))
+            stop = rec.run(idle_s=max(3 * args.timeout, 30.0),
+                           before_s=plan.start_wait_s(args.timeout))  # fmt: skip
         except BusError as exc:
             log.error("%s", exc)
             error = str(exc)
