@@ -9,11 +9,14 @@ step k+1; this script splits it into the steps, the publishing (encode and put),
 (from the end of the sender's put to the receiver's callback: Zenoh's threads, the router
 and the sockets) and the receiving (from the callback to the step: decoding, the main
 thread's wake-up, the message check), and prints the median and 90th percentile of each over
-the minutes after the first hour.
+the minutes after the first hour. The default scenario is Case 3, whose controller acts: in
+Cases 1 and 2 the pools take no commands and the chain is a pipeline with no such path
+(docs/architecture.md).
 
-    python benchmarks/minute_trace.py [--houses 100] [--minutes 600] [--scenario case1]
+    python benchmarks/minute_trace.py [--houses 100] [--minutes 600] [--scenario case3]
 
-Writes ``benchmarks/results/minute_trace.json``.
+Writes ``benchmarks/results/minute_trace_<scenario>.json`` (``minute_trace.json``: Case 1 of
+2026-12-18, when its pools still waited for the controller).
 """
 
 from __future__ import annotations
@@ -91,7 +94,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--houses", type=int, default=100)
     ap.add_argument("--minutes", type=int, default=600)
-    ap.add_argument("--scenario", default="case1")
+    ap.add_argument("--scenario", default="case3")
     ap.add_argument("--skip", type=int, default=60, help="first minutes left out")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -114,7 +117,7 @@ def main() -> None:
     for label, v in rows.items():
         print(f"{label:40s} median {v['median_us']:7.0f} us   p90 {v['p90_us']:7.0f} us")
     print(f"{'the three steps (medians)':40s}        {steps:7.0f} us")
-    write_result("minute_trace", {"houses": args.houses, "minutes": args.minutes,
+    write_result(f"minute_trace_{args.scenario}", {"houses": args.houses, "minutes": args.minutes,
                                   "scenario": args.scenario, "segments": rows})  # fmt: skip
 
 
