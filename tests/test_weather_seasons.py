@@ -4,7 +4,7 @@ is built on, multi-day spans, and the NSRDB PSM3 reader."""
 from __future__ import annotations
 
 import datetime as dt
-import hashlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -53,17 +53,16 @@ def test_july_15_keeps_the_july_normals_and_the_july_day_is_unchanged():
     assert (c.t_max_c, c.t_min_c, c.t_dew_c) == (T_MAX_JULY_C, T_MIN_JULY_C, T_DEW_JULY_C)
     assert c.cloud_activity == 1.0 and c.linke_turbidity == 3.3
     # The July day every case runs on is the one generated before the generator learnt the
-    # seasons (digests of its six fields, computed with commit f5c42f5 for these seeds).
-    digests = {
-        7: "efa98342f8935735a0ffa3823587e8843cd2611f394541b347102cba39f7b17a",
-        2019: "ce7ffaa30ecb194e3b0c38261fbc3158ebd8ce7639d78e3d2301fd87bf6326e0",
-    }
-    for seed, want in digests.items():
+    # seasons: tests/data/july_day/july_day.npz, made by commit f5c42f5's generator (see its
+    # make_reference.py). Tolerance 1e-9 relative: numpy's vectorised sin/exp may differ in
+    # the last bits between CPUs (a digest of the bytes did: it held on the machine that made
+    # it only); a changed model moves values by far more.
+    ref = np.load(Path(__file__).parent / "data" / "july_day" / "july_day.npz")
+    for seed in (7, 2019):
         w = synthetic_tucson_day(seed)
-        h = hashlib.sha256()
         for n in ("ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c"):
-            h.update(np.ascontiguousarray(getattr(w, n), "<f8").tobytes())
-        assert h.hexdigest() == want, seed
+            np.testing.assert_allclose(getattr(w, n), ref[f"{n}_{seed}"], rtol=1e-9, atol=1e-9,
+                                       err_msg=f"{n}, seed {seed}")  # fmt: skip
 
 
 def test_synthetic_year_follows_the_monthly_normals(synthetic_year):
