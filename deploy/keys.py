@@ -41,7 +41,7 @@ def _key():
     return ec.generate_private_key(ec.SECP256R1())
 
 
-def _pem_key(key) -> str:
+def pem_key(key) -> str:
     from cryptography.hazmat.primitives import serialization
 
     return key.private_bytes(
@@ -51,7 +51,7 @@ def _pem_key(key) -> str:
     ).decode()
 
 
-def _pem_cert(cert) -> str:
+def pem_cert(cert) -> str:
     from cryptography.hazmat.primitives import serialization
 
     return cert.public_bytes(serialization.Encoding.PEM).decode()
@@ -149,8 +149,8 @@ def make_keys(compose_path: str | Path, folder: str | Path, days: int = 365) -> 
     tls = router.startswith("tls/")
     if tls:
         ca_key, ca_cert = make_ca(days)
-        (folder / "ca.pem").write_text(_pem_cert(ca_cert))
-        write_private(folder / "ca.key", _pem_key(ca_key))
+        (folder / "ca.pem").write_text(pem_cert(ca_cert))
+        write_private(folder / "ca.key", pem_key(ca_key))
     made = []
     for who in [*hosts, security.MONITOR]:
         d = folder / who
@@ -160,9 +160,9 @@ def make_keys(compose_path: str | Path, folder: str | Path, days: int = 365) -> 
         if tls:
             names = [endpoint_host(router)] if who == comp["router_host"] else []
             key, cert = make_cert(ca_key, ca_cert, who, names, days)
-            (d / "ca.pem").write_text(_pem_cert(ca_cert))
-            (d / "cert.pem").write_text(_pem_cert(cert))
-            write_private(d / "key.pem", _pem_key(key))
+            (d / "ca.pem").write_text(pem_cert(ca_cert))
+            (d / "cert.pem").write_text(pem_cert(cert))
+            write_private(d / "key.pem", pem_key(key))
             tls_files = {"ca": "ca.pem", "cert": "cert.pem", "key": "key.pem"}
         if who == security.MONITOR:
             ident = Identity(plan.run_id, who, passwords[who], router, tls_files)

@@ -135,8 +135,12 @@ class BusAccess:
 
     ``passwords`` holds the identities this launcher needs: its own, those of the services it
     starts and, on the router's host, every identity of the run (the router's dictionary).
-    Each service gets a credentials file of its own there (0600); the monitor's goes where the
-    user can find it (``monitor_file``, also 0600, removed when the run ends).
+    With ``certs`` (``pvcosim run``) the identities are proved by certificates of a CA made
+    for the run instead (every identity's own, common name = the identity; ``passwords`` then
+    only lists the names) and the services in ``peers`` join as Zenoh peers, exchanging data
+    over direct links (:func:`pvcosim.bus.security.peer_config`). Each service gets a
+    credentials file of its own there (0600); the monitor's goes where the user can find it
+    (``monitor_file``, also 0600, removed when the run ends).
     """
 
     plan: Any
@@ -147,6 +151,8 @@ class BusAccess:
     router_tls: dict[str, str] = field(default_factory=dict)  # ca, cert, key of the router
     monitor_file: Path | None = None
     dir: Path = field(default_factory=lambda: Path(tempfile.mkdtemp(prefix="pvcosim-keys-")))
+    certs: dict[str, dict[str, str]] = field(default_factory=dict)  # name -> ca, cert, key
+    peers: frozenset[str] = frozenset()
 
     @classmethod
     def for_host(cls, plan, host: str, keys: Path, router: str, is_router: bool) -> BusAccess:
@@ -179,28 +185,58 @@ class BusAccess:
         return cls(plan, router, launcher, pw, tls=tls, router_tls=tls if is_router else {})
 
     @classmethod
-    def for_run(cls, plan, router: str, monitor_file: Path) -> BusAccess:
-        """Fresh credentials for every identity of a ``pvcosim run``."""
+    def for_run(
+        cls, plan, router: str, monitor_file: Path, external: list[str] | tuple[str, ...] = ()
+    ) -> BusAccess:
+        """Fresh keys for every identity of a ``pvcosim run``: a CA of this run alone and a
+        certificate for each identity and the router; the router listens with TLS where
+        ``router`` names its address (``tcp/H:P`` becomes ``tls/H:P``). The services this
+        launcher starts join as peers; ``external`` ones, the launcher and the monitor as
+        clients of the router."""
+        from pvcosim.deploy import keys
+
         names = security.identities(plan, [security.LAUNCHER])
-        pw = {n: security.new_password() for n in names}
-        return cls(plan, router, security.LAUNCHER, pw, monitor_file=monitor_file)
+        endpoint = "tls/" + router.split("/", 1)[1] if router.startswith("tcp/") else router
+        peers = frozenset(p["name"] for p in plan.participants) - set(external)
+        access = cls(plan, endpoint, security.LAUNCHER, dict.fromkeys(names, ""),
+                     monitor_file=monitor_file, peers=peers)  # fmt: skip
+        ca_key, ca_cert = keys.make_ca(days=7)
+        ca = access.dir / "ca.pem"
+        ca.write_text(keys.pem_cert(ca_cert))
+        local = ["127.0.0.1", "localhost"]
+        for name in [*names, security.ROUTER]:
+            alt = local + ([keys.endpoint_host(endpoint)] if name == security.ROUTER else [])
+            key, cert = keys.make_cert(ca_key, ca_cert, name, alt, days=7)
+            cert_file, key_file = access.dir / f"{name}.pem", access.dir / f"{name}.key"
+            cert_file.write_text(keys.pem_cert(cert))
+            security.write_private(key_file, keys.pem_key(key))
+            access.certs[name] = {"ca": str(ca), "cert": str(cert_file), "key": str(key_file)}
+        access.router_tls = access.certs.pop(security.ROUTER)
+        return access
 
     def identity(self, name: str) -> Identity:
+        if self.certs:
+            mode = "peer" if name in self.peers else "client"
+            return Identity(self.plan.run_id, name, "", self.router, self.certs[name], mode)
         return Identity(self.plan.run_id, name, self.passwords[name], self.router, self.tls)
 
     def credentials_file(self, name: str) -> Path:
         return security.write_identity(self.dir / f"{name}.json", self.identity(name))
 
     def router_config(self, log_file: Path, refused_file: Path) -> Path:
-        """The router's configuration file (and its ``user:password`` dictionary)."""
-        dictionary = security.write_private(
-            self.dir / "users.txt", security.dictionary_text(self.passwords)
-        )
+        """The router's configuration file (and its ``user:password`` dictionary, where
+        passwords prove the identities)."""
+        dictionary = None
+        if not self.certs:
+            text = security.dictionary_text(self.passwords)
+            dictionary = str(security.write_private(self.dir / "users.txt", text))
         launchers = [n for n in self.passwords if n.startswith(security.LAUNCHER)]
+        by = "cert_common_names" if self.certs else "usernames"
         cfg = {
             "listen": self.router,
-            "dictionary_file": str(dictionary),
-            "access_control": security.access_control(self.plan, launchers),
+            "dictionary_file": dictionary,
+            "peers": bool(self.peers),
+            "access_control": security.access_control(self.plan, launchers, by=by),
             "tls": self.router_tls,
             "log_file": str(log_file),
             "refused_file": str(refused_file),
@@ -681,7 +717,7 @@ def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, prog
     # Compile once here, so a compiler problem shows before any service starts.
     build_house_fmu()
     build_stepper()
-    access = BusAccess.for_run(plan, router, out / "monitor.json")
+    access = BusAccess.for_run(plan, router, out / "monitor.json", external)
     try:
         _stop, refused = supervise(
             plan,

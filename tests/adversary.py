@@ -12,8 +12,10 @@ one JSON object what happened:
   pool-1's name and of a stranger; ``received`` counts what it read before it forged, by topic;
 - while that session still holds (the router is there to refuse them): ``anonymous``, a session
   without credentials (on ROUTER, and on ``--plain``, e.g. the TLS router's port spoken to in
-  plain TCP), ``wrong_password`` (as ``monitor``), ``no_certificate`` (TLS without one); a
-  stranger without CREDENTIALS tries only those.
+  plain TCP), ``wrong_password`` (as ``monitor``), ``no_certificate`` (TLS without one) and,
+  for an identity proved by its certificate (``pvcosim run``), ``wrong_key`` (a certificate
+  of its name from another CA) instead of the password; a stranger without CREDENTIALS tries
+  only those.
 """
 
 from __future__ import annotations
@@ -21,8 +23,11 @@ from __future__ import annotations
 import json
 import os
 import sys
+import tempfile
 import threading
 import time
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import zenoh
@@ -42,23 +47,45 @@ def try_open(conf: zenoh.Config) -> str:
 
 
 def attempts(out: dict, router: str, run: str, ident: Identity | None, plain: str | None) -> None:
-    """Sessions the router must refuse: none, plain TCP to a TLS port, a wrong password, the
-    right password without a certificate."""
-    out["anonymous"] = try_open(zenoh_config("client", connect=[router], connect_timeout_s=2))
+    """Sessions the router must refuse: none, plain TCP to a TLS port, a wrong password (or a
+    certificate of another CA), the CA without a certificate of its own. All at once: each
+    may take its 2 s connect timeout."""
+    tries = {"anonymous": zenoh_config("client", connect=[router], connect_timeout_s=2)}
     if plain:
-        out["anonymous_plain"] = try_open(
-            zenoh_config("client", connect=[plain], connect_timeout_s=2)
-        )
-    if ident is None:
-        return
-    wrong = Identity(run, "monitor", "not-the-password", router, ident.tls)
-    out["wrong_password"] = try_open(client_config(wrong, connect_timeout_s=2))
-    if ident.tls:  # the right password and the CA, but no certificate of its own
-        conf = zenoh_config("client", connect=[router], connect_timeout_s=2)
-        conf.insert_json5("transport/auth/usrpwd/user", json.dumps(ident.user))
-        conf.insert_json5("transport/auth/usrpwd/password", json.dumps(ident.password))
+        tries["anonymous_plain"] = zenoh_config("client", connect=[plain], connect_timeout_s=2)
+    if ident is not None and ident.by_certificate:
+        # The identity's name and the run's CA, but a key of its own making: a certificate of
+        # the same common name signed by another CA.
+        from pvcosim.deploy import keys
+
+        folder = tempfile.mkdtemp(prefix="adversary-")
+        ca_key, ca = keys.make_ca(days=1)
+        key, cert = keys.make_cert(ca_key, ca, ident.user, ["127.0.0.1", "localhost"], days=1)
+        Path(folder, "cert.pem").write_text(keys.pem_cert(cert))
+        Path(folder, "key.pem").write_text(keys.pem_key(key))
+        forged = dict(ident.tls, cert=f"{folder}/cert.pem", key=f"{folder}/key.pem")
+        tries["wrong_key"] = client_config(replace(ident, tls=forged), 2)
+        conf = zenoh_config("client", connect=[ident.router], connect_timeout_s=2)
         conf.insert_json5("transport/link/tls/root_ca_certificate", json.dumps(ident.tls["ca"]))
-        out["no_certificate"] = try_open(conf)
+        tries["no_certificate"] = conf
+    elif ident is not None:
+        wrong = Identity(run, "monitor", "not-the-password", router, ident.tls)
+        tries["wrong_password"] = client_config(wrong, connect_timeout_s=2)
+        if ident.tls:  # the right password and the CA, but no certificate of its own
+            conf = zenoh_config("client", connect=[router], connect_timeout_s=2)
+            conf.insert_json5("transport/auth/usrpwd/user", json.dumps(ident.user))
+            conf.insert_json5("transport/auth/usrpwd/password", json.dumps(ident.password))
+            conf.insert_json5("transport/link/tls/root_ca_certificate", json.dumps(ident.tls["ca"]))
+            tries["no_certificate"] = conf
+
+    def one(name: str, conf: zenoh.Config) -> None:
+        out[name] = try_open(conf)
+
+    threads = [threading.Thread(target=one, args=item) for item in tries.items()]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
 
 
 def main(argv: list[str]) -> dict:

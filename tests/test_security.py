@@ -1,7 +1,8 @@
 """A run's bus is closed to strangers: tried as an adversary would, on loopback.
 
 The adversary (tests/adversary.py, its own process) attacks a running ``pvcosim run`` under
-three identities: none (no credentials, or a wrong password), the run's read-only monitor,
+three identities: none (no credentials, no certificate, or a certificate of its name from
+another CA), the run's read-only monitor,
 and a participant of the run (the PV service's own credentials, as a compromised service
 would hold them). It forges what the review forged (a stop, commands, weather, house powers,
 a stranger's grid message, garbage, an error report, liveliness tokens). The run must end
@@ -54,13 +55,18 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
     try:
         mon_cred = monitor_credentials(out)
         assert mon_cred.stat().st_mode & 0o777 == 0o600
-        mon_password = security.read_identity(mon_cred).password
+        # The secrets: every identity's private key (certificates prove the identities).
+        mon_key = Path(security.read_identity(mon_cred).tls["key"]).read_text()
         wait_for(lambda: len(children_of(proc.pid)) >= 7, 30, "the router and 6 services")
         pv_cred = credentials_of(proc.pid, "pv")
         # Nothing secret on a command line: only the path of a 0600 file.
         pv_ident = security.read_identity(pv_cred)
+        assert pv_ident.by_certificate and pv_ident.mode == "peer", pv_ident
+        pv_key = Path(pv_ident.tls["key"]).read_text()
+        assert Path(pv_ident.tls["key"]).stat().st_mode & 0o777 == 0o600
         for pid in children_of(proc.pid):
-            assert pv_ident.password not in Path(f"/proc/{pid}/cmdline").read_text()
+            cmdline = Path(f"/proc/{pid}/cmdline").read_text()
+            assert pv_key not in cmdline and "BEGIN PRIVATE KEY" not in cmdline
         attacks = {
             "stranger": adversary(router_endpoint, "case1"),
             "monitor": adversary(router_endpoint, "case1", mon_cred),
@@ -81,7 +87,8 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
     for who, s in seen.items():
         assert s["anonymous"].startswith("refused"), (who, s)
     for who in ("monitor", "pv"):
-        assert seen[who]["wrong_password"].startswith("refused"), seen[who]
+        assert seen[who]["wrong_key"].startswith("refused"), seen[who]
+        assert seen[who]["no_certificate"].startswith("refused"), seen[who]
         assert seen[who]["minute"] < 1400, "the attack came too late to prove anything"
         assert seen[who]["still_connected"], "the router had gone: its refusals prove nothing"
     # The monitor reads the whole run; the PV identity only what PV consumes.
@@ -110,13 +117,13 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
         assert any(f"liveliness token on pvcosim/case1/alive/pool-1/fakehost/4242 by {who}" in r
                    for r in refused), refused  # fmt: skip
     assert any("without credentials" in r for r in refused), refused
-    assert any("wrong password" in r for r in refused), refused
-    # The run's keys are gone with the run, and no password is in what stays.
+    assert any("not of this run" in r for r in refused), refused
+    # The run's keys are gone with the run, and no private key is in what stays.
     assert not (out / "monitor.json").exists()
-    assert not pv_cred.exists()
+    assert not pv_cred.exists() and not Path(pv_ident.tls["key"]).exists()
     for f in [out / "manifest.json", out / "plan.json", *(out / "logs").glob("*.log")]:
         text = f.read_text(errors="replace")
-        assert pv_ident.password not in text and mon_password not in text, f
+        assert pv_key not in text and mon_key not in text, f
 
 
 def owner_session(proc, name: str):

@@ -12,15 +12,16 @@ use, for example::
     .venv/bin/pvcosim run deploy/scenarios/case4.toml --set controller.strategy=local_droop \
         --external controller
     # external controller: join with --plan out/case4/plan.json --name controller
-    #   --router tcp/127.0.0.1:7447 --credentials KEYS/controller.json
+    #   --router tls/127.0.0.1:7447 --credentials KEYS/controller.json
     # (KEYS: the run's private keys folder, made by the launcher and removed at the end)
     python docs/examples/zenoh_controller.py --plan ... --name controller --router ... \
         --credentials ...
 
 What it does, in order (docs/topics.md):
 
-1. open a Zenoh client session to the run's router with the user and password of its
-   credentials file (multicast scouting off);
+1. open a Zenoh client session to the run's router with what its credentials file holds:
+   the certificate and key of its identity (``pvcosim run``: mutual TLS, the run's CA) and,
+   for a compose file's run, a user and password (multicast scouting off);
 2. subscribe to ``data/houses/*`` (every pool), ``data/grid/*`` and ``ctl/stop``; then declare
    the liveliness token ``alive/<name>/<host>/<pid>`` (the join signal);
 3. for every minute k of the run, once it holds the houses of k from every pool and the grid's
@@ -174,10 +175,21 @@ def main(argv=None) -> int:
     base = f"pvcosim/{run}"
 
     conf = zenoh.Config()
-    for key, value in (("mode", "client"), ("connect/endpoints", [args.router]),
-                       ("scouting/multicast/enabled", False), ("scouting/gossip/enabled", False),
-                       ("transport/auth/usrpwd/user", cred["user"]),
-                       ("transport/auth/usrpwd/password", cred["password"])):  # fmt: skip
+    settings = [
+        ("mode", "client"),
+        ("connect/endpoints", [args.router]),
+        ("scouting/multicast/enabled", False),
+        ("scouting/gossip/enabled", False),
+    ]
+    if cred.get("password"):  # a compose file's run: user and password
+        settings += [("transport/auth/usrpwd/user", cred["user"]),
+                     ("transport/auth/usrpwd/password", cred["password"])]  # fmt: skip
+    if tls := cred.get("tls"):  # mutual TLS: the run's CA, this identity's (or host's) key
+        settings += [("transport/link/tls/root_ca_certificate", tls["ca"]),
+                     ("transport/link/tls/connect_certificate", tls["cert"]),
+                     ("transport/link/tls/connect_private_key", tls["key"]),
+                     ("transport/link/tls/enable_mtls", True)]  # fmt: skip
+    for key, value in settings:
         conf.insert_json5(key, json.dumps(value))
     strategy = None
     inbox: queue.Queue = queue.Queue()  # Zenoh's callbacks only queue; this thread does the work

@@ -39,7 +39,14 @@ import zenoh
 from pvcosim.bus import schema, topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
-from pvcosim.bus.security import CredentialsError, client_config, read_identity
+from pvcosim.bus.security import (
+    LAUNCHER,
+    CredentialsError,
+    access_control,
+    client_config,
+    peer_config,
+    read_identity,
+)
 from pvcosim.checkpoint import CheckpointError
 from pvcosim.plan import IDLE_REPORT_S, Plan
 
@@ -529,18 +536,25 @@ def common_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
     return parser
 
 
-def session_config(args: argparse.Namespace, run_id: str) -> zenoh.Config:
-    """The client configuration of a service: its identity from ``--credentials`` (which must
-    be of this run and this participant), or an unauthenticated client without one."""
+def session_config(args: argparse.Namespace, plan: Plan) -> zenoh.Config:
+    """The session configuration of a service: its identity from ``--credentials`` (which
+    must be of this run and this participant), a client of the router or, where the
+    credentials say so, a peer with direct links to the others (under the access control of
+    :func:`pvcosim.bus.security.access_control`, built from the plan); an unauthenticated
+    client without credentials."""
     if args.credentials is None:
         return zenoh_config("client", connect=[args.router], connect_timeout_s=args.timeout)
     ident = read_identity(args.credentials)
-    if ident.run_id != run_id or ident.user != args.name:
+    if ident.run_id != plan.run_id or ident.user != args.name:
         raise CredentialsError(
             f"{args.credentials}: credentials of {ident.user!r} in run {ident.run_id!r}, "
-            f"not of {args.name!r} in run {run_id!r}"
+            f"not of {args.name!r} in run {plan.run_id!r}"
         )
-    return client_config(replace(ident, router=args.router), connect_timeout_s=args.timeout)
+    ident = replace(ident, router=args.router)
+    if ident.mode == "peer":
+        acl = access_control(plan, [LAUNCHER], by="cert_common_names", peer=True)
+        return peer_config(ident, acl, connect_timeout_s=args.timeout)
+    return client_config(ident, connect_timeout_s=args.timeout)
 
 
 def setup_logging(level: str, name: str) -> None:
@@ -571,7 +585,7 @@ def service_main(model_cls: type[Participant], argv: list[str] | None = None) ->
     model = model_cls(plan, args.name)
     try:
         model.setup()
-        conf = session_config(args, plan.run_id)
+        conf = session_config(args, plan)
         with open_session(conf) as session:
             bus = Bus(session, plan.run_id, args.name)
             stop = ParticipantLoop(bus, plan, model, args.timeout).run()

@@ -1,7 +1,8 @@
 """``python -m pvcosim.bus.router CONFIG``: a run's Zenoh router as its own process.
 
 CONFIG is a JSON file the launcher writes (0600, in its private folder): ``listen`` (endpoint),
-``dictionary_file`` (the ``user:password`` lines), ``access_control`` (the policy of
+``dictionary_file`` (the ``user:password`` lines, or null where certificates prove the
+identities), ``peers`` (tell the peers of each other), ``access_control`` (the policy of
 :func:`pvcosim.bus.security.access_control`), ``tls`` (CA, certificate and key paths, or
 empty), ``log_file`` (what the router refused and its warnings), ``refused_file`` (written at
 the end: the refusals counted, JSON), ``parent`` (the launcher's pid) and
@@ -77,7 +78,13 @@ def main(argv: list[str] | None = None) -> int:
     reader = threading.Thread(target=pump, args=(r, cfg.get("log_file"), refused), daemon=True)
     reader.start()
     zenoh.init_log_from_env_or(ROUTER_LOG_FILTER)
-    conf = router_config(cfg["listen"], cfg["dictionary_file"], cfg["access_control"], cfg["tls"])
+    conf = router_config(
+        cfg["listen"],
+        cfg.get("dictionary_file"),
+        cfg["access_control"],
+        cfg["tls"],
+        peers=bool(cfg.get("peers")),
+    )
     stop = threading.Event()
     for s in (signal.SIGTERM, signal.SIGINT):
         signal.signal(s, lambda *_: stop.set())

@@ -1,11 +1,23 @@
-"""Who may speak on a run's bus: identities, credentials and the router's access control.
+"""Who may speak on a run's bus: identities, credentials and the access control.
 
-Every process of a run connects to the router under its own identity (Zenoh's user-password
-authentication): each participant under its plan name, each launcher as ``launcher`` (or
-``launcher-<host>`` with a compose file), and a read-only ``monitor``. The router admits no
-one else (a client without credentials, or with a wrong password, is refused at the
-handshake), and its access-control policy is deny-by-default with one allow list per identity
-built from the plan: a participant may publish only its own keys (the orchestrator alone
+Every process of a run joins the bus under its own identity: each participant under its plan
+name, each launcher as ``launcher`` (or ``launcher-<host>`` with a compose file), and a
+read-only ``monitor``. An identity is proved in one of two ways:
+
+- **by certificate** (``pvcosim run``, one host): every identity has a certificate of the
+  run's own CA whose common name is the identity, and every link is mutual TLS. The services
+  the launcher starts are Zenoh *peers*: they reach the router, learn each other's addresses
+  from it (gossip) and exchange data over direct links, each enforcing the same access control
+  on what it receives as the router does (:func:`peer_config`), so a minute's data takes one
+  hop instead of two. Clients (the launcher, the monitor, an ``--external`` participant) go
+  through the router.
+- **by password** (``pvcosim up``, across hosts): Zenoh's user-password authentication over
+  per-host mutual TLS; every process is a client of the router.
+
+The router admits no one else (a client without credentials, with a certificate of another
+CA or with a wrong password is refused at the handshake), and the access-control policy is
+deny-by-default with one allow list per identity built from the plan: a participant may
+publish only its own keys (the orchestrator alone
 ``ctl/tick``, ``ctl/stop``, ``ctl/status`` and the weather, the controller alone its commands,
 each pool only ``data/houses/<its name>``, everyone only its own ``ctl/report/<name>`` and its
 own liveliness token) and may subscribe only to what its kind consumes; the launchers and the
@@ -13,7 +25,8 @@ monitor may publish nothing. Everything lives under ``pvcosim/<run_id>/``, so an
 one run has no rights on another's keys.
 
 A credentials file (JSON, written 0600) holds one identity: run id, router endpoint, user,
-password and, for TLS, the paths of the CA certificate and of this host's certificate and key.
+password (none with certificates), the paths of the CA certificate and of this identity's (or
+host's) certificate and key, and whether it joins as a ``peer``.
 Services get its path on their command line (never the password itself), so nothing secret is
 in the process list, the plan, the manifest or a log.
 
@@ -61,12 +74,23 @@ class Identity:
     password: str
     router: str
     tls: dict[str, str] = field(default_factory=dict)  # ca, cert, key (paths)
+    #: "client" (through the router) or "peer" (direct links to the other peers; needs a
+    #: certificate of its own, :func:`peer_config`).
+    mode: str = "client"
+
+    @property
+    def by_certificate(self) -> bool:
+        """Proved by its certificate alone (no password)."""
+        return not self.password
 
     def to_json(self) -> dict[str, Any]:
         d = {"run_id": self.run_id, "router": self.router, "user": self.user}
-        d["password"] = self.password
+        if self.password:
+            d["password"] = self.password
         if self.tls:
             d["tls"] = dict(self.tls)
+        if self.mode != "client":
+            d["mode"] = self.mode
         return d
 
 
@@ -111,17 +135,27 @@ def read_identity(path: str | Path) -> Identity:
         raise CredentialsError(f"{path}: cannot read credentials: {exc}") from None
     if not isinstance(data, dict):
         raise CredentialsError(f"{path}: not a credentials file (a JSON object is expected)")
-    missing = [k for k in ("run_id", "router", "user", "password") if not data.get(k)]
+    tls = data.get("tls") or {}
+    # A password, or a certificate of its own: one of the two proves the identity.
+    has_cert = isinstance(tls, dict) and bool(tls.get("cert"))
+    needed = ("run_id", "router", "user") + (() if has_cert else ("password",))
+    missing = [k for k in needed if not data.get(k)]
     if missing:
         raise CredentialsError(f"{path}: missing {', '.join(missing)}")
-    bad = [k for k in ("run_id", "router", "user", "password") if not isinstance(data[k], str)]
-    tls = data.get("tls") or {}
+    texts = [k for k in ("run_id", "router", "user", "password", "mode") if k in data]
+    bad = [k for k in texts if not isinstance(data[k], str)]
     if not isinstance(tls, dict) or not all(isinstance(v, str) for v in tls.values()):
         bad.append("tls")
     if bad:
         raise CredentialsError(f"{path}: {', '.join(bad)} must be text")
+    mode = data.get("mode", "client")
+    if mode not in ("client", "peer"):
+        raise CredentialsError(f"{path}: mode must be client or peer, not {mode!r}")
+    if mode == "peer" and not tls.get("cert"):
+        raise CredentialsError(f"{path}: a peer needs a certificate of its own (tls.cert)")
     tls = {k: str((path.parent / v).resolve()) for k, v in tls.items()}  # relative to the file
-    return Identity(data["run_id"], data["user"], data["password"], data["router"], tls)
+    return Identity(data["run_id"], data["user"], data.get("password", ""), data["router"], tls,
+                    mode)  # fmt: skip
 
 
 # -- Zenoh configurations -------------------------------------------------------------------
@@ -140,23 +174,65 @@ def _tls_link(conf: zenoh.Config, tls: dict[str, str], *, listen: bool) -> None:
 def client_config(ident: Identity, connect_timeout_s: float = 30.0) -> zenoh.Config:
     """A client session of ``ident`` on its router."""
     conf = zenoh_config("client", connect=[ident.router], connect_timeout_s=connect_timeout_s)
-    conf.insert_json5("transport/auth/usrpwd/user", json.dumps(ident.user))
-    conf.insert_json5("transport/auth/usrpwd/password", json.dumps(ident.password))
+    if ident.password:
+        conf.insert_json5("transport/auth/usrpwd/user", json.dumps(ident.user))
+        conf.insert_json5("transport/auth/usrpwd/password", json.dumps(ident.password))
     _tls_link(conf, ident.tls, listen=False)
     return conf
 
 
-def router_config(
-    listen: str, dictionary_file: str | Path, acl: dict[str, Any], tls: dict[str, str]
+#: Where a peer listens for the other peers' direct links: loopback, a port of the system's
+#: choosing (the router tells the others, :func:`_gossip`).
+PEER_LISTEN = "tls/127.0.0.1:0"
+
+
+def _gossip(conf: zenoh.Config, mode: str) -> None:
+    """Peers learn each other's addresses from the router they connect to, and link up
+    directly (one hop, not multi-hop: only the router's own neighbours)."""
+    conf.insert_json5("scouting/gossip/enabled", "true")
+    conf.insert_json5("scouting/gossip/multihop", "false")
+    peers = ["router", "peer"] if mode == "peer" else []
+    conf.insert_json5("scouting/gossip/autoconnect", json.dumps({"router": [], "peer": peers}))
+
+
+def peer_config(
+    ident: Identity, acl: dict[str, Any], connect_timeout_s: float = 30.0
 ) -> zenoh.Config:
-    """The run's router: user-password authentication against ``dictionary_file``
-    (``user:password`` lines), the access-control policy ``acl``, TLS when ``tls`` is set."""
-    conf = zenoh_config("router", listen=[listen])
-    conf.insert_json5(
-        "transport/auth/usrpwd/dictionary_file", json.dumps(str(Path(dictionary_file).resolve()))
+    """A peer session of ``ident``: connected to the router, listening on loopback
+    (:data:`PEER_LISTEN`) for the other peers, mutual TLS with its own certificate on every
+    link, and the access-control policy ``acl`` (:func:`access_control` with ``peer=True``)
+    on what it receives and sends: over a direct link another peer may put only its own keys,
+    as through the router."""
+    if not ident.tls.get("cert"):
+        raise CredentialsError(f"{ident.user}: a peer needs a certificate of its own")
+    conf = zenoh_config(
+        "peer", listen=[PEER_LISTEN], connect=[ident.router], connect_timeout_s=connect_timeout_s
     )
+    _gossip(conf, "peer")
+    for side in ("listen", "connect"):
+        _tls_link(conf, ident.tls, listen=side == "listen")
+    conf.insert_json5("access_control", json.dumps(acl))
+    return conf
+
+
+def router_config(
+    listen: str,
+    dictionary_file: str | Path | None,
+    acl: dict[str, Any],
+    tls: dict[str, str],
+    peers: bool = False,
+) -> zenoh.Config:
+    """The run's router: the access-control policy ``acl``; user-password authentication
+    against ``dictionary_file`` (``user:password`` lines) if given (else the certificates
+    prove who is who); TLS when ``tls`` is set; ``peers``: tell the peers of each other."""
+    conf = zenoh_config("router", listen=[listen])
+    if dictionary_file is not None:
+        path = json.dumps(str(Path(dictionary_file).resolve()))
+        conf.insert_json5("transport/auth/usrpwd/dictionary_file", path)
     conf.insert_json5("access_control", json.dumps(acl))
     _tls_link(conf, tls, listen=True)
+    if peers:
+        _gossip(conf, "router")
     return conf
 
 
@@ -226,15 +302,38 @@ def identities(plan, launchers: list[str]) -> list[str]:
     return [p["name"] for p in plan.participants] + list(launchers) + [MONITOR]
 
 
-def access_control(plan, launchers: list[str]) -> dict[str, Any]:
-    """The router's access-control policy for ``plan``: deny by default, then per identity
-    exactly :func:`rights`. Everyone may be told of the run's subscriptions and liveliness
-    tokens (so a publisher knows where to send); only the owner of a key may put on it."""
+#: The router's identity (the common name of its certificate) for the peers' access control.
+ROUTER = "router"
+
+
+def access_control(
+    plan, launchers: list[str], by: str = "usernames", peer: bool = False
+) -> dict[str, Any]:
+    """The access-control policy for ``plan``: deny by default, then per identity exactly
+    :func:`rights`. Everyone may be told of the run's subscriptions and liveliness tokens (so
+    a publisher knows where to send); only the owner of a key may put on it.
+
+    Parameters
+    ----------
+    by : {"usernames", "cert_common_names"}
+        What names an identity: its user name (password authentication) or its certificate's
+        common name.
+    peer : bool
+        The policy of a peer rather than of the router: the same rights for every identity on
+        the links it accepts from other peers, and the router (which checked its clients
+        already) may forward anything of the run and be sent anything.
+    """
     b = topics.base(plan.run_id)
     rules = [
         _rule("learn", ["egress"], ["declare_subscriber", "liveliness_token"], [f"{b}/**"]),
     ]
     subjects, policies = [], []
+    if peer:
+        everything = ["put", "declare_subscriber", "liveliness_token", "reply"] + WATCH
+        rules.append(_rule("router:all", ["ingress", "egress"], everything, [f"{b}/**"]))
+        subjects.append({"id": f"user:{ROUTER}", by: [ROUTER]})
+        policies.append({"id": f"policy:{ROUTER}", "rules": ["router:all"],
+                         "subjects": [f"user:{ROUTER}"]})  # fmt: skip
     for name in identities(plan, launchers):
         r = rights(plan, name)
         mine = ["learn"]
@@ -252,7 +351,7 @@ def access_control(plan, launchers: list[str]) -> dict[str, Any]:
         rules.append(_rule(f"{name}:watch", ["ingress"], WATCH, r["watch"]))
         rules.append(_rule(f"{name}:watch-replies", ["egress"], ["reply"], r["watch"]))
         mine += [f"{name}:watch", f"{name}:watch-replies"]
-        subjects.append({"id": f"user:{name}", "usernames": [name]})
+        subjects.append({"id": f"user:{name}", by: [name]})
         policies.append({"id": f"policy:{name}", "rules": mine, "subjects": [f"user:{name}"]})
     return {
         "enabled": True,
@@ -272,11 +371,18 @@ _DECISION = re.compile(
     r"(?P<verdict>authorized|unauthorized) to (?P<what>.+?) \((?P<flow>ingress|egress)\) "
     r"on (?P<key>\S+)"
 )
-_USER = re.compile(r"Username\(([^)]*)\)")
+_USER = re.compile(r"(?:Username|CertCommonName)\(([^)]*)\)")
 _HANDSHAKE = {
     "Expected extension": "a client without credentials",
     "Invalid password": "a client with a wrong password",
     "Invalid user": "a client with an unknown user name",
+}
+#: What the router's TLS listener says of a refused handshake (zenoh_link_tls, warnings).
+_TLS_HANDSHAKE = {
+    "peer sent no certificates": "a client without credentials (no certificate)",
+    "UnknownIssuer": "a client with a certificate not of this run (wrong key)",
+    "BadSignature": "a client with a certificate not of this run (wrong key)",
+    "InvalidContentType": "a client speaking plain TCP to the TLS port",
 }
 
 
@@ -326,6 +432,11 @@ class RefusalLog:
                     return True
                 return False
         self.cache_key.pop(thread, None)
+        if "zenoh_link_tls" in line:
+            for needle, text in _TLS_HANDSHAKE.items():
+                if needle in line:
+                    self._count(f"connection attempt of {text}")
+                    return True
         if "UsrPwd" in line:
             for needle, text in _HANDSHAKE.items():
                 if needle in line:

@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     plan = Plan.load(args.plan)
     s = plan.scenario
     weather = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
-    conf = session_config(args, plan.run_id)
+    conf = session_config(args, plan)
     with open_session(conf) as session:
         bus = Bus(session, plan.run_id, args.name)
         join_s = plan.join_timeout_s if args.join_timeout is None else args.join_timeout

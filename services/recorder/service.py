@@ -461,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
     install_signal_handlers()
     plan = Plan.load(args.plan)
     out = Path(plan.participant(args.name)["out_dir"])
-    conf = session_config(args, plan.run_id)
+    conf = session_config(args, plan)
     stop = error = None
     with open_session(conf) as session:
         rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
