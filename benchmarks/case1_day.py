@@ -10,6 +10,7 @@ Writes ``benchmarks/results/<scenario>_day.json`` and prints a table.
 
     python benchmarks/case1_day.py [--houses 100] [--pools 1 2] [--repeat 1] [--scenario case3]
         [--compare-python OTHER_CHECKOUT/.venv/bin/python] [--set KEY=VALUE ...] [--name NAME]
+        [--env KEY=VALUE ...]
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ def _cpu_s(pid: int) -> tuple[str | None, float] | None:
 
 
 def one_run(houses: int, pools: int, minutes: int, scenario: str = "case1",
-            python: str = sys.executable, sets: tuple[str, ...] = ()) -> dict:  # fmt: skip
+            python: str = sys.executable, sets: tuple[str, ...] = (),
+            env: dict[str, str] | None = None) -> dict:  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         cmd = [
@@ -76,7 +78,8 @@ def one_run(houses: int, pools: int, minutes: int, scenario: str = "case1",
         t0 = time.perf_counter()
         err_path = Path(tmp) / "stderr.txt"
         err_file = err_path.open("wb")  # a file, not a pipe: a full pipe would block the run
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err_file)
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err_file,
+                                env={**os.environ, **(env or {})})  # fmt: skip
         cpu: dict[int, float] = {}
         names: dict[int, str] = {}
         while proc.poll() is None:  # the last sample before each process ends counts
@@ -120,15 +123,24 @@ def main() -> None:
     )
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a scenario override for every run (pvcosim run --set)")  # fmt: skip
+    ap.add_argument(
+        "--env",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an environment variable for this pvcosim's runs only (not the baseline's): a "
+        "lever set by environment, beside the same code without it",
+    )
     ap.add_argument("--name", default=None, help="results file (default <scenario>_day)")
     args = ap.parse_args()
     sets = tuple(args.set)
+    env = dict(kv.split("=", 1) for kv in args.env)
     rows, baseline = [], []
     for h in args.houses:
         for k in args.pools:
             runs, base = [], []
             for _ in range(args.repeat):
-                runs.append(one_run(h, k, args.minutes, args.scenario, sys.executable, sets))
+                runs.append(one_run(h, k, args.minutes, args.scenario, sys.executable, sets, env))
                 if args.compare_python:
                     base.append(
                         one_run(h, k, args.minutes, args.scenario, args.compare_python, sets)
@@ -145,7 +157,7 @@ def main() -> None:
                     f"command {best['command_s']:7.2f} s  {best['ms_per_minute']:6.2f} ms/minute",
                     flush=True,
                 )
-    body = {"rows": rows, "sets": list(sets)}
+    body = {"rows": rows, "sets": list(sets), "env": env}
     if args.compare_python:
         # which installation, not where it lay on this machine
         body["baseline"] = "the pvcosim of --compare-python (an earlier checkout's venv)"

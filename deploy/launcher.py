@@ -153,6 +153,7 @@ class BusAccess:
     dir: Path = field(default_factory=lambda: Path(tempfile.mkdtemp(prefix="pvcosim-keys-")))
     certs: dict[str, dict[str, str]] = field(default_factory=dict)  # name -> ca, cert, key
     peers: frozenset[str] = frozenset()
+    given_router: str | None = None  # the --router asked for, where TLS changed its scheme
 
     @classmethod
     def for_host(cls, plan, host: str, keys: Path, router: str, is_router: bool) -> BusAccess:
@@ -199,7 +200,7 @@ class BusAccess:
         endpoint = "tls/" + router.split("/", 1)[1] if router.startswith("tcp/") else router
         peers = frozenset(p["name"] for p in plan.participants) - set(external)
         access = cls(plan, endpoint, security.LAUNCHER, dict.fromkeys(names, ""),
-                     monitor_file=monitor_file, peers=peers)  # fmt: skip
+                     monitor_file=monitor_file, peers=peers, given_router=router)  # fmt: skip
         ca_key, ca_cert = keys.make_ca(days=7)
         ca = access.dir / "ca.pem"
         ca.write_text(keys.pem_cert(ca_cert))
@@ -233,6 +234,7 @@ class BusAccess:
         launchers = [n for n in self.passwords if n.startswith(security.LAUNCHER)]
         by = "cert_common_names" if self.certs else "usernames"
         cfg = {
+            "run_id": self.plan.run_id,
             "listen": self.router,
             "dictionary_file": dictionary,
             "peers": bool(self.peers),
@@ -300,8 +302,12 @@ def start_router(access: BusAccess, log_dir: Path, timeout_s: float) -> RouterCh
         if (ready and not line) or proc.poll() is not None or left <= 0:
             stop_children([router])
             why = said[-1] if said else f"exited with code {proc.returncode}"
+            why = why.split(": ", 2)[-1] if why.startswith("router: cannot listen") else why
+            why = re.sub(r" at /\S+\.rs:\d+\.?", "", why)  # Zenoh's source locations
+            given = access.given_router or access.router
+            served = f" (served with TLS as {access.router})" if given != access.router else ""
             raise LaunchError(
-                f"launcher: cannot listen on {access.router}: {why} "
+                f"launcher: cannot listen on {given}{served}: {why} "
                 "(another run on that port? see --router)"
             )
 

@@ -115,6 +115,7 @@ class Bus:
         self.name = name
         self.inbox: queue.Queue = queue.Queue()
         self._subscribers: list[Any] = []
+        self._fifos: list[tuple[str, zenoh.Subscriber]] = []
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._token = None
 
@@ -134,6 +135,29 @@ class Bus:
         sub = self.session.declare_subscriber(key, direct(callback))
         self._subscribers.append(sub)
         return sub
+
+    def subscribe_fifo(self, key: str, tag: str, capacity: int) -> zenoh.Subscriber:
+        """Keep every sample on ``key`` in a channel of Zenoh's own (no Python per message
+        until :meth:`drain` reads it). ``capacity`` must bound what can arrive between two
+        drains: a full channel holds up this session's receiving."""
+        sub = self.session.declare_subscriber(key, zenoh.handlers.FifoChannel(capacity))
+        self._subscribers.append(sub)
+        self._fifos.append((tag, sub))
+        return sub
+
+    def drain(self) -> list[tuple[str, str, Any]]:
+        """``(tag, key, message)`` of every sample waiting in the channels of
+        :meth:`subscribe_fifo`, decoded (a payload that does not decode as in
+        :meth:`subscribe`)."""
+        out = []
+        for tag, sub in self._fifos:
+            while (sample := sub.try_recv()) is not None:
+                try:
+                    msg = decode(sample.payload.to_bytes())
+                except Exception as exc:  # noqa: BLE001 - checked by the receiver
+                    msg = {"_decode_error": repr(exc)}
+                out.append((tag, str(sample.key_expr), msg))
+        return out
 
     def watch_liveliness(self, key: str, tag: str, history: bool) -> None:
         """Queue ``(tag, key, "join"|"leave")`` for liveliness tokens matching ``key``."""
@@ -327,6 +351,9 @@ class ParticipantLoop:
         # still learns of it, so it also sees it vanish when the router dies (without, only
         # those that subscribed first did, and a late one waited for its backstop timeout).
         self.bus.watch_liveliness(f"{topics.base(run)}/alive/orchestrator/**", "orch", history=True)
+        # The router's own token: peers keep their direct links when the router dies (its
+        # launcher killed, say), so they leave when it does.
+        self.bus.watch_liveliness(topics.router_alive(run), "router", history=True)
         self.bus.announce()
 
     def _handle(self, tag: str, key: str, msg: Any) -> None:
@@ -344,6 +371,8 @@ class ParticipantLoop:
             raise RunStopped(msg)
         elif tag == "orch" and msg == "leave":
             raise BusError("the orchestrator left the run")
+        elif tag == "router" and msg == "leave":
+            raise BusError("the router left the run")
 
     def _missing(self, minute: int) -> list[tuple[str, str, int]]:
         need = inputs_at(self.lags, minute, self.plan.first_minute)
@@ -388,7 +417,7 @@ class ParticipantLoop:
                 tag, _key, msg = self.bus.get(timeout=left)
             except queue.Empty:
                 return
-            if tag == "stop" or (tag == "orch" and msg == "leave"):
+            if tag == "stop" or (tag in ("orch", "router") and msg == "leave"):
                 return
 
     def fail(self, minute: int, detail: str) -> BusError:

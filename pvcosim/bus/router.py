@@ -1,11 +1,13 @@
 """``python -m pvcosim.bus.router CONFIG``: a run's Zenoh router as its own process.
 
 CONFIG is a JSON file the launcher writes (0600, in its private folder): ``listen`` (endpoint),
-``dictionary_file`` (the ``user:password`` lines, or null where certificates prove the
-identities), ``peers`` (tell the peers of each other), ``access_control`` (the policy of
-:func:`pvcosim.bus.security.access_control`), ``tls`` (CA, certificate and key paths, or
-empty), ``log_file`` (what the router refused and its warnings), ``refused_file`` (written at
-the end: the refusals counted, JSON), ``parent`` (the launcher's pid) and
+``run_id`` (the router declares the liveliness token ``alive/router/<host>/<pid>`` of that
+run, which the services watch), ``dictionary_file`` (the ``user:password`` lines, or null
+where certificates prove the identities), ``peers`` (tell the peers of each other),
+``access_control`` (the policy of :func:`pvcosim.bus.security.access_control`), ``tls`` (CA,
+certificate and key paths, or empty), ``log_file`` (what the router refused and its
+warnings), ``refused_file`` (written at the end: the refusals counted, JSON), ``parent`` (the
+launcher's pid) and
 ``remove_when_orphaned`` (paths).
 
 The router tells the launcher it listens with one line on its original standard output and
@@ -25,13 +27,15 @@ import json
 import os
 import shutil
 import signal
+import socket
 import sys
 import threading
 from pathlib import Path
 
 import zenoh
 
-from pvcosim.bus.security import ROUTER_LOG_FILTER, RefusalLog, router_config
+from pvcosim.bus import topics
+from pvcosim.bus.security import ROUTER, ROUTER_LOG_FILTER, RefusalLog, router_config
 
 
 def pump(fd: int, log_file: str | None, refused: RefusalLog) -> None:
@@ -95,6 +99,10 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     parent = int(cfg.get("parent") or os.getppid())
     try:
+        if cfg.get("run_id"):
+            # The services watch it: peers with direct links leave when the router does.
+            key = topics.alive(cfg["run_id"], ROUTER, socket.gethostname(), os.getpid())
+            token = session.liveliness().declare_token(key)  # noqa: F841 - held to the end
         print(f"router: listening on {cfg['listen']}", file=to_launcher, flush=True)
         to_launcher.close()
         while not stop.wait(0.5):

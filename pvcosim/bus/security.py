@@ -288,7 +288,7 @@ def rights(plan, name: str) -> dict[str, list[str]]:
         subs += [topics.tick(run), topics.stop(run)]
         if kind == "recorder":
             subs.append(topics.status(run))
-        watch = [f"{b}/alive/orchestrator/**"]
+        watch = [f"{b}/alive/orchestrator/**", topics.router_alive(run)]
     return {
         "publish": publish,
         "subscribe": subs,

@@ -51,6 +51,11 @@ def alive(run_id: str, name: str, host: str, pid: int) -> str:
     return f"{ROOT}/{run_id}/alive/{name}/{host}/{pid}"
 
 
+def router_alive(run_id: str) -> str:
+    """The liveliness tokens of a run's router (``alive/router/<host>/<pid>``)."""
+    return f"{ROOT}/{run_id}/alive/router/**"
+
+
 def alive_all(run_id: str) -> str:
     return f"{ROOT}/{run_id}/alive/**"
 

@@ -33,6 +33,7 @@ import numpy as np
 from pvcosim.bus import schema, topics
 from pvcosim.bus.participant import Bus, BusError, needs_release
 from pvcosim.bus.schema import WEATHER_FIELDS
+from pvcosim.bus.security import ROUTER
 from pvcosim.plan import Plan, data_minute
 from pvcosim.weather.sources import Weather
 
@@ -115,6 +116,8 @@ class Orchestrator:
             except (IndexError, ValueError):
                 log.warning("ignored a liveliness token that is no participant's: %s", key)
                 return
+            if name == ROUTER and msg == "leave":
+                raise RunAborted(f"the router left the run {self._where()}")
             if name not in self.kind_of or name == "orchestrator":
                 return
             if msg == "join":

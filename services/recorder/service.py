@@ -52,6 +52,9 @@ from pvcosim.services.registry import INPUTS
 
 log = logging.getLogger("pvcosim.recorder")
 
+#: How often the recorder reads the data waiting in Zenoh's channels [s].
+DRAIN_S = 0.02
+
 HOUSE_COLUMNS = (
     "bus",
     "p_kw",
@@ -213,8 +216,14 @@ class Recorder:
 
     def wire(self) -> None:
         run = self.plan.run_id
-        for topic in sorted({t for t, _ in INPUTS["recorder"]}):
-            self.bus.subscribe(topics.data_all(run, topic), "data")
+        # The data wait in Zenoh's channels and are read every DRAIN_S (the recorder is on no
+        # one's critical path: no Python wakes per message while the simulators step). Their
+        # number is bounded: the orchestrator releases at most the window and the lookahead
+        # beyond the recorder's last report, one message a minute (or a block) per sender.
+        span = self.plan.recorder_window + self.plan.ahead_min + self.plan.block_min
+        for topic, kind in sorted(set(INPUTS["recorder"])):
+            capacity = 2 * span * max(1, len(self.plan.names_of(kind)))
+            self.bus.subscribe_fifo(topics.data_all(run, topic), "data", capacity)
         # Only for the start event (the roster); dropped once it came, so the per-minute status
         # is not delivered here for nothing.
         self.status_sub = self.bus.subscribe(topics.status(run), "status")
@@ -223,6 +232,7 @@ class Recorder:
         # still learns of it, so it also sees it vanish when the router dies (without, only
         # those that subscribed first did, and a late one waited for its backstop timeout).
         self.bus.watch_liveliness(f"{topics.base(run)}/alive/orchestrator/**", "orch", history=True)
+        self.bus.watch_liveliness(topics.router_alive(run), "router", history=True)
         self.bus.announce()
 
     def _record(self, k: int, got: dict[tuple[str, str], dict]) -> None:
@@ -326,28 +336,35 @@ class Recorder:
 
     def run(self, idle_s: float, before_s: float) -> dict[str, Any]:
         """Record until the stop; ``idle_s``: how long nothing may come once the run started,
-        ``before_s`` before (``Plan.start_wait_s``)."""
+        ``before_s`` before (``Plan.start_wait_s``). Control messages wake the recorder at
+        once; the data are read every :data:`DRAIN_S` (and before a control message is
+        handled, so a stop finds every minute sent before it)."""
         self.wire()
         since = time.monotonic()
         while True:
             started = self.next_minute > self.plan.first_minute or self.pending
             limit = idle_s if started else before_s
             left = max(0.0, since + limit - time.monotonic())
-            held = self.next_minute - 1 > self.written  # recorded, not yet written
             try:
-                tag, key, msg = self.bus.get(timeout=min(left, IDLE_REPORT_S) if held else left)
+                item = self.bus.get(timeout=min(left, DRAIN_S))
             except queue.Empty:
-                if held and left > IDLE_REPORT_S:
+                item = None
+            data = self.bus.drain()
+            if data or item is not None:
+                since = time.monotonic()
+            try:
+                for _tag, key, msg in data:
+                    self._take(key, msg)
+                self._drain()
+                held = self.next_minute - 1 > self.written  # recorded, not yet written
+                if held and since + IDLE_REPORT_S < time.monotonic():
                     with self.whole_minute:
                         self._write()  # nothing came for a while: write what is held
+                if item is None:
+                    if time.monotonic() - since >= limit:
+                        raise BusError(f"{self.bus.name}: nothing on the bus for {limit:g} s")
                     continue
-                raise BusError(f"{self.bus.name}: nothing on the bus for {limit:g} s") from None
-            since = time.monotonic()
-            try:
-                if tag == "data":
-                    self._take(key, msg)
-                    self._drain()
-                    continue
+                tag, key, msg = item
                 if tag in ("status", "stop"):
                     sch = schema.status_schema(msg) if tag == "status" else schema.STOP
                     self.check.control(key, msg, sch)
@@ -373,8 +390,9 @@ class Recorder:
                     self.status_sub = None
             elif tag == "stop":
                 return msg
-            elif tag == "orch" and msg == "leave":
-                raise BusError(f"{self.bus.name}: the orchestrator left the run")
+            elif tag in ("orch", "router") and msg == "leave":
+                who = "orchestrator" if tag == "orch" else "router"
+                raise BusError(f"{self.bus.name}: the {who} left the run")
 
     def _await_stop(self, seconds: float) -> dict[str, Any] | None:
         """The orchestrator's stop, if it comes within ``seconds`` (after an error report:
@@ -388,7 +406,7 @@ class Recorder:
                 return None
             if tag == "stop" and isinstance(msg, dict):
                 return msg
-            if tag == "orch" and msg == "leave":
+            if tag in ("orch", "router") and msg == "leave":
                 return None
         return None
 
@@ -403,13 +421,8 @@ class Recorder:
         # writing is what failed).
         if self.write_error is None:
             try:
-                while True:
-                    try:
-                        tag, key, msg = self.bus.inbox.get_nowait()
-                    except queue.Empty:
-                        break
-                    if tag == "data":
-                        self._take(key, msg)
+                for _tag, key, msg in self.bus.drain():
+                    self._take(key, msg)
                 self._drain(report=False)
             except schema.MessageError as exc:
                 log.error("%s: not recorded: %s", self.bus.name, exc)
