@@ -1,7 +1,10 @@
 """An adversary on a run's router, as its own process (tests/test_security.py, test_netns.py).
 
-``python adversary.py ROUTER RUN_ID [CREDENTIALS] [--plain ENDPOINT]`` tries, and prints as
-one JSON object what happened:
+``python adversary.py ROUTER RUN_ID [CREDENTIALS] [--plain ENDPOINT] [--peer]`` tries, and
+prints as one JSON object what happened (``--peer``: as a Zenoh peer under CREDENTIALS'
+certificate, without access control of its own, so that its forgeries go over direct links
+to the run's services, as a participant's own process gone bad would send them;
+``peer_links`` counts those links):
 
 - with CREDENTIALS (any identity of the run): to read everything of the run for a while, then,
   once it learnt the run's minute m from what it could read, to forge what the review forged:
@@ -34,7 +37,7 @@ import zenoh
 
 from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import zenoh_config
-from pvcosim.bus.security import Identity, client_config, read_identity
+from pvcosim.bus.security import Identity, client_config, peer_config, read_identity
 
 
 def try_open(conf: zenoh.Config) -> str:
@@ -116,7 +119,13 @@ def main(argv: list[str]) -> dict:
             if key.endswith("data/houses/pool-1"):
                 houses[0] = msg
 
-    with zenoh.open(client_config(ident, connect_timeout_s=10)) as s:
+    if "--peer" in argv:
+        # A participant's own process gone bad: a peer under its certificate, without the
+        # access control pvcosim's peers run, linking directly to the run's services.
+        conf = peer_config(ident, {"enabled": False}, connect_timeout_s=10)
+    else:
+        conf = client_config(ident, connect_timeout_s=10)
+    with zenoh.open(conf) as s:
         subs = [
             s.declare_subscriber(f"{b}/**", on),
             s.declare_subscriber(f"{b}/data/weather/*", on),
@@ -140,6 +149,7 @@ def main(argv: list[str]) -> dict:
             time.sleep(0.02)
         m = minute[0] if minute[0] is not None else 0
         out["minute"] = m
+        out["peer_links"] = len(s.info.peers_zid())  # direct links to the run's services
         # What it could read, before its own forgeries (Zenoh delivers a session's puts to
         # its own matching subscribers locally, whatever the router allows).
         out["received"] = dict(received)

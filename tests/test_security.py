@@ -43,8 +43,9 @@ def credentials_of(launcher_pid: int, name: str) -> Path:
     raise AssertionError(f"no service {name} under pid {launcher_pid}")
 
 
-def adversary(router: str, run: str, cred: Path | None = None) -> subprocess.Popen:
+def adversary(router: str, run: str, cred: Path | None = None, *extra: str) -> subprocess.Popen:
     args = [sys.executable, str(ADVERSARY), router, run] + ([str(cred)] if cred else [])
+    args += list(extra)
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -71,6 +72,9 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
             "stranger": adversary(router_endpoint, "case1"),
             "monitor": adversary(router_endpoint, "case1", mon_cred),
             "pv": adversary(router_endpoint, "case1", pv_cred),
+            # PV's own process gone bad: its forgeries go over direct links to the services,
+            # which refuse them by the same access control as the router (not counted).
+            "pv-peer": adversary(router_endpoint, "case1", pv_cred, "--peer"),
         }
         seen = {}
         for who, a in attacks.items():
@@ -86,6 +90,9 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
 
     for who, s in seen.items():
         assert s["anonymous"].startswith("refused"), (who, s)
+    assert seen["pv-peer"]["peer_links"] >= 1, seen["pv-peer"]  # it did link up directly
+    assert seen["pv-peer"]["minute"] < 1400 and seen["pv-peer"]["forged"], seen["pv-peer"]
+    assert set(seen["pv-peer"]["received"]) == {"data/weather"}, seen["pv-peer"]
     for who in ("monitor", "pv"):
         assert seen[who]["wrong_key"].startswith("refused"), seen[who]
         assert seen[who]["no_certificate"].startswith("refused"), seen[who]
