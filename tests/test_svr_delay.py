@@ -1,10 +1,11 @@
 """The step voltage regulator's time delay, minute by minute (paper sec 2.2.2)."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pvcosim.grid.svr import svr_step
+from pvcosim.grid.svr import svr_step, svr_step_s
 
 
 def run(voltages, delay_min):
@@ -61,3 +62,58 @@ def test_every_move_follows_more_than_delay_minutes_out_of_band_on_its_side(volt
             side_run = 0  # the delay restarts after a move
             assert counter == 0
         tap = new
+
+
+# -- the regulator in seconds (pvcosim.grid.svr.svr_step_s) ------------------------------------
+def run_s(voltages, dt_s, delay_s, mechanism_s=0.0):
+    """Taps after each step, and the time of each move [s from the start of the first step]."""
+    tap, timer, busy, taps, moves = 0, 0.0, 0.0, [], []
+    for k, v in enumerate(voltages):
+        new, timer, busy = svr_step_s(v, tap, timer, busy, dt_s, delay_s=delay_s,
+                                      mechanism_s=mechanism_s)  # fmt: skip
+        if new != tap:
+            moves.append((k + 1) * dt_s)
+        tap = new
+        taps.append(tap)
+    return taps, moves
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.sampled_from([0.98, 0.985, 0.99, 1.0, 1.01, 1.014, 1.02]), max_size=40),
+    st.integers(0, 4),
+)
+def test_in_seconds_equals_the_minute_regulator_at_60_s_steps(voltages, delay_min):
+    """svr_step_s at dt = 60 s, delay = 60 * delay_min, no mechanism time, is svr_step."""
+    assert run_s(voltages, 60.0, 60.0 * delay_min)[0] == run(voltages, delay_min)
+
+
+def test_a_30_s_delay_at_1_s_steps_moves_after_30_s_out_of_band_then_waits_again():
+    # out of band (low) from t = 0: the timer passes 30 s in the 31st step (t = 31 s), the
+    # move restarts it, so a sustained excursion gives a step every 31 s
+    taps, moves = run_s([0.985] * 100, 1.0, 30.0)
+    assert moves == [31.0, 62.0, 93.0]
+    # a 20 s dip moves nothing, however often it comes
+    assert run_s(([0.985] * 20 + [1.0] * 5) * 4, 1.0, 30.0)[1] == []
+
+
+def test_the_mechanism_time_comes_before_the_next_delay():
+    # 5 s of mechanism after each move: the next delay counts from its end
+    assert run_s([0.985] * 100, 1.0, 30.0, mechanism_s=5.0)[1] == [31.0, 67.0]
+    # at 10 s steps the delay is resolved to a step: moves at 40 s (timer 40 > 30), then the
+    # mechanism takes 5 s of the next step and the timer passes 30 s at 80 s
+    assert run_s([0.985] * 10, 10.0, 30.0, mechanism_s=5.0)[1] == [40.0, 80.0]
+
+
+def test_the_delay_in_seconds_restarts_when_the_side_changes():
+    # 20 s below, then above: the 30 s count starts again on the new side
+    taps, moves = run_s([0.985] * 20 + [1.014] * 40, 1.0, 30.0)
+    assert moves == [51.0] and taps[-1] == -1
+
+
+@pytest.mark.parametrize("bad", [{"dt_s": 0.0}, {"delay_s": -1.0}, {"mechanism_s": float("nan")}])
+def test_bad_times_are_refused(bad):
+    args = {"dt_s": 1.0, "delay_s": 30.0, "mechanism_s": 0.0, **bad}
+    dt = args.pop("dt_s")
+    with pytest.raises(ValueError):
+        svr_step_s(1.0, 0, 0.0, 0.0, dt, **args)

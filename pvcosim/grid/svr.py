@@ -27,6 +27,8 @@ __all__ = [
     "TAP_STEP_PU",
     "svr_control",
     "svr_ratio",
+    "svr_step",
+    "svr_step_s",
 ]
 
 TAP_MIN: int = -16
@@ -209,3 +211,102 @@ def svr_step(
     if new_tap != tap:
         counter = 0  # restart the delay after a move
     return new_tap, counter
+
+
+def svr_step_s(
+    v_reg_pu: float,
+    tap: int,
+    out_of_band_s: float,
+    busy_s: float,
+    dt_s: float,
+    *,
+    setpoint_pu: float = 1.0,
+    deadband_pu: float = 0.0125,
+    max_steps: int = 1,
+    delay_s: float = 0.0,
+    mechanism_s: float = 0.0,
+) -> tuple[int, float, float]:
+    r"""One step of ``dt_s`` seconds of the regulator with a time delay and a tap mechanism
+    time in seconds: ``(new_tap, out_of_band_s, busy_s)``.
+
+    Parameters
+    ----------
+    v_reg_pu, tap, setpoint_pu, deadband_pu, max_steps
+        As in :func:`svr_control` (the voltage is the step's sample).
+    out_of_band_s : float
+        The delay timer before this step [s], signed by side: ``+t`` after ``t`` seconds above
+        the band, ``-t`` below it, 0 in band or right after a tap move.
+    busy_s : float
+        Seconds the tap mechanism still needs to finish the last move before this step [s]
+        (0: idle).
+    dt_s : float
+        Length of this step [s] (> 0).
+    delay_s : float
+        The tap moves only once the voltage has been out of band on the same side for more
+        than ``delay_s`` seconds, not counting time the mechanism was still moving (typical
+        30-120 s; 0 moves in the first step out of band).
+    mechanism_s : float
+        Time the mechanism takes for one move [s] (a few seconds for a spring-driven
+        tap changer); the delay of the next move counts from its end.
+
+    Returns
+    -------
+    new_tap : int
+    out_of_band_s : float
+        The timer after this step [s] (pass it back next step).
+    busy_s : float
+        The mechanism time still to run after this step [s].
+
+    Notes
+    -----
+    Of each step, the first ``min(busy_s, dt_s)`` seconds finish the previous move; the rest,
+    :math:`\tau = \mathrm{dt} - \min(\mathrm{busy}, \mathrm{dt})`, counts toward the delay
+    when the step's sample is out of band. With the side :math:`s \in \{-1, 0, +1\}` of the
+    sample and the timer :math:`T`,
+
+    .. math:: T' = \begin{cases} 0 & s = 0 \\ T + s\,\tau & s\,T > 0 \\ s\,\tau &
+              \text{otherwise (first step out, or the side changed)} \end{cases}
+
+    and the tap moves (:func:`svr_control`) when :math:`|T'| > \mathrm{delay}`; a move sets
+    :math:`T' = 0` and the mechanism time running. The timer restarts when the voltage is back
+    in band, when it changes side and after every move, as in :func:`svr_step`, which this
+    equals step for step at ``dt_s = 60``, ``delay_s = 60 * delay_min`` and no mechanism time
+    (tested). With a sample every ``dt_s`` the regulator acts at the first sample after the
+    delay ran out: the delay is resolved to one step.
+
+    References
+    ----------
+    .. [1] W. H. Kersting, *Distribution System Modeling and Analysis*, 4th ed., CRC Press,
+       2017, sec. 7.1 (the time delay before a tap change; the operating time of the
+       mechanism).
+    .. [2] IEC 61970-301, ``TapChanger.initialDelay``, ``subsequentDelay`` [s].
+    """
+    if not (math.isfinite(dt_s) and dt_s > 0):
+        raise ValueError(f"dt_s must be > 0, got {dt_s}")
+    for name, value in (("delay_s", delay_s), ("mechanism_s", mechanism_s), ("busy_s", busy_s)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be >= 0, got {value}")
+    finishing = min(float(busy_s), float(dt_s))
+    busy = float(busy_s) - finishing
+    counted = float(dt_s) - finishing
+    err = v_reg_pu - setpoint_pu
+    side = 0 if abs(err) <= deadband_pu else (1 if err > 0 else -1)
+    prev = float(out_of_band_s)
+    if side == 0:
+        timer = 0.0
+    elif prev * side > 0:  # same side as before: the step's counted time more
+        timer = prev + side * counted
+    else:  # first step out, or the side changed: the delay starts again
+        timer = side * counted + 0.0  # (+ 0.0: no -0.0)
+    expired = counted > 0 and abs(timer) > delay_s
+    new_tap = svr_control(
+        v_reg_pu,
+        tap,
+        setpoint_pu=setpoint_pu,
+        deadband_pu=deadband_pu,
+        max_steps=max_steps,
+        delay_expired=expired,
+    )
+    if new_tap != tap:
+        timer, busy = 0.0, float(mechanism_s)
+    return new_tap, timer, busy
