@@ -5,7 +5,9 @@
    under the identity ``pool-1`` puts ``data/houses/pool-1``, the echo under ``controller``
    answers on ``data/commands/controller``. ``open``: the router as it was before issue 11 (no
    authentication, no access control); ``closed``: pvcosim's router (user-password
-   authentication and the run's access-control policy, ``pvcosim.bus.security``).
+   authentication and the run's access-control policy, ``pvcosim.bus.security``); ``peers``:
+   the one-host bus of ``pvcosim run`` since issue 14 (a certificate per identity, both ends
+   Zenoh peers under the run's access control, the message over their direct mutual-TLS link).
 2. **Checking a message**: :class:`pvcosim.bus.schema.InboundCheck` on each topic's message at
    100 and 1000 houses, beside decoding the same message (what every receiver did already).
 
@@ -37,10 +39,13 @@ from pvcosim.plan import make_plan
 from pvcosim.scenario import from_dict
 
 RUN = "bench"
+VARIANTS = ("open", "closed", "peers")
 
 
 def plan_of(houses: int):
-    return make_plan(from_dict({"houses": {"count": houses}}), RUN)
+    # the controller acting, so that the pools take its commands (Cases 3-5)
+    sc = {"houses": {"count": houses}, "controller": {"mode": "voltage_support"}}
+    return make_plan(from_dict(sc), RUN)
 
 
 def houses_message(plan, minute: int = 0) -> dict:
@@ -58,7 +63,27 @@ def houses_message(plan, minute: int = 0) -> dict:
 def client(router: str, ident: security.Identity | None) -> zenoh.Config:
     if ident is None:
         return zenoh_config("client", connect=[router], connect_timeout_s=30)
+    if ident.mode == "peer":
+        acl = security.access_control(plan_of(100), [security.LAUNCHER], "cert_common_names", True)
+        return security.peer_config(ident, acl, connect_timeout_s=30)
     return security.client_config(ident, connect_timeout_s=30)
+
+
+def certificates(plan, router: str, folder: Path) -> dict[str, dict[str, str]]:
+    """A CA and a certificate per identity and the router, as ``pvcosim run`` makes them."""
+    from pvcosim.deploy import keys
+
+    ca_key, ca_cert = keys.make_ca(days=1)
+    ca = folder / "ca.pem"
+    ca.write_text(keys.pem_cert(ca_cert))
+    out = {}
+    for name in [*security.identities(plan, [security.LAUNCHER]), security.ROUTER]:
+        key, cert = keys.make_cert(ca_key, ca_cert, name, ["127.0.0.1", "localhost"], days=1)
+        (folder / f"{name}.pem").write_text(keys.pem_cert(cert))
+        security.write_private(folder / f"{name}.key", keys.pem_key(key))
+        out[name] = {"ca": str(ca), "cert": str(folder / f"{name}.pem"),
+                     "key": str(folder / f"{name}.key")}  # fmt: skip
+    return out
 
 
 def echo(router: str, cred: str, n: int) -> None:
@@ -78,13 +103,23 @@ def echo(router: str, cred: str, n: int) -> None:
         del sub
 
 
-def one_hop(closed: bool, n: int, warmup: int = 100) -> dict:
+def one_hop(variant: str, n: int, warmup: int = 100) -> dict:
+    """``variant``: ``open``, ``closed`` (through the closed router) or ``peers`` (pvcosim run's
+    one-host bus: certificates, both ends peers with the access control, a direct link)."""
     plan = plan_of(100)
-    router = f"tcp/127.0.0.1:{free_port()}"
+    closed = variant != "open"
+    router = f"{'tls' if variant == 'peers' else 'tcp'}/127.0.0.1:{free_port()}"
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         idents = {}
-        if closed:
+        if variant == "peers":
+            certs = certificates(plan, router, tmp)
+            acl = security.access_control(plan, [security.LAUNCHER], by="cert_common_names")
+            rconf = security.router_config(router, None, acl, certs[security.ROUTER], peers=True)
+            for u in ("pool-1", "controller"):
+                idents[u] = security.Identity(RUN, u, "", router, certs[u], "peer")
+                security.write_identity(tmp / f"{u}.json", idents[u])
+        elif closed:
             names = security.identities(plan, [security.LAUNCHER])
             pw = {u: security.new_password() for u in names}
             dictionary = security.write_private(tmp / "users", security.dictionary_text(pw))
@@ -145,7 +180,9 @@ def check_costs(houses: int, number: int = 2000) -> dict:
     ones = np.ones(n_bus)
     msgs = {
         "houses": houses_message(plan, 5),
-        "weather": {f: 1.0 for f in schema.WEATHER},
+        # a release block's weather (minute 5 to the block's end, as the orchestrator sends it)
+        "weather": {"minutes": plan.block_end(5) - 4,
+                    **{f: np.ones(plan.block_end(5) - 4) for f in schema.WEATHER}},
         "pv": {"bus": np.arange(1, n_bus + 1), "p_pv_kw": ones},
         "grid": {**{f: ones for f, s in schema.GRID.items() if s.length},
                  "bus": np.arange(1, n_bus + 1), "tap": None, "tap_moves": 0,
@@ -182,10 +219,10 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=3000)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    hops = {"open": [], "closed": []}
+    hops: dict[str, list] = {v: [] for v in VARIANTS}
     for _ in range(args.repeat):  # alternated, so drift of the machine hits both alike
-        for variant in ("open", "closed"):
-            hops[variant].append(one_hop(variant == "closed", args.n))
+        for variant in VARIANTS:
+            hops[variant].append(one_hop(variant, args.n))
     hop = {v: statistics.median(r["rtt_us"] for r in rs) for v, rs in hops.items()}
     checks = {h: check_costs(h) for h in (100, 1000)}
     write_result("security_cost", {"n": args.n, "repeat": args.repeat, "hops": hops,
