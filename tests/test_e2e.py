@@ -965,7 +965,9 @@ def test_a_full_disk_stops_the_run_and_keeps_every_whole_minute(tmp_path, router
             wait_for(lambda: watcher.recorded() >= 20, 60, "the recorder to write minute 20")
         finally:
             watcher.close()
-        with open(disk / "filler", "wb") as f:  # another program fills the disk
+        # another program fills the disk (unbuffered: nothing is left to flush at the close,
+        # which raised ENOSPC in one fresh-clone CI when the last write had filled a buffer)
+        with open(disk / "filler", "wb", buffering=0) as f:
             try:
                 while True:
                     f.write(b"\0" * 65536)
