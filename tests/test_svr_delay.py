@@ -78,14 +78,31 @@ def run_s(voltages, dt_s, delay_s, mechanism_s=0.0):
     return taps, moves
 
 
+def minute_rule(voltages, delay_min):
+    """The minute regulator written out on its own (the rule of pvcosim before the seconds
+    version; svr_step now calls svr_step_s): a signed count of minutes out of band on one
+    side, restarted in band, on a side change and after a move; one step when it exceeds the
+    delay."""
+    tap, count, taps = 0, 0, []
+    for v in voltages:
+        side = 0 if abs(v - 1.0) <= 0.0125 else (1 if v > 1.0 else -1)
+        count = 0 if side == 0 else (count + side if count * side > 0 else side)
+        if side and abs(count) > delay_min and -16 <= tap - side <= 16:
+            tap, count = tap - side, 0
+        taps.append(tap)
+    return taps
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     st.lists(st.sampled_from([0.98, 0.985, 0.99, 1.0, 1.01, 1.014, 1.02]), max_size=40),
     st.integers(0, 4),
 )
-def test_in_seconds_equals_the_minute_regulator_at_60_s_steps(voltages, delay_min):
-    """svr_step_s at dt = 60 s, delay = 60 * delay_min, no mechanism time, is svr_step."""
-    assert run_s(voltages, 60.0, 60.0 * delay_min)[0] == run(voltages, delay_min)
+def test_in_seconds_equals_the_minute_rule_at_60_s_steps(voltages, delay_min):
+    """svr_step_s at dt = 60 s, delay = 60 * delay_min, no mechanism time, is the minute
+    rule (these voltages are at most 0.0075 p.u. out of band: one step a move)."""
+    assert run_s(voltages, 60.0, 60.0 * delay_min)[0] == minute_rule(voltages, delay_min)
+    assert run(voltages, delay_min) == minute_rule(voltages, delay_min)
 
 
 def test_a_30_s_delay_at_1_s_steps_moves_after_30_s_out_of_band_then_waits_again():

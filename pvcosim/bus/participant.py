@@ -96,6 +96,16 @@ def direct(callback) -> zenoh.handlers.Callback:
     return zenoh.handlers.Callback(callback, indirect=False)
 
 
+def decoded(sample: zenoh.Sample) -> Any:
+    """A sample's message; ``{"_decode_error": ...}`` for a payload that does not decode
+    (the receiver's check refuses it, naming key and sender; it must not kill Zenoh's
+    thread)."""
+    try:
+        return decode(sample.payload.to_bytes())
+    except Exception as exc:  # noqa: BLE001 - any garbage
+        return {"_decode_error": repr(exc)}
+
+
 class Bus:
     """One participant's connection to the bus.
 
@@ -126,11 +136,7 @@ class Bus:
         def callback(sample: zenoh.Sample, tag: str = tag) -> None:
             if TRACE is not None:
                 TRACE.append((time.monotonic_ns(), "rx", str(sample.key_expr)))
-            try:
-                msg = decode(sample.payload.to_bytes())
-            except Exception as exc:  # noqa: BLE001 - a bad payload must not kill Zenoh's thread
-                msg = {"_decode_error": repr(exc)}
-            self.inbox.put((tag, str(sample.key_expr), msg))
+            self.inbox.put((tag, str(sample.key_expr), decoded(sample)))
 
         sub = self.session.declare_subscriber(key, direct(callback))
         self._subscribers.append(sub)
@@ -152,11 +158,7 @@ class Bus:
         out = []
         for tag, sub in self._fifos:
             while (sample := sub.try_recv()) is not None:
-                try:
-                    msg = decode(sample.payload.to_bytes())
-                except Exception as exc:  # noqa: BLE001 - checked by the receiver
-                    msg = {"_decode_error": repr(exc)}
-                out.append((tag, str(sample.key_expr), msg))
+                out.append((tag, str(sample.key_expr), decoded(sample)))
         return out
 
     def watch_liveliness(self, key: str, tag: str, history: bool) -> None:

@@ -191,26 +191,11 @@ def svr_step(
     With ``delay_min = 1`` a sustained excursion is followed by one step every second minute;
     with ``delay_min = 0`` by one step per minute (``max_steps`` bounds the steps of a move).
     """
-    err = v_reg_pu - setpoint_pu
-    side = 0 if abs(err) <= deadband_pu else (1 if err > 0 else -1)
-    prev = int(out_of_band_min)
-    if side == 0:
-        counter = 0
-    elif prev * side > 0:  # same side as before: one more minute
-        counter = prev + side
-    else:  # first minute out, or the side changed: the delay starts again
-        counter = side
-    new_tap = svr_control(
-        v_reg_pu,
-        tap,
-        setpoint_pu=setpoint_pu,
-        deadband_pu=deadband_pu,
-        max_steps=max_steps,
-        delay_expired=abs(counter) > delay_min,
-    )
-    if new_tap != tap:
-        counter = 0  # restart the delay after a move
-    return new_tap, counter
+    new_tap, timer_s, _busy = svr_step_s(
+        v_reg_pu, tap, 60.0 * int(out_of_band_min), 0.0, 60.0, setpoint_pu=setpoint_pu,
+        deadband_pu=deadband_pu, max_steps=max_steps, delay_s=60.0 * delay_min,
+    )  # fmt: skip
+    return new_tap, round(timer_s / 60.0)
 
 
 def svr_step_s(
@@ -269,10 +254,10 @@ def svr_step_s(
 
     and the tap moves (:func:`svr_control`) when :math:`|T'| > \mathrm{delay}`; a move sets
     :math:`T' = 0` and the mechanism time running. The timer restarts when the voltage is back
-    in band, when it changes side and after every move, as in :func:`svr_step`, which this
-    equals step for step at ``dt_s = 60``, ``delay_s = 60 * delay_min`` and no mechanism time
-    (tested). With a sample every ``dt_s`` the regulator acts at the first sample after the
-    delay ran out: the delay is resolved to one step.
+    in band, when it changes side and after every move; :func:`svr_step` is the case
+    ``dt_s = 60``, ``delay_s = 60 * delay_min``, no mechanism time. With a sample every
+    ``dt_s`` the regulator acts at the first sample after the delay ran out: the delay is
+    resolved to one step.
 
     References
     ----------
