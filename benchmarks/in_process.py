@@ -89,9 +89,9 @@ def weather_of(plan):
     from pvcosim.weather.sources import load_weather
 
     s = plan.scenario
-    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.first_minute + plan.minutes)
+    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.first_step + plan.steps)
     cols = {f: np.asarray(getattr(w, f)) for f in WEATHER_FIELDS}
-    return lambda k: {"minute": k, "sender": "orchestrator", **{f: float(cols[f][k]) for f in cols}}
+    return lambda k: {"step": k, "sender": "orchestrator", **{f: float(cols[f][k]) for f in cols}}
 
 
 class InProcessRun:
@@ -117,10 +117,10 @@ class InProcessRun:
         from pvcosim.bus.codec import decode, encode
 
         plan = self.plan
-        first = plan.first_minute
+        first = plan.first_step
         store: dict[tuple[str, str], dict[int, dict]] = {}
         t0 = time.perf_counter()
-        for k in plan.minute_range():
+        for k in plan.step_range():
             store[("weather", "orchestrator")] = {k: self.weather(k)}
             for stage in self.stages:
                 for name in stage:
@@ -131,7 +131,7 @@ class InProcessRun:
                         inputs.setdefault(topic, {})[sender] = msg
                     out = self.models[name].step(k, inputs)
                     for topic, payload in out.items():
-                        msg = {"minute": k, "sender": name, **payload}
+                        msg = {"step": k, "sender": name, **payload}
                         if self.codec:
                             msg = decode(encode(msg))
                         series = store.setdefault((topic, name), {})

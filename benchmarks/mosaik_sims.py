@@ -60,7 +60,7 @@ class PvcosimSim(mosaik_api_v3.Simulator):
 
         self.kind, self.name, self.json = kind, name, json
         self.plan = Plan.load(plan)
-        self.first = self.plan.first_minute
+        self.first = self.plan.first_step
         self.record, self.record_minutes = record, record_minutes
         self.v_pu: list = []
         self.p_house: list = []
@@ -91,7 +91,7 @@ class PvcosimSim(mosaik_api_v3.Simulator):
                     value = from_json(value)
                 bus_inputs.setdefault(topic, {})[src.split(".")[-1]] = value
         out = self.model.step(k, bus_inputs)
-        self.out = {t: {"minute": k, "sender": self.name, **p} for t, p in out.items()}
+        self.out = {t: {"step": k, "sender": self.name, **p} for t, p in out.items()}
         if self.record and self.kind == "grid" and int(time) < self.record_minutes:
             self.v_pu.append(np.array(out["grid"]["v_pu"], dtype=float))
             p = np.zeros(self.plan.n_houses)

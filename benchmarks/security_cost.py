@@ -51,7 +51,7 @@ def plan_of(houses: int):
 def houses_message(plan, minute: int = 0) -> dict:
     ids = np.asarray(plan.participant("pool-1")["houses"], dtype=np.int64)
     n = len(ids)
-    msg = {"run": RUN, "minute": minute, "sender": "pool-1", "house": ids,
+    msg = {"run": RUN, "step": minute, "sender": "pool-1", "house": ids,
            "bus": plan.house_bus[ids - 1]}  # fmt: skip
     for name, f in schema.HOUSES.items():
         if name not in msg:
@@ -181,7 +181,7 @@ def check_costs(houses: int, number: int = 2000) -> dict:
     msgs = {
         "houses": houses_message(plan, 5),
         # a release block's weather (minute 5 to the block's end, as the orchestrator sends it)
-        "weather": {"minutes": plan.block_end(5) - 4,
+        "weather": {"steps": plan.block_end(5) - 4,
                     **{f: np.ones(plan.block_end(5) - 4) for f in schema.WEATHER}},
         "pv": {"bus": np.arange(1, n_bus + 1), "p_pv_kw": ones},
         "grid": {**{f: ones for f, s in schema.GRID.items() if s.length},
@@ -198,10 +198,10 @@ def check_costs(houses: int, number: int = 2000) -> dict:
               "commands": "controller"}  # fmt: skip
     out = {}
     for topic, body in msgs.items():
-        msg = {"run": RUN, "minute": 5, "sender": sender[topic], **body}
+        msg = {"run": RUN, "step": 5, "sender": sender[topic], **body}
         raw = encode(msg)
         got = decode(raw)
-        check = schema.InboundCheck(plan, consumer[topic], ahead_min=2)
+        check = schema.InboundCheck(plan, consumer[topic], ahead_steps=2)
         key = f"pvcosim/{RUN}/data/{topic}/{sender[topic]}"
         check.data(key, got, 5)  # it passes
         t_dec = timeit.timeit(lambda raw=raw: decode(raw), number=number) / number

@@ -126,7 +126,7 @@ def _progress_start(plan) -> _dt.datetime | None:
     day = start_date(dict(plan.scenario["weather"]))
     if day is None:
         return None
-    return _dt.datetime.fromisoformat(day) + _dt.timedelta(minutes=plan.first_minute)
+    return _dt.datetime.fromisoformat(day) + _dt.timedelta(minutes=plan.first_step)
 
 
 @dataclass
@@ -387,10 +387,10 @@ class Watch:
         self.status = status
         self.children = children
         self.timeout_s = timeout_s
-        self.check = schema.InboundCheck(plan, "launcher", ahead_min=0)
+        self.check = schema.InboundCheck(plan, "launcher", ahead_steps=0)
         self.failure: str | None = None
         self.stop_msg: dict[str, Any] | None = None
-        self.minute_done = 0
+        self.steps_done = 0
         self.heard = time.monotonic()  # the orchestrator's last status
         self.started = False
         self.orch = next((c for c in children if c.kind == "orchestrator"), None)
@@ -417,9 +417,9 @@ class Watch:
         self.check.control(key, msg, schema.status_schema(msg))
         self.heard = time.monotonic()
         self.started = True
-        if msg.get("event") == "minute":
-            self.minute_done = int(msg["minute"]) - self.plan.first_minute + 1
-            bar.update(self.minute_done, float(msg["wall_s"]))
+        if msg.get("event") == "step":
+            self.steps_done = int(msg["step"]) - self.plan.first_step + 1
+            bar.update(self.steps_done, float(msg["wall_s"]))
 
     def _exited(self) -> str | None:
         """The failure of a service that ended, if it is one."""
@@ -435,14 +435,14 @@ class Watch:
         if (bad or late) and self.orch is not None and process_state(self.orch) == "T":
             # the services gave up waiting: the stopped orchestrator is the cause
             return silent_orchestrator(
-                self.orch, time.monotonic() - self.heard, self.plan, self.minute_done
+                self.orch, time.monotonic() - self.heard, self.plan, self.steps_done
             )
         if bad or (late and first.kind != "recorder"):
             code = first.proc.returncode
             how = f"killed by signal {-code}" if code < 0 else f"exited with code {code}"
             return (
                 f"service {first.name} ({first.kind}, pid {first.proc.pid}) {how} "
-                f"{where(self.plan, self.minute_done)}\n{first.tail()}"
+                f"{where(self.plan, self.steps_done)}\n{first.tail()}"
             )
         return None
 
@@ -457,7 +457,7 @@ class Watch:
             limit = 1.5 * self.timeout_s + (0.0 if self.started else self.plan.join_timeout_s)
             silent = time.monotonic() - self.heard
             if self.failure is None and silent > limit:
-                self.failure = silent_orchestrator(self.orch, silent, self.plan, self.minute_done)
+                self.failure = silent_orchestrator(self.orch, silent, self.plan, self.steps_done)
                 return
             try:
                 self._status(bar)
@@ -471,13 +471,13 @@ class Watch:
             except queue.Empty:
                 pass
             except schema.MessageError as exc:
-                self.failure = f"launcher: {exc} {where(self.plan, self.minute_done)}"
+                self.failure = f"launcher: {exc} {where(self.plan, self.steps_done)}"
                 return
             if router_child is not None and router_child.proc.poll() is not None:
                 code = router_child.proc.returncode
                 self.failure = self.failure or (
                     f"the router (pid {router_child.proc.pid}) stopped with code {code} "
-                    f"{where(self.plan, self.minute_done)}\n{router_child.tail()}"
+                    f"{where(self.plan, self.steps_done)}\n{router_child.tail()}"
                 )
                 return
             if self.failure is None and (why := self._exited()) is not None:
@@ -518,7 +518,7 @@ def supervise(
     """
     children: list[Child] = []
     router_child: RouterChild | None = None
-    bar = Progress(plan.minutes, enabled=progress, start=_progress_start(plan))
+    bar = Progress(plan.steps, enabled=progress, start=_progress_start(plan))
     watch: Watch | None = None
     failure: str | None = None
     access.write_monitor()
@@ -628,9 +628,9 @@ def process_state(child: Child) -> str | None:
     return stat.rsplit(")", 1)[1].split()[0]
 
 
-def silent_orchestrator(orch: Child | None, silent_s: float, plan: Plan, minute_done: int) -> str:
+def silent_orchestrator(orch: Child | None, silent_s: float, plan: Plan, steps_done: int) -> str:
     """The failure text of an orchestrator that stopped talking."""
-    text = f"the orchestrator sent nothing for {silent_s:.0f} s {where(plan, minute_done)}"
+    text = f"the orchestrator sent nothing for {silent_s:.0f} s {where(plan, steps_done)}"
     if orch is not None:
         state = process_state(orch)
         text += f" (pid {orch.proc.pid}"
@@ -639,11 +639,11 @@ def silent_orchestrator(orch: Child | None, silent_s: float, plan: Plan, minute_
     return text
 
 
-def where(plan: Plan, minute_done: int) -> str:
-    """Where the run was, as the launcher saw it (the orchestrator's minute lines)."""
-    if minute_done <= 0:
-        return "before the first minute was completed"
-    return f"after minute {plan.first_minute + minute_done - 1} (the last one completed)"
+def where(plan: Plan, steps_done: int) -> str:
+    """Where the run was, as the launcher saw it (the orchestrator's step lines)."""
+    if steps_done <= 0:
+        return "before the first step was completed"
+    return f"after {plan.step_text(plan.first_step + steps_done - 1)} (the last one completed)"
 
 
 def record_refusals(out: Path, refused: list[str]) -> None:
@@ -804,10 +804,10 @@ def resume_run(
              "so the checkpoint holds them by pool: resume with the pools of the run "
              f"({len(old_pools)})"], where)  # fmt: skip
     plan.data["checkpoint_dir"] = str(ckpt)
-    plan.data["resume"] = {"minute": k}
+    plan.data["resume"] = {"step": k}
     old.save(out / f"plan-{old.run_id}.json")
     if progress:
-        sys.stderr.write(f"  resuming after minute {k} (checkpoint {ckpt / f'minute{k}'})\n")
+        sys.stderr.write(f"  resuming after step {k} (checkpoint {ckpt / f'step{k}'})\n")
     return _launch(plan, out, router, log_level, timeout_s, progress, [])
 
 

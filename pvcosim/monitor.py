@@ -49,7 +49,7 @@ def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> st
             f" used +{f['used_hvac_up_kw']:.0f}/-{f['used_hvac_down_kw']:.0f}"
         )
     s = parts.get("status")
-    if s is not None and s.get("event") == "minute":
+    if s is not None and s.get("event") == "step":
         timing = s.get("timing_s", {})
         slow = s.get("slowest", "")
         out.append(f"slowest {slow} {1000 * timing.get(slow, 0.0):.2f} ms")
@@ -75,9 +75,9 @@ KEEP = 64  # undecoded samples of each minute topic kept to find the shown minut
 
 def format_message(key: str, msg: dict[str, Any]) -> str:
     """One line for any bus message: scalars as they are, arrays as mean [min..max] (n)."""
-    out = [f"{key} minute {msg.get('minute', '?')}"]
+    out = [f"{key} step {msg.get('step', '?')}"]
     for name, value in msg.items():
-        if name in ("run", "minute", "sender"):
+        if name in ("run", "step", "sender"):
             continue
         if isinstance(value, np.ndarray) and value.size and value.dtype.kind in "biuf":
             v = value.astype(float)
@@ -162,15 +162,15 @@ def _newest_minute(raw: dict[str, list]) -> tuple[str, int, dict[str, dict]] | N
     """(run, minute, parts) of the newest minute the orchestrator's status closed, with the
     grid and flexibility messages of that minute if they are among the kept samples."""
     for key, msg in _decoded(reversed(raw["status"])):
-        if msg.get("event") == "minute":
-            run, k = key.split("/")[1], int(msg["minute"])
+        if msg.get("event") == "step":
+            run, k = key.split("/")[1], int(msg["step"])
             break
     else:
         return None
     parts = {"status": msg}
     for what in ("grid", "flex"):
         for key, m in _decoded(reversed(raw[what])):
-            if key.split("/")[1] == run and int(m["minute"]) == k:
+            if key.split("/")[1] == run and int(m["step"]) == k:
                 parts[what] = m
                 break
     return run, k, parts
@@ -192,6 +192,6 @@ def _decoded(samples):
             msg = decode(payload)
         except Exception:  # noqa: BLE001 - not a pvcosim payload: ignore it
             continue
-        if isinstance(msg, dict) and "minute" in msg:
+        if isinstance(msg, dict) and "step" in msg:
             for m in unbatch(msg):
                 yield key, m

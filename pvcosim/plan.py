@@ -15,10 +15,12 @@ from typing import Any
 import numpy as np
 
 from pvcosim.grid.placement import assign_houses
+from pvcosim.timebase import check_step_s
 
 ALWAYS = ("orchestrator", "recorder", "pv", "grid", "controller")
 
 MIN_PER_DAY = 1440
+S_PER_DAY = 86_400
 
 #: How many minutes the recorder may lag behind the simulation besides two blocks
 #: (:attr:`Plan.recorder_window`; the orchestrator holds the release back beyond that).
@@ -42,6 +44,36 @@ JOIN_TIMEOUT_S = 120.0
 #: 2.5 times what the eleven-node house takes here (a pool of 10,000 houses pre-warms its three
 #: days, 43 million house-minutes, in about 90 s on this machine).
 JOIN_S_PER_HOUSE_MINUTE = 5e-6
+
+
+def steps_in(minutes: int, step_s: int) -> int:
+    """The steps of ``step_s`` seconds in ``minutes`` minutes (the scenario's check makes every
+    span of the run a whole number of steps: :func:`step_problems`)."""
+    return int(minutes) * 60 // int(step_s)
+
+
+def step_problems(run: dict[str, Any]) -> list[str]:
+    """Every problem of ``run.step_s`` and of the spans that must be whole steps of it."""
+    step_s = run.get("step_s", 60)
+    try:
+        check_step_s(step_s, "run.step_s")
+    except ValueError as exc:
+        return [str(exc)]
+    errors = []
+    if step_s > 60:
+        every = step_s // 60
+        for key in ("start_minute", "warmup_min", "minutes", "checkpoint_every_min"):
+            v = run.get(key, 0)
+            if type(v) is int and v % every:
+                errors.append(f"run.{key}: {v} minutes is not a whole number of "
+                              f"run.step_s = {step_s} s steps ({every} minutes each)")  # fmt: skip
+    return errors
+
+
+def data_step(step: int, step_s: int) -> int:
+    """Step of the scenario's data (weather at the run's step) that drives step ``step``: as
+    :func:`data_minute`, a warm-up before step 0 repeats the first day."""
+    return step if step >= 0 else step % (S_PER_DAY // int(step_s))
 
 
 def data_minute(minute: int) -> int:
@@ -74,14 +106,37 @@ class Plan:
         self.stages: list[list[str]] = data["scenario"]["schedule"]["stages"]
         self.house_bus = np.asarray(data["house_bus"], dtype=np.int64)  # bus of house i+1
         run = self.scenario["run"]
-        warmup = int(run.get("warmup_min", 0))
-        #: First minute that is recorded (the scenario's ``run.start_minute``).
-        self.record_from: int = int(run["start_minute"])
-        #: First minute that is stepped: ``record_from - run.warmup_min`` (may be negative).
-        self.first_minute: int = self.record_from - warmup
-        #: Minutes stepped: the warm-up and the recorded ``run.minutes``.
-        self.minutes: int = warmup + int(run["minutes"])
+        #: Length of every step [s] (``run.step_s``); step k covers ``[k, k + 1) * step_s``
+        #: seconds from the scenario's minute 0. Everything the lockstep counts is steps.
+        self.step_s: int = int(run.get("step_s", 60))
+        warmup = self.steps_in(int(run.get("warmup_min", 0)))
+        #: First step that is recorded (the scenario's ``run.start_minute``).
+        self.record_from: int = self.steps_in(int(run["start_minute"]))
+        #: First step that is stepped: ``record_from`` less the warm-up (may be negative).
+        self.first_step: int = self.record_from - warmup
+        #: Steps stepped: the warm-up and the recorded ``run.minutes``.
+        self.steps: int = warmup + self.steps_in(int(run["minutes"]))
         self._by_name = {p["name"]: p for p in self.participants}
+
+    def steps_in(self, minutes: int) -> int:
+        """The steps of this run in ``minutes`` minutes."""
+        return steps_in(minutes, self.step_s)
+
+    def steps_at_least_one(self, minutes: int) -> int:
+        """The steps in ``minutes`` minutes, at least one (a block or a lookahead shorter than
+        a step of more than a minute is one step)."""
+        return max(1, self.steps_in(minutes))
+
+    def t_s(self, step: int) -> int:
+        """Start of ``step`` [s from the scenario's minute 0]."""
+        return int(step) * self.step_s
+
+    def step_text(self, step: int) -> str:
+        """``step`` for a message: ``"step 59 (00:59:00)"``, with the day from the scenario's
+        first local midnight where it is not the first (``"step 1500 (day 1, 01:00:00)"``)."""
+        day, t = divmod(self.t_s(step), 86_400)
+        clock = f"{t // 3600:02d}:{t // 60 % 60:02d}:{t % 60:02d}"
+        return f"step {int(step)} ({clock if day == 0 else f'day {day}, {clock}'})"
 
     @property
     def n_houses(self) -> int:
@@ -107,8 +162,8 @@ class Plan:
 
     @property
     def checkpoint_every(self) -> int:
-        """Minutes between checkpoints (``run.checkpoint_every_min``; 0: none)."""
-        return int(self.scenario["run"].get("checkpoint_every_min", 0))
+        """Steps between checkpoints (``run.checkpoint_every_min``; 0: none)."""
+        return self.steps_in(int(self.scenario["run"].get("checkpoint_every_min", 0)))
 
     @property
     def checkpoint_dir(self) -> Path | None:
@@ -117,50 +172,51 @@ class Plan:
         return Path(d) if d else None
 
     @property
-    def resume_minute(self) -> int | None:
-        """The checkpoint a resumed run starts after (it steps from this minute + 1)."""
+    def resume_step(self) -> int | None:
+        """The checkpoint a resumed run starts after (it steps from this step + 1)."""
         r = self.data.get("resume")
-        return None if r is None else int(r["minute"])
+        return None if r is None else int(r["step"])
 
     @property
     def start_stepping(self) -> int:
-        """The first minute this run steps: ``first_minute``, or the one after the checkpoint
+        """The first step this run steps: ``first_step``, or the one after the checkpoint
         it resumes from."""
-        r = self.resume_minute
-        return self.first_minute if r is None else r + 1
+        r = self.resume_step
+        return self.first_step if r is None else r + 1
 
-    def saves_checkpoint(self, minute: int) -> bool:
-        """Whether the services save a checkpoint at the boundary after ``minute`` (one of
-        this run's, not the one it resumed from, and not after the last minute)."""
+    def saves_checkpoint(self, step: int) -> bool:
+        """Whether the services save a checkpoint at the boundary after ``step`` (one of
+        this run's, not the one it resumed from, and not after the last step)."""
         from pvcosim.checkpoint import is_checkpoint
 
-        last = self.last_minute
-        r = self.resume_minute
+        last = self.last_step
+        r = self.resume_step
         return (
             self.checkpoint_dir is not None
-            and is_checkpoint(self.checkpoint_every, minute)
-            and self.first_minute <= minute < last
-            and (r is None or minute > r)
+            and is_checkpoint(self.checkpoint_every, step)
+            and self.first_step <= step < last
+            and (r is None or step > r)
         )
 
     @property
-    def last_minute(self) -> int:
-        """The last stepped minute."""
-        return self.first_minute + self.minutes - 1
+    def last_step(self) -> int:
+        """The last step of the run."""
+        return self.first_step + self.steps - 1
 
     @property
-    def block_min(self) -> int:
-        """Minutes of one release block (``schedule.block_min``): the orchestrator sends the
-        weather of a block in one message and the simulators report once a block."""
-        return int(self.scenario["schedule"].get("block_min", 1))
+    def block_steps(self) -> int:
+        """Steps of one release block (``schedule.block_min`` minutes, at least one step): the
+        orchestrator sends the weather of a block in one message and the simulators report
+        once a block."""
+        return self.steps_at_least_one(int(self.scenario["schedule"].get("block_min", 1)))
 
-    def block_end(self, minute: int) -> int:
-        """The last minute of the block that holds ``minute``: blocks of :attr:`block_min`
-        minutes counted from :attr:`first_minute`, the last one cut at the run's end (a resumed
-        run keeps the same blocks; its first one starts at the minute it resumes with)."""
-        b = self.block_min
-        end = self.first_minute + ((minute - self.first_minute) // b + 1) * b - 1
-        return min(end, self.last_minute)
+    def block_end(self, step: int) -> int:
+        """The last step of the block that holds ``step``: blocks of :attr:`block_steps`
+        steps counted from :attr:`first_step`, the last one cut at the run's end (a resumed
+        run keeps the same blocks; its first one starts at the step it resumes with)."""
+        b = self.block_steps
+        end = self.first_step + ((step - self.first_step) // b + 1) * b - 1
+        return min(end, self.last_step)
 
     def _data_edges(self) -> set[tuple[str, str]]:
         """``(producer kind, consumer kind)`` of every input between two simulators."""
@@ -175,12 +231,12 @@ class Plan:
 
         Those with no chain of inputs from their outputs back to themselves (no feedback:
         in Cases 1 and 2 every simulator, with voltage support the PV only), when a block is
-        longer than a minute. Nothing of theirs is waited for within the block by anyone it
-        depends on, so one message a block instead of one a minute changes no step (the
+        longer than a step. Nothing of theirs is waited for within the block by anyone it
+        depends on, so one message a block instead of one a step changes no step (the
         pools -> grid -> controller chain then runs a block apart, see
         :attr:`pipeline_blocks`).
         """
-        if self.block_min == 1:
+        if self.block_steps == 1:
             return frozenset()
         edges = self._data_edges()
 
@@ -213,34 +269,34 @@ class Plan:
         return max((longest(k) for k in batched), default=0)
 
     @property
-    def release_ahead_min(self) -> int:
-        """How far beyond the last minute every simulator reported the orchestrator releases:
-        ``schedule.lookahead_min`` plus one block and :attr:`pipeline_blocks` blocks more
-        (rounded up to a block's end)."""
-        lookahead = int(self.scenario["schedule"]["lookahead_min"])
-        return lookahead + (1 + self.pipeline_blocks) * self.block_min
+    def release_ahead_steps(self) -> int:
+        """How far beyond the last step every simulator reported the orchestrator releases
+        [steps]: ``schedule.lookahead_min`` plus one block and :attr:`pipeline_blocks` blocks
+        more (rounded up to a block's end)."""
+        lookahead = self.steps_in(int(self.scenario["schedule"]["lookahead_min"]))
+        return lookahead + (1 + self.pipeline_blocks) * self.block_steps
 
     @property
-    def ahead_min(self) -> int:
-        """How many minutes beyond a simulator's next minute a producer can be at most.
+    def ahead_steps(self) -> int:
+        """How many steps beyond a simulator's next step a producer can be at most.
 
-        The orchestrator releases whole blocks up to :attr:`release_ahead_min` beyond the last
-        minute every simulator reported, and the slowest simulator may have reported a block
+        The orchestrator releases whole blocks up to :attr:`release_ahead_steps` beyond the
+        last step every simulator reported, and the slowest simulator may have reported a block
         before the one it is in: so a producer is at most one block more ahead of anyone (one
-        minute more than the release is never needed)."""
-        return self.release_ahead_min + self.block_min
+        step more than the release is never needed)."""
+        return self.release_ahead_steps + self.block_steps
 
     @property
     def recorder_window(self) -> int:
-        """How many minutes the recorder may lag behind the simulators' reports: it reports
+        """How many steps the recorder may lag behind the simulators' reports: it reports
         once a block too."""
-        return RECORDER_WINDOW_MIN + 2 * self.block_min
+        return self.steps_at_least_one(RECORDER_WINDOW_MIN) + 2 * self.block_steps
 
-    def reports_at(self, minute: int, since_report_s: float) -> bool:
-        """Whether a simulator (or the recorder) that has just stepped (recorded) ``minute``
-        reports it: at the end of a block (the run's last minute is one), or when
+    def reports_at(self, step: int, since_report_s: float) -> bool:
+        """Whether a simulator (or the recorder) that has just stepped (recorded) ``step``
+        reports it: at the end of a block (the run's last step is one), or when
         :data:`REPORT_EVERY_S` passed since its last report."""
-        return minute == self.block_end(minute) or since_report_s >= REPORT_EVERY_S
+        return step == self.block_end(step) or since_report_s >= REPORT_EVERY_S
 
     @property
     def join_timeout_s(self) -> float:
@@ -260,13 +316,13 @@ class Plan:
         return max(3 * timeout_s, 30.0, self.join_timeout_s + timeout_s)
 
     @property
-    def warmup_min(self) -> int:
-        """Minutes stepped before the first recorded one."""
-        return self.record_from - self.first_minute
+    def warmup_steps(self) -> int:
+        """Steps stepped before the first recorded one."""
+        return self.record_from - self.first_step
 
-    def minute_range(self) -> range:
-        """Every stepped minute, the warm-up included."""
-        return range(self.first_minute, self.first_minute + self.minutes)
+    def step_range(self) -> range:
+        """Every step of the run, the warm-up included."""
+        return range(self.first_step, self.first_step + self.steps)
 
     def data_span(self) -> tuple[int, int]:
         """``(lo, hi)``: the stepped minutes (the pools' pre-warm-up included) take their data
@@ -306,10 +362,10 @@ def minute_bounds(scenario: dict[str, Any]) -> dict[str, int]:
     }
 
 
-def data_span(first_minute: int, minutes: int) -> tuple[int, int]:
-    """Data minutes ``lo .. hi-1`` that the steps ``first_minute ..`` (``minutes`` of them) use
+def data_span(first_step: int, minutes: int) -> tuple[int, int]:
+    """Data minutes ``lo .. hi-1`` that the steps ``first_step ..`` (``minutes`` of them) use
     (:func:`data_minute`)."""
-    m = np.arange(first_minute, first_minute + minutes, dtype=np.int64)
+    m = np.arange(first_step, first_step + minutes, dtype=np.int64)
     d = np.where(m >= 0, m, m % MIN_PER_DAY)
     return int(d.min()), int(d.max()) + 1
 

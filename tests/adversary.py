@@ -113,9 +113,9 @@ def main(argv: list[str]) -> dict:
             msg = decode(sample.payload.to_bytes())
         except Exception:  # noqa: BLE001 - somebody else's garbage
             return
-        if isinstance(msg, dict) and isinstance(msg.get("minute"), int):
+        if isinstance(msg, dict) and isinstance(msg.get("step"), int):
             if key.endswith("ctl/status") or "/data/weather/" in key:
-                minute[0] = max(minute[0] or msg["minute"], msg["minute"])
+                minute[0] = max(minute[0] or msg["step"], msg["step"])
             if key.endswith("data/houses/pool-1"):
                 houses[0] = msg
 
@@ -159,16 +159,16 @@ def main(argv: list[str]) -> dict:
             s.put(key, payload)
             forged.append(key)
 
-        put(f"{b}/ctl/stop", encode({"run": run, "minute": m, "sender": "orchestrator",
+        put(f"{b}/ctl/stop", encode({"run": run, "step": m, "sender": "orchestrator",
                                      "ok": True, "reason": "completed", "roster": []}))  # fmt: skip
         for k in range(m + 3, m + 9):
             n = 20
             put(f"{b}/data/commands/controller", encode({
-                "run": run, "minute": k, "sender": "controller",
+                "run": run, "step": k, "sender": "controller",
                 "house": np.arange(1, n + 1), "hvac_cmd": np.ones(n, np.int8),
                 "dhw_cmd": np.ones(n, np.int8), "hvac_setpoint_c": 18.0}))  # fmt: skip
             put(f"{b}/data/weather/orchestrator", encode({
-                "run": run, "minute": k, "sender": "orchestrator", "ghi_w_m2": 0.0,
+                "run": run, "step": k, "sender": "orchestrator", "ghi_w_m2": 0.0,
                 "dni_w_m2": 0.0, "dhi_w_m2": 0.0, "t_out_c": 45.0, "rh_pct": 10.0,
                 "t_mains_c": 20.0, "sun_zenith_deg": 100.0, "sun_azimuth_deg": 0.0,
                 "t_ground_c": 20.0}))  # fmt: skip
@@ -178,10 +178,10 @@ def main(argv: list[str]) -> dict:
                 if f in h:
                     h[f] = np.asarray(h[f]) * 10
             put(f"{b}/data/houses/pool-1", encode(h))
-        put(f"{b}/data/grid/evil", encode({"run": run, "minute": m + 1, "sender": "evil",
+        put(f"{b}/data/grid/evil", encode({"run": run, "step": m + 1, "sender": "evil",
                                            "v_pu": np.full(33, 1.2)}))  # fmt: skip
         put(f"{b}/data/houses/pool-1", os.urandom(64))
-        put(f"{b}/ctl/report/grid", encode({"run": run, "minute": m, "sender": "grid",
+        put(f"{b}/ctl/report/grid", encode({"run": run, "step": m, "sender": "grid",
                                             "status": "error", "error": "forged"}))  # fmt: skip
         tokens = [s.liveliness().declare_token(f"{b}/alive/pool-1/fakehost/4242"),
                   s.liveliness().declare_token(f"{b}/alive/evil/fakehost/4242")]  # fmt: skip

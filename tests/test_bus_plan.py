@@ -160,7 +160,7 @@ def test_input_minutes_follow_the_stage_schedule():
     assert ("grid", "grid", 5) in needed_inputs(plan, "controller", 5)
     # the first stepped minute (the warm-up's): the controller's commands before it do not
     # exist; at minute 0 those of the warm-up's last minute are taken
-    first = plan.first_minute
+    first = plan.first_step
     assert first == -DEFAULTS["run"]["warmup_min"]
     assert ("commands", "controller", None) in needed_inputs(plan, "building_pool", first)
     assert ("commands", "controller", -1) in needed_inputs(plan, "building_pool", 0)
@@ -201,8 +201,8 @@ def test_warm_up_minutes_and_the_data_they_take():
     s = from_dict({"run": {"minutes": 60, "start_minute": 0, "warmup_min": 120}})
     plan = make_plan(s, "r")
     # stepped: 120 warm-up minutes before 0, then the 60 recorded ones
-    assert (plan.first_minute, plan.record_from, plan.minutes) == (-120, 0, 180)
-    assert plan.warmup_min == 120 and list(plan.minute_range())[:2] == [-120, -119]
+    assert (plan.first_step, plan.record_from, plan.steps) == (-120, 0, 180)
+    assert plan.warmup_steps == 120 and list(plan.step_range())[:2] == [-120, -119]
     # before minute 0 the first day repeats (EnergyPlus warm-up days): -120 is 22:00
     assert [data_minute(m) for m in (-120, -1, 0, 59)] == [1320, 1439, 0, 59]
     assert plan.data_span() == (0, 1440)
@@ -210,7 +210,7 @@ def test_warm_up_minutes_and_the_data_they_take():
     assert data_span(600, 90) == (600, 690)
     assert data_span(-1440, 1440) == (0, 1440)
     later = make_plan(from_dict({"run": {"start_minute": 700, "warmup_min": 60}}), "r")
-    assert (later.first_minute, later.record_from) == (640, 700)
+    assert (later.first_step, later.record_from) == (640, 700)
     with pytest.raises(ScenarioError, match="run.warmup_min: must be >= 0"):
         from_dict({"run": {"warmup_min": -5}})
 
@@ -360,19 +360,19 @@ def test_release_blocks_cover_the_run_once_in_order(block, warmup, minutes, star
     plan = make_plan(from_dict({"houses": {"count": 4}, "schedule": {"block_min": block},
                                 "run": {"minutes": minutes, "warmup_min": warmup,
                                         "start_minute": start}}), "r")  # fmt: skip
-    ends = [k for k in plan.minute_range() if plan.reports_at(k, 0.0)]
-    assert ends[-1] == plan.last_minute
-    starts = [plan.first_minute] + [e + 1 for e in ends[:-1]]
+    ends = [k for k in plan.step_range() if plan.reports_at(k, 0.0)]
+    assert ends[-1] == plan.last_step
+    starts = [plan.first_step] + [e + 1 for e in ends[:-1]]
     for a, e in zip(starts, ends, strict=True):
-        assert e - a + 1 == (block if e != plan.last_minute else e - a + 1) <= block
+        assert e - a + 1 == (block if e != plan.last_step else e - a + 1) <= block
         assert all(plan.block_end(k) == e for k in range(a, e + 1))
     # Case 1's chain pools -> grid -> controller batches (two hops) once a block is longer
     # than a minute: released two blocks further
     assert plan.pipeline_blocks == (2 if block > 1 else 0)
-    assert plan.release_ahead_min == 1 + (1 + plan.pipeline_blocks) * block
-    assert plan.ahead_min == plan.release_ahead_min + block
+    assert plan.release_ahead_steps == 1 + (1 + plan.pipeline_blocks) * block
+    assert plan.ahead_steps == plan.release_ahead_steps + block
     assert plan.recorder_window == 30 + 2 * block
     # within a block a report is due once a second has passed since the last
-    assert all(plan.reports_at(k, REPORT_EVERY_S) for k in plan.minute_range())
-    inside = [k for k in plan.minute_range() if k not in ends]
+    assert all(plan.reports_at(k, REPORT_EVERY_S) for k in plan.step_range())
+    inside = [k for k in plan.step_range() if k not in ends]
     assert not any(plan.reports_at(k, 0.99 * REPORT_EVERY_S) for k in inside)

@@ -19,7 +19,7 @@ from pvcosim.plan import make_plan
 from pvcosim.scenario import from_dict
 
 # Voltage support: the pools take commands, and pools, grid and controller (a feedback loop)
-# send a minute at a time; the PV may batch (test_batches_...).
+# send a step at a time; the PV may batch (test_batches_...).
 PLAN = make_plan(
     from_dict(
         {"houses": {"count": 20}, "deploy": {"pools": 2}, "controller": {"mode": "voltage_support"}}
@@ -30,16 +30,16 @@ CONSUMER = {"weather": "building_pool", "houses": "grid", "pv": "grid", "grid": 
             "flex": "recorder", "commands": "building_pool"}  # fmt: skip
 SENDER = {"weather": "orchestrator", "houses": "pool-2", "pv": "pv", "grid": "grid",
           "flex": "controller", "commands": "controller"}  # fmt: skip
-NEXT = 100  # the consumer's next minute in these tests
+NEXT = 100  # the consumer's next step in these tests
 
 
-def valid(topic: str, minute: int = NEXT) -> dict:
+def valid(topic: str, step: int = NEXT) -> dict:
     """A message of ``topic`` that passes every check."""
     sender = SENDER[topic]
     pool = np.asarray(PLAN.participant("pool-2")["houses"]) if topic == "houses" else None
     n = {"pool": None if pool is None else len(pool), "houses": PLAN.n_houses, "buses": 33,
-         "block": PLAN.block_end(minute) - minute + 1}  # fmt: skip
-    msg = {"run": "r1", "minute": minute, "sender": sender}
+         "block": PLAN.block_end(step) - step + 1}  # fmt: skip
+    msg = {"run": "r1", "step": step, "sender": sender}
     for name, f in schema.DATA[topic].items():
         if f.length is None:
             msg[name] = {"float": 1.0, "int": 3, "bool": True, "str": "x",
@@ -56,12 +56,12 @@ def valid(topic: str, minute: int = NEXT) -> dict:
     if topic in ("pv", "grid"):
         msg["bus"] = np.arange(1, 34)
     if topic == "weather":
-        msg["minutes"] = n["block"]
+        msg["steps"] = n["block"]
     return decode(encode(msg))  # as a receiver gets it
 
 
 def check(topic: str, msg, sender: str | None = None):
-    c = schema.InboundCheck(PLAN, CONSUMER[topic], ahead_min=2)
+    c = schema.InboundCheck(PLAN, CONSUMER[topic], ahead_steps=2)
     return c.data(f"pvcosim/r1/data/{topic}/{sender or SENDER[topic]}", msg, NEXT)
 
 
@@ -123,11 +123,11 @@ def test_the_envelope_is_checked(topic):
     for field, bad, needle in (
         ("run", "r2", "run is 'r2'"),
         ("sender", "someone", "sender field 'someone'"),
-        ("minute", 1.5, "minute must be an integer"),
-        ("minute", True, "minute must be an integer"),
-        ("minute", 10**6, "outside the run"),
-        ("minute", NEXT - 2, "already used"),
-        ("minute", NEXT + 3, "not released yet"),
+        ("step", 1.5, "step must be an integer"),
+        ("step", True, "step must be an integer"),
+        ("step", 10**6, "outside the run"),
+        ("step", NEXT - 2, "already used"),
+        ("step", NEXT + 3, "not released yet"),
     ):
         m = valid(topic)
         m[field] = bad
@@ -161,20 +161,20 @@ def test_senders_and_plan_fixed_values():
     m["hvac_mode"] = np.zeros(10, np.int64)
     refused("houses", m, "hvac_mode holds values outside [-1, 1]")
     # A topic this consumer does not take.
-    c = schema.InboundCheck(PLAN, "pv", ahead_min=2)
+    c = schema.InboundCheck(PLAN, "pv", ahead_steps=2)
     with pytest.raises(schema.MessageError, match="not an input"):
         c.data("pvcosim/r1/data/houses/pool-2", valid("houses"), NEXT)
 
 
 def test_control_messages_are_checked():
-    c = schema.InboundCheck(PLAN, "grid", ahead_min=2)
-    stop = {"run": "r1", "minute": 5, "sender": "orchestrator", "ok": True, "reason": "completed",
+    c = schema.InboundCheck(PLAN, "grid", ahead_steps=2)
+    stop = {"run": "r1", "step": 5, "sender": "orchestrator", "ok": True, "reason": "completed",
             "wall_s": 1.0, "roster": []}  # fmt: skip
     c.control("pvcosim/r1/ctl/stop", stop, schema.STOP)
-    for field, bad in (("ok", "yes"), ("reason", None), ("minute", "5"), ("sender", "pv")):
+    for field, bad in (("ok", "yes"), ("reason", None), ("step", "5"), ("sender", "pv")):
         with pytest.raises(schema.MessageError, match=r"refused pvcosim/r1/ctl/stop"):
             c.control("pvcosim/r1/ctl/stop", {**stop, field: bad}, schema.STOP)
-    report = {"run": "r1", "minute": 5, "sender": "grid", "status": "ok", "compute_s": 0.1}
+    report = {"run": "r1", "step": 5, "sender": "grid", "status": "ok", "compute_s": 0.1}
     c.control("pvcosim/r1/ctl/report/grid", report, schema.REPORT, schema.REPORT_OPTIONAL)
     with pytest.raises(schema.MessageError, match="'evil' is no participant"):
         c.control("pvcosim/r1/ctl/report/evil", {**report, "sender": "evil"}, schema.REPORT,
@@ -184,46 +184,46 @@ def test_control_messages_are_checked():
                   schema.REPORT_OPTIONAL)  # fmt: skip
 
 
-def test_a_weather_block_is_checked_whole_and_taken_minute_by_minute():
+def test_a_weather_block_is_checked_whole_and_taken_step_by_step():
     """The orchestrator's weather of a block is one message; a receiver checks its length
-    against the plan's block and takes one message of floats per minute."""
-    assert PLAN.block_min == 10 and PLAN.block_end(NEXT) - NEXT + 1 == 10
+    against the plan's block and takes one message of floats per step."""
+    assert PLAN.block_steps == 10 and PLAN.block_end(NEXT) - NEXT + 1 == 10
     m = valid("weather")
     m["t_out_c"] = np.arange(10.0) + 20.0
-    c = schema.InboundCheck(PLAN, "building_pool", ahead_min=30)
+    c = schema.InboundCheck(PLAN, "building_pool", ahead_steps=30)
     got = c.messages("pvcosim/r1/data/weather/orchestrator", m, NEXT)
     assert [k for k, _ in got] == list(range(NEXT, NEXT + 10))
     for i, (k, w) in enumerate(got):
         assert w["t_out_c"] == 20.0 + i and type(w["t_out_c"]) is float
-        assert set(w) == {"run", "minute", "sender", *schema.WEATHER_FIELDS} and w["minute"] == k
+        assert set(w) == {"run", "step", "sender", *schema.WEATHER_FIELDS} and w["step"] == k
     short = valid("weather")
-    short["minutes"] = 9
-    refused("weather", short, "minutes is 9, not 10 (the plan's block from minute 100)")
-    late = valid("weather", minute=NEXT + 1)  # a block starts where the plan's blocks do
-    assert late["minutes"] == 9
+    short["steps"] = 9
+    refused("weather", short, "steps is 9, not 10 (the plan's block from step 100)")
+    late = valid("weather", step=NEXT + 1)  # a block starts where the plan's blocks do
+    assert late["steps"] == 9
     assert len(c.messages("pvcosim/r1/data/weather/orchestrator", late, NEXT)) == 9
 
 
-def batch_of(topic: str, minute: int, n: int) -> dict:
-    """A batch of ``n`` valid payloads of ``topic`` from ``minute`` on, as sent."""
+def batch_of(topic: str, step: int, n: int) -> dict:
+    """A batch of ``n`` valid payloads of ``topic`` from ``step`` on, as sent."""
     payloads = []
     for i in range(n):
-        p = valid(topic, minute + i)
-        for envelope in ("run", "minute", "sender"):
+        p = valid(topic, step + i)
+        for envelope in ("run", "step", "sender"):
             del p[envelope]
         if topic == "pv":
-            p["p_pv_kw"] = np.full(33, float(i))  # tell the minutes apart
+            p["p_pv_kw"] = np.full(33, float(i))  # tell the steps apart
         payloads.append(p)
-    head = {"run": "r1", "minute": minute, "sender": SENDER[topic]}
+    head = {"run": "r1", "step": step, "sender": SENDER[topic]}
     return decode(encode({**head, schema.BATCH: payloads}))
 
 
-def test_batches_are_checked_minute_by_minute_and_taken_as_their_minutes():
+def test_batches_are_checked_step_by_step_and_taken_as_their_steps():
     """A simulator with no feedback to itself sends a block's outputs in one message (the PV
     here; in Cases 1 and 2 every simulator): every payload is checked as a message of its
-    minute would be, and is taken as one."""
+    step would be, and is taken as one."""
     assert PLAN.batched_kinds == {"pv"}
-    c = schema.InboundCheck(PLAN, "grid", ahead_min=PLAN.ahead_min)
+    c = schema.InboundCheck(PLAN, "grid", ahead_steps=PLAN.ahead_steps)
     key = "pvcosim/r1/data/pv/pv"
     got = c.messages(key, batch_of("pv", NEXT, 10), NEXT)
     assert [k for k, _ in got] == list(range(NEXT, NEXT + 10))
@@ -231,40 +231,40 @@ def test_batches_are_checked_minute_by_minute_and_taken_as_their_minutes():
         one = valid("pv", k)
         one["p_pv_kw"] = np.full(33, float(i))
         assert schema.same_message(m, one), k
-    # a minute at a time is taken from a batching sender too (an external one need not batch)
-    assert c.messages(key, valid("pv"), NEXT)[0][1]["minute"] == NEXT
+    # a step at a time is taken from a batching sender too (an external one need not batch)
+    assert c.messages(key, valid("pv"), NEXT)[0][1]["step"] == NEXT
     # the rest of a block (a sender that waited mid-block sends what it held)
     assert len(c.messages(key, batch_of("pv", NEXT + 4, 6), NEXT)) == 6
 
-    def no(msg, *needles, sender="pv", topic="pv", consumer=c, next_minute=NEXT):
+    def no(msg, *needles, sender="pv", topic="pv", consumer=c, next_step=NEXT):
         k = f"pvcosim/r1/data/{topic}/{sender}"
         with pytest.raises(schema.MessageError) as e:
-            consumer.messages(k, msg, next_minute)
+            consumer.messages(k, msg, next_step)
         for n in needles:
             assert n in str(e.value), str(e.value)
 
-    no(batch_of("pv", NEXT, 11), "a list of 1 to 10 minutes", "got 11")
-    no(batch_of("pv", NEXT + 4, 7), "a list of 1 to 6 minutes")  # past the block's end
+    no(batch_of("pv", NEXT, 11), "a list of 1 to 10 steps", "got 11")
+    no(batch_of("pv", NEXT + 4, 7), "a list of 1 to 6 steps")  # past the block's end
     no(batch_of("pv", NEXT, 0), "got 0")
-    assert PLAN.ahead_min == 21  # the block from 120 starts inside the window, ends beyond
-    no(batch_of("pv", 120, 3), "minute 122 was not released yet", "nobody can be more than 21")
+    assert PLAN.ahead_steps == 21  # the block from 120 starts inside the window, ends beyond
+    no(batch_of("pv", 120, 3), "step 122 was not released yet", "nobody can be more than 21")
     bad = batch_of("pv", NEXT, 10)
     bad[schema.BATCH][3]["p_pv_kw"] = np.where(np.arange(33) == 7, np.nan, 1.0)
     bad[schema.BATCH][6]["bus"] = np.arange(33)
-    no(bad, "minute 103: p_pv_kw holds 1 value(s) that are not finite",
-       "minute 106: bus numbers are not the feeder's")  # fmt: skip
+    no(bad, "step 103: p_pv_kw holds 1 value(s) that are not finite",
+       "step 106: bus numbers are not the feeder's")  # fmt: skip
     stamped = batch_of("pv", NEXT, 2)
-    stamped[schema.BATCH][1]["minute"] = 7
-    no(stamped, "minute 101: minute belong to the batch")
+    stamped[schema.BATCH][1]["step"] = 7
+    no(stamped, "step 101: step belong to the batch")
     extra = batch_of("pv", NEXT, 2)
     extra["p_pv_kw"] = np.zeros(33)
     no(extra, "unknown field(s) p_pv_kw")
     junk = batch_of("pv", NEXT, 2)
     junk[schema.BATCH] = "x"
     no(junk, "got str")
-    # the grid feeds back through the controller here: its messages go a minute at a time
+    # the grid feeds back through the controller here: its messages go a step at a time
     grid = batch_of("grid", NEXT, 2)
-    ctl = schema.InboundCheck(PLAN, "controller", ahead_min=PLAN.ahead_min)
+    ctl = schema.InboundCheck(PLAN, "controller", ahead_steps=PLAN.ahead_steps)
     no(grid, "a batch from grid, which feeds back", sender="grid", topic="grid", consumer=ctl)
 
 
@@ -285,8 +285,8 @@ def test_identical_messages_compare_equal_and_changed_ones_do_not():
     assert not schema.same_message(a, c)
 
 
-def test_a_participant_keeps_one_message_per_minute():
-    """ParticipantLoop: an identical second message for a minute is ignored, a different one
+def test_a_participant_keeps_one_message_per_step():
+    """ParticipantLoop: an identical second message for a step is ignored, a different one
     is refused (the end-to-end form is in tests/test_security.py)."""
     from pvcosim.bus.participant import Participant, ParticipantLoop
 
@@ -294,12 +294,12 @@ def test_a_participant_keeps_one_message_per_minute():
         kind = "grid"
 
     loop = ParticipantLoop(bus=None, plan=PLAN, model=Grid(PLAN, "grid"), timeout_s=1.0)
-    loop.next_minute = NEXT
+    loop.next_step = NEXT
     key = "pvcosim/r1/data/houses/pool-2"
     loop._handle("data", key, valid("houses"))
     loop._handle("data", key, valid("houses"))  # the same again: ignored
     assert len(loop.store[("houses", "pool-2")]) == 1
     other = valid("houses")
     other["p_kw"] = other["p_kw"] * 10
-    with pytest.raises(schema.MessageError, match="a second, different message for minute 100"):
+    with pytest.raises(schema.MessageError, match="a second, different message for step 100"):
         loop._handle("data", key, other)

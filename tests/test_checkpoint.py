@@ -71,10 +71,10 @@ def test_checkpoints_leave_the_results_unchanged(uninterrupted, tmp_path):
     assert not (plain / "checkpoints").exists()
     # only the newest complete checkpoint is kept, with every participant's state
     ck = uninterrupted / "checkpoints"
-    assert [d.name for d in ck.iterdir()] == ["minute1199"]
+    assert [d.name for d in ck.iterdir()] == ["step1199"]
     k, info = checkpoint.latest_complete(ck)
     assert k == 1199 and info["pools"] == {"pool-1": list(range(1, 11))}
-    assert {f.stem for f in (ck / "minute1199").glob("*.pkl")} == set(info["kinds"])
+    assert {f.stem for f in (ck / "step1199").glob("*.pkl")} == set(info["kinds"])
 
 
 @pytest.mark.parametrize(
@@ -91,7 +91,7 @@ def test_a_run_killed_mid_day_resumes_to_the_same_tables(uninterrupted, tmp_path
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     pid = None
     try:
-        done = out / "checkpoints" / "minute479" / checkpoint.COMPLETE
+        done = out / "checkpoints" / "step479" / checkpoint.COMPLETE
         deadline = time.monotonic() + 120
         while not done.exists():
             assert proc.poll() is None, proc.communicate()[1]

@@ -100,13 +100,13 @@ class Watcher:
 
     def minute_seen(self) -> int:
         with self.lock:
-            mins = [m["minute"] for k, m in self.samples if k.endswith("/ctl/status")]
+            mins = [m["step"] for k, m in self.samples if k.endswith("/ctl/status")]
         return max(mins, default=-1)
 
     def recorded(self) -> int:
         """The last minute the recorder reported written."""
         with self.lock:
-            mins = [m["minute"] for k, m in self.samples if k.endswith("/ctl/report/recorder")]
+            mins = [m["step"] for k, m in self.samples if k.endswith("/ctl/report/recorder")]
         return max(mins, default=-(10**9))
 
     def close(self) -> None:
@@ -203,7 +203,7 @@ def test_short_case1_run_over_zenoh(tmp_path, router_endpoint, cleanup):
         assert f"pvcosim/case1/data/{sender}" in keys
     # It attached while the run started, so it may have missed the first minutes, but from
     # the first minute it saw on, every minute arrived once, in order, up to the last.
-    grid_minutes = [m["minute"] for k, m in watcher.samples if k.endswith("data/grid/grid")]
+    grid_minutes = [m["step"] for k, m in watcher.samples if k.endswith("data/grid/grid")]
     assert grid_minutes == list(range(grid_minutes[0], 20)) and grid_minutes[0] < 10
     assert all(m["run"] == "case1" and "sender" in m for _, m in watcher.samples)
 
@@ -276,7 +276,7 @@ def test_killing_a_service_stops_the_run_naming_it(tmp_path, router_endpoint, cl
     assert proc.returncode == 1, stderr
     assert elapsed < 10, f"run took {elapsed:.1f} s to stop"
     assert victim in stderr, stderr
-    assert "minute" in stderr
+    assert re.search(r"step -?\d+ \((day -?\d+, )?\d\d:\d\d:\d\d\)", stderr), stderr
     for name, pid in roster.items():
         assert not pid_alive(pid), f"{name} (pid {pid}) left behind"
     # What was computed before the failure is on disk, and the manifest says the run was
@@ -299,7 +299,8 @@ def test_a_stopped_orchestrator_is_named_as_such(tmp_path, router_endpoint, clea
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 1
     assert "the orchestrator sent nothing for" in stderr and "stopped: SIGSTOP" in stderr, stderr
-    assert re.search(r"after minute \d+ \(the last one completed\)", stderr), stderr
+    done = r"after step \d+ \(\d\d:\d\d:\d\d\) \(the last one completed\)"
+    assert re.search(done, stderr), stderr
     assert "service pv" not in stderr and "no input within" not in stderr, stderr
     for name, pid in roster.items():
         assert not pid_alive(pid), f"{name} (pid {pid}) left behind"
@@ -647,7 +648,7 @@ def test_a_power_flow_that_does_not_converge_stops_the_run(tmp_path, router_endp
         timeout=180,
     )
     assert res.returncode == 1
-    assert "participant grid failed at minute" in res.stderr, res.stderr
+    assert "participant grid failed at step" in res.stderr, res.stderr
     assert "did not converge" in res.stderr and "mismatch" in res.stderr, res.stderr
 
 

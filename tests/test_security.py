@@ -167,7 +167,7 @@ def test_a_faulty_owner_stops_the_run_naming_key_sender_and_problem(
             plan = json.loads((out / "plan.json").read_text())
             pool = next(p for p in plan["participants"] if p["name"] == "pool-1")
             ids = np.asarray(pool["houses"])
-            msg = {"run": "case1", "minute": m + 1, "sender": "pool-1", "house": ids,
+            msg = {"run": "case1", "step": m + 1, "sender": "pool-1", "house": ids,
                    "bus": np.asarray(plan["house_bus"])[ids - 1]}  # fmt: skip
             for name, f in schema.HOUSES.items():
                 if name not in msg:

@@ -221,15 +221,15 @@ def main(argv=None) -> int:
             if key == "stop":
                 return 0
             msg, parts = decode(payload.to_bytes()), key.split("/")
-            if msg.get("run") != run or not isinstance(msg.get("minute"), int):
+            if msg.get("run") != run or not isinstance(msg.get("step"), int):
                 continue  # not a message of this run: never used
-            held[parts[3]].setdefault(msg["minute"], {})[parts[4]] = msg
+            held[parts[3]].setdefault(msg["step"], {})[parts[4]] = msg
             while k < last and len(held["houses"].get(k, {})) == len(pools) and held["grid"].get(k):
                 t0 = time.perf_counter()
                 h = gather(held["houses"].pop(k))
                 strategy = strategy or LocalDroop(s, len(h["house"]))
                 flex, commands = strategy.step(h, next(iter(held["grid"].pop(k).values())))
-                stamp = {"run": run, "minute": k, "sender": name}
+                stamp = {"run": run, "step": k, "sender": name}
                 pub["data/flex"].put(encode({**stamp, **flex}))
                 pub["data/commands"].put(encode({**stamp, **commands}))
                 compute_s = time.perf_counter() - t0

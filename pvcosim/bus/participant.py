@@ -2,13 +2,13 @@
 
 A participant declares its subscriptions, then its liveliness token (the join signal the
 orchestrator waits for; host and pid ride in the token's key). The orchestrator releases
-minutes (their weather, a block at a time, and ``ctl/tick`` where needed); a participant steps
-minute k once k is released and it holds every input it needs for minute k, calls the model's
+steps (their weather, a block at a time, and ``ctl/tick`` where needed); a participant steps
+step k once k is released and it holds every input it needs for step k, calls the model's
 ``step``, publishes the outputs stamped with k, and reports its progress at the end of each
 block (:meth:`~pvcosim.plan.Plan.reports_at`) or when a second passed since its last report.
-Which minute of an input is needed follows the stage schedule: an input produced in an earlier
-stage is taken from minute k, one produced in the same or a later stage from minute k-1 (the
-paper's loose coupling, where the controller's commands of minute k take effect at minute k+1).
+Which step of an input is needed follows the stage schedule: an input produced in an earlier
+stage is taken from step k, one produced in the same or a later stage from step k-1 (the
+paper's loose coupling, where the controller's commands of step k take effect at step k+1).
 So the stages order the steps through their data: the grid's step of k waits for the pools' and
 PV's outputs of k, the pools' step of k+1 for the controller's commands of k. A simulator outside
 any feedback loop (:attr:`~pvcosim.plan.Plan.batched_kinds`) holds its outputs and publishes them
@@ -63,7 +63,7 @@ class SetupError(RuntimeError):
 
 
 class StepError(RuntimeError):
-    """A model's own account of why its step failed: the message names what and the minute."""
+    """A model's own account of why its step failed: the message names what and the step."""
 
 
 class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
@@ -75,7 +75,7 @@ class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
 
 
 #: Time stamps of a traced run (``PVCOSIM_TRACE_DIR`` set; ``benchmarks/minute_trace.py``):
-#: ``(monotonic ns, event, topic or minute)`` for every message received and every step.
+#: ``(monotonic ns, event, topic or step)`` for every message received and every step.
 #: CLOCK_MONOTONIC is one clock for all processes of a machine, so the traces of the services
 #: line up. None (the default): nothing is kept.
 TRACE: list[tuple[int, str, Any]] | None = [] if os.environ.get("PVCOSIM_TRACE_DIR") else None
@@ -176,15 +176,15 @@ class Bus:
         key = topics.alive(self.run_id, self.name, socket.gethostname(), os.getpid())
         self._token = self.session.liveliness().declare_token(key)
 
-    def publish(self, key: str, minute: int, payload: dict[str, Any]) -> None:
-        """Publish ``payload`` stamped with run id, minute and sender (congestion: block)."""
+    def publish(self, key: str, step: int, payload: dict[str, Any]) -> None:
+        """Publish ``payload`` stamped with run id, step and sender (congestion: block)."""
         pub = self._publishers.get(key)
         if pub is None:
             pub = self.session.declare_publisher(
                 key, congestion_control=zenoh.CongestionControl.BLOCK
             )
             self._publishers[key] = pub
-        message = {"run": self.run_id, "minute": int(minute), "sender": self.name}
+        message = {"run": self.run_id, "step": int(step), "sender": self.name}
         message.update(payload)
         pub.put(encode(message))
 
@@ -196,9 +196,10 @@ class Bus:
 class Participant:
     """Base of a simulator service: subclasses set ``kind``, ``inputs`` and implement ``step``.
 
-    ``inputs`` lists ``(topic, producer_kind)`` pairs. ``step(minute, inputs)`` receives
-    ``inputs[topic][sender] -> message`` (``None`` for a lagged input at minute 0) and returns
-    ``{topic: payload}`` to publish.
+    ``inputs`` lists ``(topic, producer_kind)`` pairs. ``step(k, inputs)`` advances step ``k``
+    (seconds ``[k, k + 1) * plan.step_s`` from the scenario's minute 0), receives
+    ``inputs[topic][sender] -> message`` (``None`` for a lagged input at the first step) and
+    returns ``{topic: payload}`` to publish.
     """
 
     kind = "participant"
@@ -214,14 +215,14 @@ class Participant:
     def setup(self) -> None:
         """Heavy initialisation before joining (load models); default none."""
 
-    def step(self, minute: int, inputs: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    def step(self, k: int, inputs: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
         raise NotImplementedError
 
     def close(self) -> None:
         """Release resources; called however the run ends."""
 
     def checkpoint_state(self) -> Any:
-        """The model's state after the last stepped minute, for a checkpoint (any picklable
+        """The model's state after its last step, for a checkpoint (any picklable
         value; None: nothing to keep, the model is a function of its inputs)."""
         return None
 
@@ -232,7 +233,7 @@ class Participant:
 
 
 def input_lags(plan: Plan, kind: str) -> list[tuple[str, str, int]]:
-    """``(topic, sender, lag)`` of every input of a ``kind``: lag 0 takes minute k, lag 1 k-1.
+    """``(topic, sender, lag)`` of every input of a ``kind``: lag 0 takes step k, lag 1 k-1.
 
     An input produced in an earlier stage than the consumer's has lag 0; one produced in the
     same or a later stage has lag 1. Observers (no stage) take everything at lag 0.
@@ -243,35 +244,35 @@ def input_lags(plan: Plan, kind: str) -> list[tuple[str, str, int]]:
     out = []
     for topic, producer_kind in registry.inputs_of(plan.scenario, kind):
         p_stage = plan.stage_of(producer_kind)
-        same_minute = my_stage is None or (p_stage is not None and p_stage < my_stage)
+        same_step = my_stage is None or (p_stage is not None and p_stage < my_stage)
         for sender in plan.names_of(producer_kind):
-            out.append((topic, sender, 0 if same_minute else 1))
+            out.append((topic, sender, 0 if same_step else 1))
     return out
 
 
 def needs_release(plan: Plan, kind: str) -> bool:
-    """Whether a simulator ``kind`` must wait for ``ctl/tick`` before stepping a minute.
+    """Whether a simulator ``kind`` must wait for ``ctl/tick`` before it steps.
 
-    One with an input of the same minute (lag 0) cannot step k before that input's producer
-    has, and every chain of same-minute inputs starts at the orchestrator's weather of k
+    One with an input of the same step (lag 0) cannot step k before that input's producer
+    has, and every chain of same-step inputs starts at the orchestrator's weather of k
     (published only when k is released) or at a simulator that waits for the release. So only
-    a simulator whose inputs are all of minute k-1 (the fully parallel schedule) needs the
+    a simulator whose inputs are all of step k-1 (the fully parallel schedule) needs the
     tick; in the default schedule nobody does, and the orchestrator sends none.
     """
     return not any(lag == 0 for _, _, lag in input_lags(plan, kind))
 
 
 def inputs_at(
-    lags: list[tuple[str, str, int]], minute: int, first_minute: int
+    lags: list[tuple[str, str, int]], step: int, first_step: int
 ) -> list[tuple[str, str, int | None]]:
-    """``(topic, sender, minute or None)`` from :func:`input_lags`; None for a lagged input
-    before the first minute."""
-    return [(t, s, minute - lag if minute - lag >= first_minute else None) for t, s, lag in lags]
+    """``(topic, sender, step or None)`` from :func:`input_lags`; None for a lagged input
+    before the first step."""
+    return [(t, s, step - lag if step - lag >= first_step else None) for t, s, lag in lags]
 
 
-def needed_inputs(plan: Plan, kind: str, minute: int) -> list[tuple[str, str, int | None]]:
-    """``(topic, sender, minute or None)`` of every input a ``kind`` needs at ``minute``."""
-    return inputs_at(input_lags(plan, kind), minute, plan.first_minute)
+def needed_inputs(plan: Plan, kind: str, step: int) -> list[tuple[str, str, int | None]]:
+    """``(topic, sender, step or None)`` of every input a ``kind`` needs at ``step``."""
+    return inputs_at(input_lags(plan, kind), step, plan.first_step)
 
 
 def topic_and_sender(key: str) -> tuple[str, str]:
@@ -283,9 +284,9 @@ def topic_and_sender(key: str) -> tuple[str, str]:
 class ParticipantLoop:
     """Drives one :class:`Participant` through the lockstep.
 
-    The orchestrator releases minutes on ``ctl/tick``; the loop steps minute k once k is
+    The orchestrator releases steps on ``ctl/tick``; the loop takes step k once k is
     released and every input it needs for k (:func:`inputs_at`) has arrived, then the next one.
-    No per-stage tick: a later stage starts when the earlier stage's outputs arrive, so a minute
+    No per-stage tick: a later stage starts when the earlier stage's outputs arrive, so a step
     costs one bus hop per stage instead of a report-and-tick round trip through the
     orchestrator, and the steps run in the same order on the same inputs as a staged lockstep.
     Naming a silent peer is the orchestrator's job (it knows every participant's last report);
@@ -299,37 +300,37 @@ class ParticipantLoop:
         self.timeout_s = timeout_s
         self.store: dict[tuple[str, str], dict[int, Any]] = {}
         self.lags = input_lags(plan, model.kind)
-        self.next_minute = plan.first_minute
-        self.last_minute = plan.last_minute
+        self.next_step = plan.first_step
+        self.last_step = plan.last_step
         self.wants_tick = needs_release(plan, model.kind)
         # No producer can be further ahead than the orchestrator releases (see Orchestrator).
-        self.check = schema.InboundCheck(plan, model.kind, ahead_min=plan.ahead_min)
-        # Outputs held to go a block at a time (Plan.batched_kinds): (first minute, {topic:
-        # [payload of each minute since]}).
+        self.check = schema.InboundCheck(plan, model.kind, ahead_steps=plan.ahead_steps)
+        # Outputs held to go a block at a time (Plan.batched_kinds): (first step, {topic:
+        # [payload of each step since]}).
         self.batched = model.kind in plan.batched_kinds
         self.held: tuple[int, dict[str, list[dict[str, Any]]]] | None = None
         self.compute_s = 0.0  # since the last report
         self.reported_at = time.monotonic()
-        self.reported = plan.start_stepping - 1  # the last minute reported
-        # Without ticks the same-minute inputs do the releasing (see needs_release).
-        self.released = plan.first_minute - 1 if self.wants_tick else self.last_minute
-        if plan.resume_minute is not None:
-            self._resume(plan.resume_minute)
+        self.reported = plan.start_stepping - 1  # the last step reported
+        # Without ticks the same-step inputs do the releasing (see needs_release).
+        self.released = plan.first_step - 1 if self.wants_tick else self.last_step
+        if plan.resume_step is not None:
+            self._resume(plan.resume_step)
 
     def _resume(self, k: int) -> None:
-        """Start after the checkpoint of minute ``k``: the model's state, and the inputs of
-        minute ``k`` it needs at ``k + 1`` (those of a lag of one minute)."""
+        """Start after the checkpoint of step ``k``: the model's state, and the inputs of
+        step ``k`` it needs at ``k + 1`` (those of a lag of one step)."""
         from pvcosim import checkpoint
 
         info = checkpoint.latest_complete(self.plan.checkpoint_dir) or (None, {})
         if info[0] != k:
-            raise checkpoint.CheckpointError(f"no complete checkpoint of minute {k}")
+            raise checkpoint.CheckpointError(f"no complete checkpoint of step {k}")
         names = [n for n, kind in info[1]["kinds"].items() if kind == self.model.kind]
         saved = [checkpoint.load(self.plan.checkpoint_dir, k, n) for n in sorted(names)]
         self.model.restore_state([f["state"] for f in saved])
         for (topic, sender), msg in (saved[0]["inputs"] if saved else {}).items():
             self.store.setdefault((topic, sender), {})[k] = msg
-        self.next_minute = k + 1
+        self.next_step = k + 1
         if self.wants_tick:
             self.released = k
 
@@ -363,11 +364,11 @@ class ParticipantLoop:
         if tag == "data":
             topic, sender = topic_and_sender(key)
             series = self.store.setdefault((topic, sender), {})
-            for minute, m in self.check.messages(key, msg, self.next_minute):
-                schema.keep_once(series, minute, m, key, minute)
+            for step, m in self.check.messages(key, msg, self.next_step):
+                schema.keep_once(series, step, m, key, step)
         elif tag == "tick":
             self.check.control(key, msg, {})
-            self.released = max(self.released, int(msg["minute"]))
+            self.released = max(self.released, int(msg["step"]))
         elif tag == "stop":
             self.check.control(key, msg, schema.STOP)
             raise RunStopped(msg)
@@ -376,19 +377,19 @@ class ParticipantLoop:
         elif tag == "router" and msg == "leave":
             raise BusError("the router left the run")
 
-    def _missing(self, minute: int) -> list[tuple[str, str, int]]:
-        need = inputs_at(self.lags, minute, self.plan.first_minute)
+    def _missing(self, step: int) -> list[tuple[str, str, int]]:
+        need = inputs_at(self.lags, step, self.plan.first_step)
         return [
             (t, s, m) for t, s, m in need if m is not None and m not in self.store.get((t, s), {})
         ]
 
     def _advance(self) -> bool:
-        """Step every released minute whose inputs are all in; True if any was stepped."""
+        """Step every released step whose inputs are all in; True if any was stepped."""
         stepped = False
-        while self.next_minute <= self.released:
-            k = self.next_minute
+        while self.next_step <= self.released:
+            k = self.next_step
             inputs: dict[str, dict[str, Any]] = {}
-            for t, s, m in inputs_at(self.lags, k, self.plan.first_minute):
+            for t, s, m in inputs_at(self.lags, k, self.plan.first_step):
                 if m is None:
                     inputs.setdefault(t, {})[s] = None
                 elif (msg := self.store.get((t, s), {}).get(m)) is not None:
@@ -398,11 +399,11 @@ class ParticipantLoop:
             if self.plan.saves_checkpoint(k - 1):
                 self._save_checkpoint(k - 1, inputs)
             self._step(k, inputs)
-            # Keep only what a later minute can still ask for (lags are 0 or 1).
+            # Keep only what a later step can still ask for (lags are 0 or 1).
             for series in self.store.values():
                 for old in [m for m in series if m < k]:
                     del series[old]
-            self.next_minute = k + 1
+            self.next_step = k + 1
             stepped = True
         return stepped
 
@@ -422,51 +423,51 @@ class ParticipantLoop:
             if tag == "stop" or (tag in ("orch", "router") and msg == "leave"):
                 return
 
-    def fail(self, minute: int, detail: str) -> BusError:
+    def fail(self, step: int, detail: str) -> BusError:
         """Report ``detail`` to the orchestrator, wait for its stop; the error to raise."""
         self.bus.publish(
             topics.report(self.plan.run_id, self.model.name),
-            minute,
+            step,
             {"status": "error", "error": detail},
         )
         self._await_stop(min(self.timeout_s, 10.0))
         return BusError(detail)
 
-    def _step(self, minute: int, inputs: dict[str, dict[str, Any]]) -> None:
+    def _step(self, step: int, inputs: dict[str, dict[str, Any]]) -> None:
         run = self.plan.run_id
         t0 = time.perf_counter()
         if TRACE is not None:
-            TRACE.append((time.monotonic_ns(), "step", minute))
+            TRACE.append((time.monotonic_ns(), "step", step))
         try:
-            outputs = self.model.step(minute, inputs)
+            outputs = self.model.step(step, inputs)
         except StepError as exc:
             detail = f"{self.model.name}: {exc}"
             log.error("%s\n%s", detail, traceback.format_exc())
-            raise self.fail(minute, detail) from exc
+            raise self.fail(step, detail) from exc
         except Exception as exc:
-            detail = f"{self.model.name}: step failed at minute {minute}: {exc}"
+            detail = f"{self.model.name}: step failed at {self.plan.step_text(step)}: {exc}"
             log.error("%s\n%s", detail, traceback.format_exc())
-            raise self.fail(minute, detail) from exc
+            raise self.fail(step, detail) from exc
         self.compute_s += time.perf_counter() - t0
         if TRACE is not None:
-            TRACE.append((time.monotonic_ns(), "stepped", minute))
+            TRACE.append((time.monotonic_ns(), "stepped", step))
         if self.batched:
             if self.held is None:
-                self.held = (minute, {topic: [] for topic in outputs})
+                self.held = (step, {topic: [] for topic in outputs})
             elif outputs.keys() != self.held[1].keys():
-                raise self.fail(minute, f"{self.model.name}: step returned {sorted(outputs)} at "
-                                f"minute {minute}, {sorted(self.held[1])} before")  # fmt: skip
+                raise self.fail(step, f"{self.model.name}: step returned {sorted(outputs)} at "
+                                f"step {step}, {sorted(self.held[1])} before")  # fmt: skip
             for topic, payload in outputs.items():
                 self.held[1][topic].append(payload)
-            if minute == self.plan.block_end(minute):
+            if step == self.plan.block_end(step):
                 self.send_held()
         else:
             for topic, payload in outputs.items():
-                self.bus.publish(topics.data(run, topic, self.model.name), minute, payload)
+                self.bus.publish(topics.data(run, topic, self.model.name), step, payload)
             if TRACE is not None:
-                TRACE.append((time.monotonic_ns(), "published", minute))
-        if self.plan.reports_at(minute, time.monotonic() - self.reported_at):
-            self.report(minute)
+                TRACE.append((time.monotonic_ns(), "published", step))
+        if self.plan.reports_at(step, time.monotonic() - self.reported_at):
+            self.report(step)
 
     def send_held(self) -> None:
         """Publish the outputs held since the last batch, one message a topic
@@ -482,21 +483,21 @@ class ParticipantLoop:
             n = max(map(len, held.values()), default=1)
             TRACE.append((time.monotonic_ns(), "published", first + n - 1))
 
-    def report(self, minute: int) -> None:
-        """Report every minute up to ``minute`` stepped (and its outputs sent), with their
+    def report(self, step: int) -> None:
+        """Report every step up to ``step`` stepped (and its outputs sent), with their
         compute time."""
         self.send_held()
         self.bus.publish(
             topics.report(self.plan.run_id, self.model.name),
-            minute,
+            step,
             {"status": "ok", "compute_s": self.compute_s},
         )
         self.compute_s = 0.0
         self.reported_at = time.monotonic()
-        self.reported = minute
+        self.reported = step
 
     def run(self) -> dict[str, Any]:
-        """Step released minutes until the orchestrator stops the run; returns the stop message."""
+        """Step released steps until the orchestrator stops the run; returns the stop message."""
         self.wire()
         idle_s = max(3 * self.timeout_s, 30.0)
         before_s = self.plan.start_wait_s(self.timeout_s)
@@ -505,29 +506,29 @@ class ParticipantLoop:
         while True:
             # Before the first input of the run arrives, the others may still be joining.
             first = self.plan.start_stepping
-            started = self.next_minute > first or any(
+            started = self.next_step > first or any(
                 m >= first for series in self.store.values() for m in series
             )
-            waiting_for_inputs = started and self.next_minute <= self.released
+            waiting_for_inputs = started and self.next_step <= self.released
             # before the start, as long as the orchestrator waits for the others to join
             limit = backstop_s if waiting_for_inputs else idle_s if started else before_s
             left = max(0.0, since + limit - time.monotonic())
-            unreported = self.next_minute - 1 > self.reported
+            unreported = self.next_step - 1 > self.reported
             if self.held is not None and self.bus.inbox.empty():
                 self.send_held()  # nobody waits for what this one holds while it waits
             try:
                 item = self.bus.get(timeout=min(left, IDLE_REPORT_S) if unreported else left)
             except queue.Empty:
                 if unreported and left > IDLE_REPORT_S:
-                    self.report(self.next_minute - 1)  # waited: say how far this one got
+                    self.report(self.next_step - 1)  # waited: say how far this one got
                     continue
                 if waiting_for_inputs:
                     what = ", ".join(
-                        f"{t} from {s} (minute {m})" for t, s, m in self._missing(self.next_minute)
+                        f"{t} from {s} (step {m})" for t, s, m in self._missing(self.next_step)
                     )
                     raise BusError(
                         f"{self.model.name}: no input within {backstop_s:g} s "
-                        f"at minute {self.next_minute}: {what}"
+                        f"at step {self.next_step}: {what}"
                     ) from None
                 raise BusError(
                     f"{self.model.name}: nothing from the orchestrator for {limit:g} s"
@@ -539,8 +540,8 @@ class ParticipantLoop:
             except schema.MessageError as exc:
                 detail = f"{self.model.name}: {exc}"
                 log.error("%s", detail)
-                raise self.fail(self.next_minute, detail) from None
-            if self._advance() or (not waiting_for_inputs and self.next_minute <= self.released):
+                raise self.fail(self.next_step, detail) from None
+            if self._advance() or (not waiting_for_inputs and self.next_step <= self.released):
                 since = time.monotonic()
 
 

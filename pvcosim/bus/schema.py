@@ -3,13 +3,13 @@
 docs/topics.md describes the topics for people; this module is the same table for the code.
 A receiver checks a message against its topic's schema before it stores it: that it decoded,
 that it is of this run, that its ``sender`` is the key's and one of the plan's producers of
-that topic, that its ``minute`` is an integer inside the run and inside the window the
+that topic, that its ``step`` is an integer inside the run and inside the window the
 lockstep allows, that it has exactly the topic's fields, each of the right type, arrays one
 dimensional, of the plan's length (a pool's houses, every house, the feeder's buses) and
 finite, and, where the plan fixes them, the right values (a pool's house ids and their buses,
 the feeder's bus numbers, commands of -1, 0 or +1). A message that fails stops the run with
 an error naming the key, the sender and every problem found (:class:`MessageError`). A second
-message for a minute already held is ignored when identical and an error otherwise.
+message for a step already held is ignored when identical and an error otherwise.
 
 The router's access control already keeps strangers off the keys (pvcosim/bus/security.py);
 this check guards against a faulty participant (a broken plug-in, a mismatched version) and
@@ -64,14 +64,14 @@ WEATHER_FIELDS = (
     "sun_zenith_deg", "sun_azimuth_deg", "t_ground_c",
 )  # fmt: skip
 
-#: The weather of one minute, as a receiver's model gets it.
+#: The weather of one step, as a receiver's model gets it.
 WEATHER = _fields("float", None, *WEATHER_FIELDS)
 
-#: The weather of one release block on the bus: ``minute`` is the block's first minute,
-#: ``minutes`` its length, each field an array of that length (the orchestrator's block of the
+#: The weather of one release block on the bus: ``step`` is the block's first step,
+#: ``steps`` its length, each field an array of that length (the orchestrator's block of the
 #: plan, :meth:`pvcosim.plan.Plan.block_end`). A receiver checks the block whole, then takes it
-#: as one message of :data:`WEATHER` per minute (:meth:`InboundCheck.messages`).
-WEATHER_BLOCK = {"minutes": Field("int"), **_fields("float", "block", *WEATHER_FIELDS)}
+#: as one message of :data:`WEATHER` per step (:meth:`InboundCheck.messages`).
+WEATHER_BLOCK = {"steps": Field("int"), **_fields("float", "block", *WEATHER_FIELDS)}
 
 HOUSES = {
     **_fields("int", "pool", "house", "bus", "hvac_lockout_min", "dhw_lockout_min"),
@@ -138,11 +138,11 @@ COMMANDS = {
     "hvac_setpoint_c": Field("float", "houses", nullable=True),  # null: houses keep their own
 }
 
-#: The field of a batched message: the per-minute payloads (without ``run``, ``minute`` and
-#: ``sender``) of the minutes ``minute``, ``minute + 1``, ... of one block, in order. The
+#: The field of a batched message: the per-step payloads (without ``run``, ``step`` and
+#: ``sender``) of the steps ``step``, ``step + 1``, ... of one block, in order. The
 #: simulators of :attr:`pvcosim.plan.Plan.batched_kinds` send their outputs so (a message of
-#: one minute from them is taken too: an external one need not batch), the others never; a
-#: receiver checks every payload, then takes each as the message of its minute.
+#: one step from them is taken too: an external one need not batch), the others never; a
+#: receiver checks every payload, then takes each as the message of its step.
 BATCH = "batch"
 
 #: Interface variables: ``data/<topic>/<sender>``.
@@ -169,11 +169,11 @@ STOP = {
     "roster": Field("list"),
 }
 
-STATUS_MINUTE = {
-    "event": Field("str", values=("minute",)),
-    "last_minute": Field("int"),
+STATUS_STEP = {
+    "event": Field("str", values=("step",)),
+    "last_step": Field("int"),
     "wall_s": Field("float"),
-    "minute_s": Field("float"),
+    "wall_s_per_step": Field("float"),
     "timing_s": Field("counts"),
     "slowest": Field("str"),
 }
@@ -189,13 +189,13 @@ _ARRAY_KINDS = {"float": "f", "int": "iu", "bool": "b"}
 def field_problems(
     msg: dict[str, Any], schema: dict[str, Field], lengths: dict[str, int], optional=()
 ) -> list[str]:
-    """Every problem of ``msg``'s fields against ``schema`` (``run``, ``minute`` and ``sender``
+    """Every problem of ``msg``'s fields against ``schema`` (``run``, ``step`` and ``sender``
     are checked by the caller). ``lengths`` maps a field's ``length`` to the plan's number."""
     problems = []
     missing = [f for f in schema if f not in msg and f not in optional]
     if missing:
         problems.append(f"missing {', '.join(missing)}")
-    unknown = [str(f) for f in msg if f not in schema and f not in ("run", "minute", "sender")]
+    unknown = [str(f) for f in msg if f not in schema and f not in ("run", "step", "sender")]
     if unknown:
         problems.append(f"unknown field(s) {', '.join(unknown)}")
     for name, spec in schema.items():
@@ -284,16 +284,16 @@ def _scalar_problems(name: str, v: Any, spec: Field) -> list[str]:
     return []
 
 
-def keep_once(held: dict, slot: Any, msg: dict[str, Any], key: str, minute: int) -> None:
+def keep_once(held: dict, slot: Any, msg: dict[str, Any], key: str, step: int) -> None:
     """Keep ``msg`` in ``held[slot]`` unless one is there already: the same message again is
-    ignored, a different one for the same minute refused (:class:`MessageError`)."""
+    ignored, a different one for the same step refused (:class:`MessageError`)."""
     old = held.get(slot)
     if old is None:
         held[slot] = msg
     elif not same_message(old, msg):
         raise MessageError(
             f"refused {key} (sender {msg.get('sender')}): a second, different message for "
-            f"minute {minute}"
+            f"step {step}"
         )
 
 
@@ -317,16 +317,16 @@ def same_message(a: dict[str, Any], b: dict[str, Any]) -> bool:
 
 
 def unbatch(msg: Any) -> list[Any]:
-    """The messages of one minute each that a data message holds: itself, or a
-    :data:`BATCH`'s payloads, each with the envelope of its minute. No check (the receivers'
+    """The messages of one step each that a data message holds: itself, or a
+    :data:`BATCH`'s payloads, each with the envelope of its step. No check (the receivers'
     is :meth:`InboundCheck.messages`); what is not a batch of mappings stays as it is."""
     if not isinstance(msg, dict):
         return [msg]
-    batch, m0 = msg.get(BATCH), msg.get("minute")
+    batch, m0 = msg.get(BATCH), msg.get("step")
     if type(batch) is not list or type(m0) is not int:
         return [msg]
     head = {"run": msg.get("run"), "sender": msg.get("sender")}
-    return [{**p, **head, "minute": m0 + i} for i, p in enumerate(batch) if type(p) is dict]
+    return [{**p, **head, "step": m0 + i} for i, p in enumerate(batch) if type(p) is dict]
 
 
 class InboundCheck:
@@ -339,20 +339,20 @@ class InboundCheck:
     kind : str
         The receiver's kind: which topics and producers it accepts
         (:data:`pvcosim.services.registry.INPUTS`).
-    ahead_min : int
-        How many minutes beyond the receiver's next minute a producer can be at most; a message
+    ahead_steps : int
+        How many steps beyond the receiver's next step a producer can be at most; a message
         further ahead was not released by the orchestrator.
     """
 
-    def __init__(self, plan, kind: str, ahead_min: int):
+    def __init__(self, plan, kind: str, ahead_steps: int):
         from pvcosim.plan import feeder_of
         from pvcosim.services import registry
 
         self.plan = plan
         self.run_id = plan.run_id
-        self.ahead_min = int(ahead_min)
-        self.first = plan.first_minute
-        self.last = plan.last_minute
+        self.ahead_steps = int(ahead_steps)
+        self.first = plan.first_step
+        self.last = plan.last_step
         self.producers: dict[str, set[str]] = {}
         for topic, producer_kind in registry.inputs_of(plan.scenario, kind):
             self.producers.setdefault(topic, set()).update(plan.names_of(producer_kind))
@@ -367,8 +367,8 @@ class InboundCheck:
                 self.pool_houses[p["name"]] = (ids, plan.house_bus[ids - 1])
         self._command_houses = np.zeros(0, dtype=np.int64)
 
-    def data(self, key: str, msg: Any, next_minute: int) -> int:
-        """Check a ``data/<topic>/<sender>`` message; returns its minute or raises
+    def data(self, key: str, msg: Any, next_step: int) -> int:
+        """Check a ``data/<topic>/<sender>`` message; returns its step or raises
         :class:`MessageError`."""
         parts = key.split("/")
         topic, sender = (parts[3], parts[4]) if len(parts) == 5 else ("?", "?")
@@ -384,106 +384,106 @@ class InboundCheck:
                 f"sender {sender!r} is not a producer of {topic} in the plan "
                 f"({', '.join(sorted(self.producers[topic]))})"
             )
-        problems += self._envelope(msg, sender, next_minute)
+        problems += self._envelope(msg, sender, next_step)
         if not problems and topic in DATA:
             lengths = {"buses": len(self.bus_ids), "houses": self.plan.n_houses}
             if topic == "houses":
                 lengths["pool"] = len(self.pool_houses[sender][0])
             if BATCH in msg or topic == "weather":  # the rest of the plan's block
-                block = self.plan.block_end(msg["minute"]) - msg["minute"] + 1
+                block = self.plan.block_end(msg["step"]) - msg["step"] + 1
             if topic == "weather":
                 lengths["block"] = block
-                n = msg.get("minutes")
+                n = msg.get("steps")
                 if type(n) is int and n != block:
-                    problems.append(f"minutes is {n}, not {block} (the plan's block from minute "
-                                    f"{msg['minute']})")  # fmt: skip
+                    problems.append(f"steps is {n}, not {block} (the plan's block from step "
+                                    f"{msg['step']})")  # fmt: skip
                 problems += field_problems(msg, DATA[topic], lengths)
             elif BATCH in msg and sender in self.batched:
-                problems += self._batch_problems(topic, sender, msg, lengths, block, next_minute)
+                problems += self._batch_problems(topic, sender, msg, lengths, block, next_step)
             elif BATCH in msg:
                 problems.append(f"a batch from {sender}, which feeds back to itself in this plan: "
-                                "its messages go a minute at a time")  # fmt: skip
+                                "its messages go a step at a time")  # fmt: skip
             else:
                 problems += field_problems(msg, DATA[topic], lengths)
             if not problems and BATCH not in msg:
                 problems += self._values(topic, sender, msg)
         if problems:
             raise MessageError(
-                f"refused {where} at minute {msg.get('minute')!r}: " + "; ".join(problems)
+                f"refused {where} at step {msg.get('step')!r}: " + "; ".join(problems)
             )
-        return int(msg["minute"])
+        return int(msg["step"])
 
     def _batch_problems(
-        self, topic: str, sender: str, msg: dict, lengths: dict, block: int, next_minute: int
+        self, topic: str, sender: str, msg: dict, lengths: dict, block: int, next_step: int
     ) -> list[str]:
-        """Every problem of a :data:`BATCH` message: its form, then each minute's payload."""
-        unknown = [str(f) for f in msg if f not in (BATCH, "run", "minute", "sender")]
+        """Every problem of a :data:`BATCH` message: its form, then each step's payload."""
+        unknown = [str(f) for f in msg if f not in (BATCH, "run", "step", "sender")]
         if unknown:
             return [f"unknown field(s) {', '.join(unknown)} (a batch holds only {BATCH})"]
         batch = msg.get(BATCH)
         if type(batch) is not list or not 1 <= len(batch) <= block:
             got = len(batch) if type(batch) is list else type(batch).__name__
-            return [f"{sender} sends a batch (a list of 1 to {block} minutes, the rest of the "
+            return [f"{sender} sends a batch (a list of 1 to {block} steps, the rest of the "
                     f"plan's block), got {got}"]  # fmt: skip
-        last = msg["minute"] + len(batch) - 1
-        if next_minute is not None and last > next_minute + self.ahead_min:
-            return [self._not_released(last, next_minute)]
+        last = msg["step"] + len(batch) - 1
+        if next_step is not None and last > next_step + self.ahead_steps:
+            return [self._not_released(last, next_step)]
         problems = []
         for i, payload in enumerate(batch):
-            where = f"minute {msg['minute'] + i}: "
+            where = f"step {msg['step'] + i}: "
             if type(payload) is not dict:
                 problems.append(where + f"not a mapping of fields ({type(payload).__name__})")
                 continue
-            if envelope := [f for f in ("run", "minute", "sender") if f in payload]:
-                problems.append(where + f"{', '.join(envelope)} belong to the batch, not a minute")
+            if envelope := [f for f in ("run", "step", "sender") if f in payload]:
+                problems.append(where + f"{', '.join(envelope)} belong to the batch, not a step")
                 continue
             p = field_problems(payload, DATA[topic], lengths)
             problems += [where + x for x in p or self._values(topic, sender, payload)]
         return problems
 
-    def messages(self, key: str, msg: Any, next_minute: int) -> list[tuple[int, dict]]:
-        """Check a ``data/<topic>/<sender>`` message (:meth:`data`); ``(minute, message)`` of
-        every minute it holds: itself, a batch's payloads with the envelope of their minute,
-        or a weather block's minutes as one :data:`WEATHER` message each (floats)."""
-        minute = self.data(key, msg, next_minute)
+    def messages(self, key: str, msg: Any, next_step: int) -> list[tuple[int, dict]]:
+        """Check a ``data/<topic>/<sender>`` message (:meth:`data`); ``(step, message)`` of
+        every step it holds: itself, a batch's payloads with the envelope of their step,
+        or a weather block's steps as one :data:`WEATHER` message each (floats)."""
+        step = self.data(key, msg, next_step)
         if BATCH in msg:
-            return [(m["minute"], m) for m in unbatch(msg)]
+            return [(m["step"], m) for m in unbatch(msg)]
         if not key.endswith("/weather/orchestrator"):
-            return [(minute, msg)]
+            return [(step, msg)]
         cols = [(f, msg[f].tolist()) for f in WEATHER_FIELDS]
         out = []
-        for i in range(msg["minutes"]):
-            m = {"run": msg["run"], "minute": minute + i, "sender": msg["sender"]}
+        for i in range(msg["steps"]):
+            m = {"run": msg["run"], "step": step + i, "sender": msg["sender"]}
             for f, values in cols:
                 m[f] = values[i]
-            out.append((minute + i, m))
+            out.append((step + i, m))
         return out
 
-    def _envelope(self, msg: dict, sender: str, next_minute: int | None) -> list[str]:
-        """Run, sender and minute of a message (the minute inside the lockstep's window when
-        ``next_minute``, the receiver's, is given)."""
+    def _envelope(self, msg: dict, sender: str, next_step: int | None) -> list[str]:
+        """Run, sender and step of a message (the step inside the lockstep's window when
+        ``next_step``, the receiver's, is given)."""
         problems = []
         if msg.get("run") != self.run_id:
             problems.append(f"run is {msg.get('run')!r}, not {self.run_id!r}")
         if msg.get("sender") != sender:
             problems.append(f"sender field {msg.get('sender')!r} is not the key's {sender!r}")
-        m = msg.get("minute")
+        m = msg.get("step")
         if not isinstance(m, int) or isinstance(m, bool):
-            problems.append(f"minute must be an integer, got {type(m).__name__}")
-        elif next_minute is None:
+            problems.append(f"step must be an integer, got {type(m).__name__}")
+        elif next_step is None:
             pass
         elif not self.first <= m <= self.last:
-            problems.append(f"minute {m} is outside the run ({self.first}..{self.last})")
-        elif m < next_minute - 1:
-            problems.append(f"minute {m} was already used (this participant is at {next_minute})")
-        elif m > next_minute + self.ahead_min:
-            problems.append(self._not_released(m, next_minute))
+            problems.append(f"step {m} is outside the run ({self.first}..{self.last})")
+        elif m < next_step - 1:
+            problems.append(f"step {m} was already used (this participant is at {next_step})")
+        elif m > next_step + self.ahead_steps:
+            problems.append(self._not_released(m, next_step))
         return problems
 
-    def _not_released(self, m: int, next_minute: int) -> str:
+    def _not_released(self, m: int, next_step: int) -> str:
         return (
-            f"minute {m} was not released yet (this participant is at {next_minute}, "
-            f"nobody can be more than {self.ahead_min} ahead)"
+            f"step {m} was not released yet (this participant is at {next_step}, "
+            f"nobody can be more than {self.ahead_steps} ahead)"
         )
 
     def _values(self, topic: str, sender: str, msg: dict) -> list[str]:
@@ -497,7 +497,7 @@ class InboundCheck:
                 problems.append("bus of a house is not the plan's")
         elif topic == "commands":
             house = msg["house"]
-            # the order is the controller's; the same as last minute's needs no sort
+            # the order is the controller's; the same as last step's needs no sort
             if not np.array_equal(house, self._command_houses):
                 if not np.array_equal(np.sort(house), np.arange(1, self.plan.n_houses + 1)):
                     problems.append(f"house ids are not every house 1..{self.plan.n_houses} once")
@@ -527,4 +527,4 @@ class InboundCheck:
 def status_schema(msg: Any) -> dict[str, Field]:
     """The schema of a ``ctl/status`` message, by its event."""
     event = msg.get("event") if isinstance(msg, dict) else None
-    return STATUS_START if event == "start" else STATUS_MINUTE
+    return STATUS_START if event == "start" else STATUS_STEP

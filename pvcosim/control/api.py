@@ -92,7 +92,7 @@ class ControlSetup:
         Load power factor of the houses.
     seed : int
         The scenario seed (``run.seed``).
-    first_minute, last_minute, record_from : int
+    first_step, last_minute, record_from : int
         The minutes the strategy is stepped (warm-up included, ``last_minute`` exclusive) and
         the first recorded one.
     start : datetime.datetime
@@ -130,7 +130,7 @@ class ControlSetup:
     house_scale: np.ndarray
     power_factor: float
     seed: int
-    first_minute: int
+    first_step: int
     last_minute: int
     record_from: int
     start: _dt.datetime

@@ -23,7 +23,7 @@ class BuildingPool(Participant):
             self.plan.scenario,
             self.spec["houses"],
             self.plan.house_bus,
-            prewarm=self.plan.resume_minute is None,
+            prewarm=self.plan.resume_step is None,
         )
 
     def step(self, minute, inputs):

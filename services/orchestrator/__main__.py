@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
             orch.stop(False, f"orchestrator stopped: {type(exc).__name__} {exc}", grace_s=1.0)
             raise
         orch.stop(True, "completed", wall)
-        log.info("run completed: %d minutes in %.2f s", plan.minutes, wall)
+        log.info("run completed: %d steps in %.2f s", plan.steps, wall)
     return 0
 
 

@@ -1,21 +1,21 @@
 """The lockstep orchestrator: the paper's master algorithm as a process on the bus.
 
 It knows the expected participants from the plan and waits for every one to join (liveliness
-tokens, with history, so a join cannot be missed). It then releases minutes a block at a time
+tokens, with history, so a join cannot be missed). It then releases steps a block at a time
 (``schedule.block_min``): for a block it publishes the block's weather in one message and, if
-some simulator has no same-minute input (see ``needs_release``), ``ctl/tick {minute: the
+some simulator has no same-step input (see ``needs_release``), ``ctl/tick {step: the
 block's last}``. Each simulator steps k once k is released and its inputs have arrived (the
 stage schedule fixes which inputs are of k and which of k-1, so the grid's step of k follows
 the pools' and PV's, and the pools' step of k+1 follows the controller's commands of k), and
 reports at the end of each block. The orchestrator keeps the release at most
-``schedule.lookahead_min`` minutes and one block beyond the last minute every simulator has
+``schedule.lookahead_min`` steps and one block beyond the last step every simulator has
 reported (rounded up to a block's end; more blocks where simulators send theirs a block at a time,
-``Plan.release_ahead_min``), and the recorder at most ``Plan.recorder_window``
-minutes behind; it publishes ``ctl/status`` once a block.
+``Plan.release_ahead_steps``), and the recorder at most ``Plan.recorder_window``
+steps behind; it publishes ``ctl/status`` once a block.
 
 A participant that reports an error, whose token vanishes (process died, host lost) or that
 stays silent past the timeout stops the run: the orchestrator publishes ``ctl/stop`` with a
-reason naming the participant and the minute, and exits non-zero. Of the silent simulators it
+reason naming the participant and the step, and exits non-zero. Of the silent simulators it
 names the ones of the earliest stage (the others are waiting on them).
 """
 
@@ -54,12 +54,12 @@ class Orchestrator:
     plan : Plan
         The run plan.
     weather : Weather
-        Weather of the run, indexed by minute k from midnight.
+        Weather of the run, indexed by step k from midnight.
     timeout_s : float
         How long the run may go without a report before the silent participants are named and
         the run stopped [s].
     join_timeout_s : float
-        How long to wait for every participant to join before minute 0.
+        How long to wait for every participant to join before step 0.
     """
 
     def __init__(
@@ -91,23 +91,25 @@ class Orchestrator:
         stages = {n: plan.stage_of(self.kind_of[n]) for n in self.expected}
         self.stage_of = {n: st for n, st in stages.items() if st is not None}
         self.simulators = list(self.stage_of)
-        # ctl/tick only when a simulator has no same-minute input to release it.
+        # ctl/tick only when a simulator has no same-step input to release it.
         self.send_ticks = any(needs_release(plan, self.kind_of[n]) for n in self.simulators)
-        start = plan.start_stepping  # first_minute, or after the checkpoint resumed from
+        start = plan.start_stepping  # first_step, or after the checkpoint resumed from
         self.reported = {n: start - 1 for n in self.simulators}
-        #: Each simulator's compute time per minute over its last report's minutes [s].
+        #: Each simulator's compute time per step over its last report's steps [s].
         self.timing_s: dict[str, float] = {}
         self.heard = 0.0  # when the last report came (the timeouts count from it)
         self.released = start - 1
         self.recorded = start - 1
         self.checkpoints_due: list[int] = []  # saved by the services, not yet marked complete
-        self.minute: int | None = None
+        self.step: int | None = None
         self.t_start = time.monotonic()
-        self.check = schema.InboundCheck(plan, "orchestrator", ahead_min=0)
+        self.check = schema.InboundCheck(plan, "orchestrator", ahead_steps=0)
 
     # -- events -----------------------------------------------------------------------------
     def _where(self) -> str:
-        return "before minute 0" if self.minute is None else f"at minute {self.minute}"
+        if self.step is None:
+            return "before the first step"
+        return f"at {self.plan.step_text(self.step)}"
 
     def _event(self, tag: str, key: str, msg: Any) -> None:
         if tag == "alive":
@@ -149,21 +151,21 @@ class Orchestrator:
             sender = msg.get("sender")
             if msg.get("status") == "error":
                 raise RunAborted(f"participant {sender} failed {self._where()}: {msg.get('error')}")
-            minute = int(msg["minute"])
+            step = int(msg["step"])
             if self.kind_of.get(sender) == "recorder":
-                self.recorded = max(self.recorded, minute)
+                self.recorded = max(self.recorded, step)
                 self.heard = time.monotonic()
             elif sender in self.reported:
-                # A report covers every minute since the sender's last one (a block, or less
+                # A report covers every step since the sender's last one (a block, or less
                 # when the block is slow), and none that was not released.
                 before = self.reported[sender]
-                if not before < minute <= self.released:
+                if not before < step <= self.released:
                     raise RunAborted(
-                        f"participant {sender} reported minute {minute} after {before} "
+                        f"participant {sender} reported step {step} after {before} "
                         f"(released: up to {self.released}) {self._where()}"
                     )
-                self.reported[sender] = minute
-                self.timing_s[sender] = float(msg.get("compute_s", 0.0)) / (minute - before)
+                self.reported[sender] = step
+                self.timing_s[sender] = float(msg.get("compute_s", 0.0)) / (step - before)
                 self.heard = time.monotonic()
 
     def _wait(self, done, what, timeout_s: float) -> None:
@@ -207,14 +209,14 @@ class Orchestrator:
         """Publish the weather of every block up to the one that holds ``upto`` (one message
         a block), and their release when a simulator waits for ``ctl/tick``."""
         run = self.plan.run_id
-        upto = min(upto, self.plan.last_minute)
+        upto = min(upto, self.plan.last_step)
         if upto <= self.released:
             return
         while self.released < upto:
             k0 = self.released + 1
             k1 = self.plan.block_end(k0)
             d = [data_minute(k) for k in range(k0, k1 + 1)]
-            w: dict[str, Any] = {"minutes": k1 - k0 + 1}
+            w: dict[str, Any] = {"steps": k1 - k0 + 1}
             for f in WEATHER_FIELDS:
                 w[f] = np.asarray(getattr(self.weather, f), dtype=float)[d]
             self.bus.publish(topics.data(run, "weather", "orchestrator"), k0, w)
@@ -223,7 +225,7 @@ class Orchestrator:
             self.bus.publish(topics.tick(run), self.released, {})
 
     def silent(self, k: int) -> str:
-        """Who stalls the run: of those that have not reported the first minute someone still
+        """Who stalls the run: of those that have not reported the first step someone still
         owes (every simulator reports how far it got once it waits for inputs, so this is
         where the run stands), the earliest stage's; the rest wait on them."""
         k = min(k, min(self.reported.values()) + 1)
@@ -231,14 +233,14 @@ class Orchestrator:
         first = min(self.stage_of[n] for n in quiet)
         culprits = [n for n in quiet if self.stage_of[n] == first]
         waiting = [n for n in quiet if self.stage_of[n] != first]
-        text = f"no report from {', '.join(culprits)} for minute {k}"
+        text = f"no report from {', '.join(culprits)} for step {k}"
         if waiting:
             text += f" (waiting on it: {', '.join(waiting)})"
         return text
 
-    def await_minute(self, k: int) -> None:
+    def await_step(self, k: int) -> None:
         """Wait until every simulator reported ``k`` (and the recorder is close enough)."""
-        self.minute = k
+        self.step = k
         self._wait(
             lambda: all(self.reported[n] >= k for n in self.simulators),
             lambda: self.silent(k),
@@ -247,25 +249,25 @@ class Orchestrator:
         # The recorder may lag, but only so far.
         self._wait(
             lambda: self.recorded >= k - self.plan.recorder_window,
-            lambda: f"recorder fell behind (last recorded minute {self.recorded}) and sent nothing",
+            lambda: f"recorder fell behind (last recorded step {self.recorded}) and sent nothing",
             self.timeout_s,
         )
 
     def run(self) -> float:
-        """Run every minute of the plan, block by block; returns the wall time of the minutes
+        """Run every step of the plan, block by block; returns the wall time of the steps
         [s]."""
         self.wire()
         self.join()
         t0 = time.monotonic()
-        last = self.plan.last_minute
+        last = self.plan.last_step
         start = self.plan.start_stepping
-        self.release(start - 1 + self.plan.release_ahead_min)
+        self.release(start - 1 + self.plan.release_ahead_steps)
         t_prev = t0
         k = start
         while k <= last:
             end = self.plan.block_end(k)
-            self.await_minute(end)
-            self.release(end + self.plan.release_ahead_min)
+            self.await_step(end)
+            self.release(end + self.plan.release_ahead_steps)
             self.checkpoints_due += [c for c in range(k - 1, end) if self.plan.saves_checkpoint(c)]
             self.mark_checkpoints()
             now = time.monotonic()
@@ -275,10 +277,10 @@ class Orchestrator:
                 topics.status(self.plan.run_id),
                 end,
                 {
-                    "event": "minute",
-                    "last_minute": last,
+                    "event": "step",
+                    "last_step": last,
                     "wall_s": now - t0,
-                    "minute_s": (now - t_prev) / (end - k + 1),
+                    "wall_s_per_step": (now - t_prev) / (end - k + 1),
                     "timing_s": timing,
                     "slowest": slowest,
                 },
@@ -287,7 +289,7 @@ class Orchestrator:
             k = end + 1
         self._wait(
             lambda: self.recorded >= last,
-            lambda: f"recorder did not confirm the last minute {last} (at {self.recorded})",
+            lambda: f"recorder did not confirm the last step {last} (at {self.recorded})",
             self.timeout_s,
         )
         self.mark_checkpoints()
@@ -295,7 +297,7 @@ class Orchestrator:
 
     def mark_checkpoints(self) -> None:
         """Mark complete every due checkpoint whose files are all written: each service writes
-        its file for minute c before it steps (records) c + 1, so once every simulator reported
+        its file for step c before it steps (records) c + 1, so once every simulator reported
         c + 1 and the recorder recorded it, they are there (an external participant writes
         none: its run's checkpoints stay incomplete)."""
         from pvcosim import checkpoint
@@ -307,16 +309,16 @@ class Orchestrator:
             if self.recorded < c + 1 or any(self.reported[n] < c + 1 for n in self.simulators):
                 continue
             self.checkpoints_due.remove(c)
-            d = checkpoint.minute_dir(self.plan.checkpoint_dir, c)
+            d = checkpoint.step_dir(self.plan.checkpoint_dir, c)
             missing = [n for n in kinds if not (d / f"{n}.pkl").is_file()]
             if missing:
-                log.warning("checkpoint of minute %d incomplete: no state of %s", c, missing)
+                log.warning("checkpoint of step %d incomplete: no state of %s", c, missing)
                 continue
             pools = {p["name"]: p["houses"] for p in self.plan.participants if "houses" in p}
             checkpoint.mark_complete(self.plan.checkpoint_dir, c, {
                 "run_id": self.plan.run_id, "kinds": kinds, "pools": pools,
             })  # fmt: skip
-            log.info("checkpoint of minute %d complete", c)
+            log.info("checkpoint of step %d complete", c)
 
     def stop(self, ok: bool, reason: str, wall_s: float | None = None, grace_s: float = 5.0):
         """Publish ``ctl/stop`` and wait (at most ``grace_s``) until every participant has left.
@@ -325,10 +327,10 @@ class Orchestrator:
         message, so the orchestrator stays until the others have gone: none of them can take
         the end of a good run for the orchestrator dying.
         """
-        minute = self.minute if self.minute is not None else self.plan.first_minute
+        step = self.step if self.step is not None else self.plan.first_step
         self.bus.publish(
             topics.stop(self.plan.run_id),
-            minute,
+            step,
             {"ok": ok, "reason": reason, "wall_s": wall_s, "roster": list(self.members.values())},
         )
         present = {n for n in self.members if n != self.bus.name} - self.gone

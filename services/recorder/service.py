@@ -1,10 +1,10 @@
 """Recorder service: writes the results as they arrive (bus, house and system tables).
 
 An observer on the bus, in no stage: it subscribes to the interface variables of every
-simulator, and once it holds everything of minute k it appends the rows and moves on. At the
+simulator, and once it holds everything of step k it appends the rows and moves on. At the
 end of each block (or when a second passed since the last write) it writes the block's rows
-(one record batch per table) and reports the last minute written to the orchestrator, which
-lets the recorder lag by a bounded number of minutes. On
+(one record batch per table) and reports the last step written to the orchestrator, which
+lets the recorder lag by a bounded number of steps. On
 ``ctl/stop`` it writes the last part files, merges them, and writes manifest.json and
 metrics.json (also when the run was aborted: what was computed is kept).
 """
@@ -130,19 +130,19 @@ class Recorder:
         self.out.mkdir(parents=True, exist_ok=True)
         self.expected = {(t, s) for t, kind in INPUTS["recorder"] for s in plan.names_of(kind)}
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
-        self.next_minute = plan.first_minute
+        self.next_step = plan.first_step
         self.stop_seen: dict[str, Any] | None = None  # a stop that came after an own error
         self.write_error: str | None = None
-        self.check = schema.InboundCheck(plan, "recorder", plan.recorder_window + plan.ahead_min)
+        self.check = schema.InboundCheck(plan, "recorder", plan.recorder_window + plan.ahead_steps)
         self.reported_at = time.monotonic()
-        self.written = plan.first_minute - 1  # the last minute in the files (and reported)
-        self.whole_minute = DeferredExit()
-        self.whole_minute.install()
+        self.written = plan.first_step - 1  # the last step in the files (and reported)
+        self.whole_step = DeferredExit()
+        self.whole_step.install()
         self.status_sub = None
         self.record_names: list[str] | None = None
         self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
         self.daily = DailyMetrics(self.out / "days.csv")
-        self.day: int | None = None  # the day being recorded (minute // 1440)
+        self.day: int | None = None  # the day being recorded (step // 1440)
         sc = plan.scenario
         self.metrics = Metrics(
             plan.n_houses,
@@ -156,8 +156,8 @@ class Recorder:
                 else None
             ),
         )
-        if plan.resume_minute is not None:
-            self._resume(plan.resume_minute)  # may replace the writers, metrics and the day
+        if plan.resume_step is not None:
+            self._resume(plan.resume_step)  # may replace the writers, metrics and the day
             return
         self.manifest: dict[str, Any] = {
             "run_id": plan.run_id,
@@ -176,7 +176,7 @@ class Recorder:
 
     def _checkpoint(self, k: int) -> None:
         """Before recording ``k + 1``: the metrics, the day and the strategy's columns (the
-        tables hold every minute up to ``k``: a resume cuts them there, their schema with
+        tables hold every step up to ``k``: a resume cuts them there, their schema with
         them)."""
         from pvcosim import checkpoint
 
@@ -185,7 +185,7 @@ class Recorder:
         checkpoint.save_state(self.plan.checkpoint_dir, k, self.bus.name, "recorder", state)
 
     def _resume(self, k: int) -> None:
-        """Take up the checkpoint of minute ``k``: the tables cut after ``k``, the metrics of
+        """Take up the checkpoint of step ``k``: the tables cut after ``k``, the metrics of
         then, the manifest kept (with this resume added)."""
         from pvcosim import checkpoint
 
@@ -194,7 +194,7 @@ class Recorder:
         self.daily.path = self.out / "days.csv"
         self.record_names = saved["record_names"]
         self.writers = cut_tables_after(self.out, k, self.day)
-        self.next_minute = k + 1
+        self.next_step = k + 1
         self.written = k
         try:
             self.manifest = read_manifest(self.out)
@@ -219,12 +219,12 @@ class Recorder:
         # The data wait in Zenoh's channels and are read every DRAIN_S (the recorder is on no
         # one's critical path: no Python wakes per message while the simulators step). Their
         # number is bounded: the orchestrator releases at most the window and the lookahead
-        # beyond the recorder's last report, one message a minute (or a block) per sender.
-        span = self.plan.recorder_window + self.plan.ahead_min + self.plan.block_min
+        # beyond the recorder's last report, one message a step (or a block) per sender.
+        span = self.plan.recorder_window + self.plan.ahead_steps + self.plan.block_steps
         for topic, kind in sorted(set(INPUTS["recorder"])):
             capacity = 2 * span * max(1, len(self.plan.names_of(kind)))
             self.bus.subscribe_fifo(topics.data_all(run, topic), "data", capacity)
-        # Only for the start event (the roster); dropped once it came, so the per-minute status
+        # Only for the start event (the roster); dropped once it came, so the per-step status
         # is not delivered here for nothing.
         self.status_sub = self.bus.subscribe(topics.status(run), "status")
         self.bus.subscribe(topics.stop(run), "stop")
@@ -286,7 +286,7 @@ class Recorder:
             [int(refused.get("hvac", 0)) + int(refused.get("dhw", 0))], dtype=np.int64
         )
         sys_cols["sp_clipped"] = np.array([int(refused.get("setpoint", 0))], dtype=np.int64)
-        if self.record_names is None:  # the first recorded minute fixes the strategy's columns
+        if self.record_names is None:  # the first recorded step fixes the strategy's columns
             self.record_names = sorted(flex["record"])
         for name in self.record_names:
             sys_cols[f"ctl_{name}"] = np.array([flex["record"].get(name, np.nan)], dtype=float)
@@ -297,52 +297,52 @@ class Recorder:
         self.daily.add(grid, houses)
 
     def _drain(self, report: bool = True) -> None:
-        """Record every complete minute in order. A SIGTERM waits until the minute in hand is
-        written whole (a minute half in the tables would be worse than one missing)."""
+        """Record every complete step in order. A SIGTERM waits until the step in hand is
+        written whole (a step half in the tables would be worse than one missing)."""
         while True:
-            got = self.pending.get(self.next_minute)
+            got = self.pending.get(self.next_step)
             if got is None or not self.expected <= set(got):
                 return
-            k = self.next_minute
-            with self.whole_minute:
+            k = self.next_step
+            with self.whole_step:
                 if self.plan.saves_checkpoint(k - 1):
-                    self._flush()  # the tables hold every minute up to the checkpoint's
+                    self._flush()  # the tables hold every step up to the checkpoint's
                     self._checkpoint(k - 1)
                 self._record(k, got)
                 del self.pending[k]
-                self.next_minute += 1
+                self.next_step += 1
                 if self.plan.reports_at(k, time.monotonic() - self.reported_at):
                     self._write(report)
 
     def _write(self, report: bool = True) -> None:
-        """Write the minutes recorded since the last write (one record batch per table) and
+        """Write the steps recorded since the last write (one record batch per table) and
         report the last of them: it and every one before it is in the files."""
         self._flush()
         self.reported_at = time.monotonic()
-        k = self.next_minute - 1
+        k = self.next_step - 1
         if report and k > self.written:
             self.bus.publish(topics.report(self.plan.run_id, self.bus.name), k, {"status": "ok"})
         self.written = k
 
     def _flush(self) -> None:
-        """Write the minutes recorded since the last flush (one record batch per table)."""
+        """Write the steps recorded since the last flush (one record batch per table)."""
         for w in self.writers.values():
             w.flush()
 
     def _take(self, key: str, msg: dict[str, Any]) -> None:
         topic, sender = topic_and_sender(key)
-        for minute, m in self.check.messages(key, msg, self.next_minute):
-            schema.keep_once(self.pending.setdefault(minute, {}), (topic, sender), m, key, minute)
+        for step, m in self.check.messages(key, msg, self.next_step):
+            schema.keep_once(self.pending.setdefault(step, {}), (topic, sender), m, key, step)
 
     def run(self, idle_s: float, before_s: float) -> dict[str, Any]:
         """Record until the stop; ``idle_s``: how long nothing may come once the run started,
         ``before_s`` before (``Plan.start_wait_s``). Control messages wake the recorder at
         once; the data are read every :data:`DRAIN_S` (and before a control message is
-        handled, so a stop finds every minute sent before it)."""
+        handled, so a stop finds every step sent before it)."""
         self.wire()
         since = time.monotonic()
         while True:
-            started = self.next_minute > self.plan.first_minute or self.pending
+            started = self.next_step > self.plan.first_step or self.pending
             limit = idle_s if started else before_s
             left = max(0.0, since + limit - time.monotonic())
             try:
@@ -356,9 +356,9 @@ class Recorder:
                 for _tag, key, msg in data:
                     self._take(key, msg)
                 self._drain()
-                held = self.next_minute - 1 > self.written  # recorded, not yet written
+                held = self.next_step - 1 > self.written  # recorded, not yet written
                 if held and since + IDLE_REPORT_S < time.monotonic():
-                    with self.whole_minute:
+                    with self.whole_step:
                         self._write()  # nothing came for a while: write what is held
                 if item is None:
                     if time.monotonic() - since >= limit:
@@ -371,12 +371,12 @@ class Recorder:
             except (schema.MessageError, OSError) as exc:
                 if isinstance(exc, OSError):
                     self.write_error = f"cannot write the results in {self.out}: {exc}"
-                    detail = f"{self.bus.name}: {self.write_error} (minute {self.next_minute})"
+                    detail = f"{self.bus.name}: {self.write_error} (step {self.next_step})"
                 else:
                     detail = f"{self.bus.name}: {exc}"
                 self.bus.publish(
                     topics.report(self.plan.run_id, self.bus.name),
-                    self.next_minute,
+                    self.next_step,
                     {"status": "error", "error": detail},
                 )
                 self.stop_seen = self._await_stop(10.0)
@@ -417,7 +417,7 @@ class Recorder:
         # (Ignored, not blocked: Zenoh's threads would take a blocked process-wide signal.)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-        # Whatever has arrived is recorded: complete minutes still queued or pending (unless
+        # Whatever has arrived is recorded: complete steps still queued or pending (unless
         # writing is what failed).
         if self.write_error is None:
             try:
@@ -442,7 +442,7 @@ class Recorder:
         except OSError as exc:
             rows = None
             self.manifest["tables"] = (
-                f"not merged ({exc}): the complete minutes are in parts/; "
+                f"not merged ({exc}): the complete steps are in parts/; "
                 f"`pvcosim recover {self.out}` merges them once there is room"
             )
         ok = bool(stop and stop.get("ok")) and self.write_error is None
