@@ -19,10 +19,11 @@ Simulation Protocols (Wilson, Engebrecht Metzger, Horowitz & Hendron 2014, NREL/
 Table 11; the same coefficients as Hendron & Engebrecht 2010, NREL/TP-550-49246).
 
 All randomness comes from :func:`pvcosim.rand.entity_rng` with streams ``"household"``,
-``"occupancy"`` and ``"dhw_draws"``, so a house's schedule does not depend on which pool or
-host computes it nor on which other houses are computed with it. Schedules are generated from
-midnight of the scenario's first day (minute 0) and sliced, so a window starting at
-``start_minute`` equals the same minutes of a longer run. See ``docs/occupancy.md``.
+``"occupancy"``, ``"dhw_draws"`` and ``"dhw_draws_substep"`` (where a partial minute's draw
+sits at sub-minute steps, :func:`dhw_draws_at_step`), so a house's schedule does not depend on
+which pool or host computes it nor on which other houses are computed with it. Schedules are
+generated from midnight of the scenario's first day (minute 0) and sliced, so a window starting
+at ``start_minute`` equals the same minutes of a longer run. See ``docs/occupancy.md``.
 """
 
 from __future__ import annotations
@@ -30,9 +31,11 @@ from __future__ import annotations
 import numpy as np
 
 from pvcosim.rand import entity_rng
+from pvcosim.timebase import check_step_s
 
 __all__ = [
     "ACTIVE_PROFILE_SLOT",
+    "DHW_FIXTURE_FLOW_L_MIN",
     "DHW_TARGET_GAL_PER_DAY",
     "HOT_FRACTION_MIXED",
     "HOUSEHOLD_SIZE_SHARES",
@@ -45,6 +48,7 @@ __all__ = [
     "dhw_daily_volume_l",
     "equivalent_bedrooms",
     "dhw_draws",
+    "dhw_draws_at_step",
     "household_size",
     "occupancy_schedules",
 ]
@@ -508,3 +512,191 @@ def occupancy_schedules(
         occupants[row] = occ
         dhw[row] = dhw_draws(seed, h, occ, n, start_minute)
     return {"n_persons": n_persons, "occupants": occupants, "dhw_draw_l_min": dhw}
+
+
+# --------------------------------------------------------------------------------------------
+# Draws at the simulation step
+# --------------------------------------------------------------------------------------------
+#: End uses whose event flows through whole minutes for several minutes (see :data:`_EVENTS`).
+_SUSTAINED = ("shower", "bath", "clothes_washer")
+#: Fixture flow (L/min of tank water) at which a minute's draw smaller than it is drawn, for
+#: part of the minute, at sub-minute steps: the lowest flow any sustained event (shower, bath,
+#: clothes-washer fill) can have, ``min flow * (1 - spread) * hot share`` = 4.8 L/min (the
+#: clothes-washer fill). See :func:`dhw_draws_at_step`.
+DHW_FIXTURE_FLOW_L_MIN = min(
+    _EVENTS[u][2] * (1.0 - _EVENTS[u][3]) * (HOT_FRACTION_MIXED if u in _MIXED else 1.0)
+    for u in _SUSTAINED
+)
+_SUBSTEP_STREAM = "dhw_draws_substep"
+
+
+def dhw_draws_at_step(
+    draw_l_min: np.ndarray,
+    seed: int,
+    house_ids: np.ndarray,
+    start_minute: int,
+    step_s: int,
+) -> np.ndarray:
+    r"""Hot-water draws at the simulation step, from the per-minute draws.
+
+    At a sub-minute step the water flows as a fixture does, at a fixture flow for part of the
+    minute, instead of the minute's mean repeated at every step; at steps of a minute or more
+    the steps carry the mean of their minutes. Step ``k`` of the result covers the seconds
+    ``[k step_s, (k + 1) step_s)`` after the window's first minute ``start_minute``.
+
+    Parameters
+    ----------
+    draw_l_min : numpy.ndarray
+        float, shape (houses, minutes), hot water drawn from the tank per minute [L/min, mean
+        over the minute], >= 0: the ``dhw_draw_l_min`` of :func:`occupancy_schedules` for
+        ``seed``, ``house_ids`` and the window starting at ``start_minute``.
+    seed : int
+        Scenario seed.
+    house_ids : numpy.ndarray
+        House ids [-], one per row of ``draw_l_min`` (any order).
+    start_minute : int
+        Scenario minute [min] of ``draw_l_min[:, 0]`` (0 = local midnight of the first day).
+    step_s : int
+        Simulation step [s], one of :data:`pvcosim.timebase.STEP_S_ALLOWED` (a divisor of
+        60, or a multiple of 60 up to 900).
+
+    Returns
+    -------
+    numpy.ndarray
+        float64, shape (houses, minutes * 60 // step_s), mean flow over each step [L/min] (the
+        FMU input ``dhw_draw_l_min`` is a mean flow over its step). At ``step_s == 60`` a copy
+        of ``draw_l_min``, bit for bit.
+
+    Raises
+    ------
+    ValueError
+        If ``step_s`` is not allowed; if ``step_s > 60`` and the window's length or start is
+        not a whole number of steps; if ``draw_l_min`` is not 2-D with one row per house, or
+        holds a negative or non-finite value; if ``start_minute < 0``.
+
+    Notes
+    -----
+    Let :math:`V_m` [L] be minute :math:`m`'s volume (its mean flow times 1 min),
+    :math:`F` = :data:`DHW_FIXTURE_FLOW_L_MIN` [L/min] and :math:`n = 60 / \Delta t` the steps
+    per minute for a step :math:`\Delta t` [s] < 60 s. The minute flows for the fraction
+
+    .. math:: \varphi_m = \min(V_m / F, 1)
+
+    of its length, at :math:`V_m / \varphi_m` [L/min] (:math:`F` if :math:`V_m < F`, else
+    :math:`V_m` over the whole minute: the minute is *full*), on the interval
+    :math:`[a_m, a_m + \varphi_m)` of the minute (in minutes after its start) with
+
+    .. math::
+
+        a_m = \begin{cases}
+            0 & \text{if minute } m - 1 \text{ is full (the event goes on)} \\
+            1 - \varphi_m & \text{else, if minute } m + 1 \text{ is full (the event starts)} \\
+            u_m (1 - \varphi_m) & \text{otherwise,}
+        \end{cases}
+
+    :math:`u_m \sim U[0, 1)` the row :math:`m` (scenario minute) of the house's stream
+    ``entity_rng(seed, house_id, "dhw_draws_substep")``, drawn by random access (the PCG64
+    state advanced by :math:`m` doubles). Step :math:`j = 0 .. n - 1` of the minute then
+    carries the mean flow
+
+    .. math::
+
+        q_{m,j} = F \, \mathrm{clip}\big(\min(n (a_m + \varphi_m), j + 1)
+                  - \max(n a_m, j), 0, 1\big)
+
+    (:math:`q_{m,j} = V_m` for a full minute), so
+    :math:`\frac{1}{n} \sum_j q_{m,j} = F \varphi_m = V_m`: each minute's volume is kept
+    (to round-off), and :math:`0 \le q_{m,j} \le \max(F, V_m)`. For a step
+    :math:`\Delta t = k \cdot 60` s the step carries :math:`\frac{1}{k} \sum V_m` over its
+    :math:`k` minutes.
+
+    Choice of :math:`F`. The per-minute draws are sums of events whose flow is constant over
+    whole minutes (:data:`_EVENTS`). The showers, baths and clothes-washer fills run for
+    several minutes at their flow, so their minutes must stay full: a shower does not stop
+    every minute. :math:`F` is the lowest flow any of them can have at the tank, the clothes
+    washer's ``6 * (1 - 0.2)`` = 4.8 L/min (shower ``8 * 0.8 * 0.884`` = 5.7, bath 9.2), so
+    every minute with one of them is full and keeps its flow over the whole minute. The sink
+    draws (hot share 1.9 to 4.3 L/min, below :math:`F`) and the lower dishwasher fills
+    (4 to 6 L/min) are minute means of short draws, which the scheme concentrates at
+    :math:`F`: a 3.1 L/min sink minute runs 39 s. As a faucet flow, :math:`F` = 4.8 L/min of
+    tank water is 4.8 / :data:`HOT_FRACTION_MIXED` = 5.4 L/min (1.4 gpm) of mixed water,
+    within the US limits for faucets: at most 2.2 gpm (8.3 L/min) at 60 psi for lavatory and
+    kitchen faucets under EPAct 1992 / 10 CFR 430.32 and 1.5 gpm (5.7 L/min) for a WaterSense
+    lavatory faucet (recalled). A faucet open wider would draw for a shorter time; the
+    draw's volume, what the tank sees over a minute, does not change.
+
+    Assumptions: one fixture flow :math:`F` for all draws (the per-minute draws do not say
+    which end use a minute holds; a minute with overlapping short draws whose sum reaches
+    :math:`F` is taken as full); a partial minute holds one contiguous draw, placed by the
+    rule above (two partial minutes in a row, e.g. a 2-minute sink event, are placed
+    independently and may leave a gap between them).
+
+    The result depends only on ``seed``, the house and the scenario minute, not on the other
+    houses in ``house_ids`` (the pool split) nor on the window: the neighbours of the
+    window's first and last minutes (minutes ``start_minute - 1`` and ``start_minute +
+    minutes``, none before minute 0) are recomputed with :func:`occupancy_schedules` for the
+    houses that need them, so ``draw_l_min`` must be the houses' own schedule for a window to
+    equal the same minutes of a longer run. The per-minute draws (stream ``"dhw_draws"``)
+    are not changed by this function.
+    """
+    step = check_step_s(step_s)
+    d = np.asarray(draw_l_min, dtype=np.float64)
+    ids = np.asarray(house_ids, dtype=np.int64).reshape(-1)
+    if d.ndim != 2 or d.shape[0] != ids.size:
+        raise ValueError(
+            f"draw_l_min must have shape (houses, minutes) with {ids.size} rows (one per house "
+            f"id), got shape {d.shape}"
+        )
+    start = int(start_minute)
+    if start < 0:
+        raise ValueError(f"start_minute must be >= 0, got {start_minute}")
+    if not np.isfinite(d).all() or (d < 0.0).any():
+        raise ValueError("draw_l_min must be finite and >= 0 (L/min)")
+    houses, minutes = d.shape
+    if step == 60:
+        return d.copy()
+    if step > 60:
+        k = step // 60
+        if (minutes * 60) % step or (start * 60) % step:
+            raise ValueError(
+                f"at step_s = {step} s the window must cover whole steps: {minutes} min "
+                f"({minutes * 60} s) from minute {start} ({start * 60} s) is not a whole number "
+                f"of {step} s steps from minute 0"
+            )
+        return d.reshape(houses, minutes // k, k).mean(axis=2)
+
+    n = 60 // step
+    f = DHW_FIXTURE_FLOW_L_MIN
+    out = np.zeros((houses, minutes, n))
+    if minutes == 0:
+        return out.reshape(houses, 0)
+    full = d >= f
+    partial = (d > 0.0) & ~full
+    # Whether the minutes just outside the window are full (recomputed where they matter).
+    full_before = np.zeros(houses, dtype=bool)
+    full_after = np.zeros(houses, dtype=bool)
+    need = partial[:, 0]
+    if start > 0 and need.any():
+        prev = occupancy_schedules(seed, ids[need], 1, start - 1)["dhw_draw_l_min"][:, 0]
+        full_before[need] = prev >= f
+    need = partial[:, -1]
+    if need.any():
+        nxt = occupancy_schedules(seed, ids[need], 1, start + minutes)["dhw_draw_l_min"][:, 0]
+        full_after[need] = nxt >= f
+    prev_full = np.concatenate([full_before[:, None], full[:, :-1]], axis=1)
+    next_full = np.concatenate([full[:, 1:], full_after[:, None]], axis=1)
+    # Seeded offsets: row m of the house's stream is scenario minute m.
+    u = np.empty((houses, minutes))
+    for row, house in enumerate(ids):
+        rng = entity_rng(seed, int(house), _SUBSTEP_STREAM)
+        u[row] = _uniform_rows(rng, start, minutes, 1)[:, 0]
+
+    out[full] = d[full][:, None]
+    length = d[partial] * (n / f)  # n * phi, the draw's length in steps
+    pf, nf = prev_full[partial], next_full[partial]
+    lo = np.where(pf, 0.0, np.where(nf, n - length, u[partial] * (n - length)))
+    hi = np.where(pf, length, np.where(nf, float(n), lo + length))
+    j = np.arange(n)
+    overlap = np.minimum(hi[:, None], j + 1) - np.maximum(lo[:, None], j)
+    out[partial] = f * np.clip(overlap, 0.0, 1.0)
+    return out.reshape(houses, minutes * n)
