@@ -149,7 +149,7 @@ def tap_moves_taken_apart(
     """What the controller had in hand in the minute before each tap move (Case 3).
 
     A tap moves at minute k after the regulated voltage has been out of band since minute k-1
-    (``grid.svr.delay_min = 1``); the controller saw that voltage at k-1 and its commands act at
+    (``grid.svr.delay_s = 60``); the controller saw that voltage at k-1 and its commands act at
     k. The move was unavoidable for lack of flexibility only if at k-1 the controller procured
     (nearly) all the flexibility available in the direction the voltage needed.
 

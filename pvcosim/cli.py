@@ -291,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--set",
         action="append",
         metavar="KEY=VALUE",
-        help="set a scenario key, e.g. --set grid.svr.delay_min=2 --set run.seed=7 (repeatable; "
+        help="set a scenario key, e.g. --set grid.svr.delay_s=120 --set run.seed=7 (repeatable; "
         "the value is read as TOML, checked like the file's keys)",
     )
     r.add_argument(

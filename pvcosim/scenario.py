@@ -122,10 +122,15 @@ DEFAULTS: dict[str, Any] = {
             "to_bus": 6,
             "setpoint_pu": 1.0,
             "deadband_pu": 0.0125,
-            "max_steps_per_minute": 1,
-            # Time delay: the voltage must be out of band for more than this many consecutive
-            # minutes before the tap moves (0: it moves in the first minute out of band).
-            "delay_min": 0,
+            # Most tap steps of one move (a move comes at most once a step, after the delay).
+            "max_steps_per_move": 1,
+            # Time delay [s]: the voltage must be out of band on the same side for more than
+            # this long before the tap moves (0: in the first step out of band); restarted
+            # after every move and when the voltage changes side. Real regulators: 30-120 s.
+            "delay_s": 0.0,
+            # Time the tap mechanism takes for one move [s]; the next delay counts from its
+            # end (0: instantaneous, as in the paper's 1-minute model).
+            "mechanism_s": 0.0,
         },
     },
     "controller": {
@@ -211,8 +216,9 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "grid.max_iterations": (1, 1000, False),
     "grid.svr.setpoint_pu": (0.9, 1.1, False),
     "grid.svr.deadband_pu": (0.0, 0.1, True),
-    "grid.svr.max_steps_per_minute": (1, 32, False),
-    "grid.svr.delay_min": (0, 1440, False),
+    "grid.svr.max_steps_per_move": (1, 32, False),
+    "grid.svr.delay_s": (0.0, 86_400.0, False),
+    "grid.svr.mechanism_s": (0.0, 600.0, False),
     "controller.setpoint_pu": (0.9, 1.1, False),
     "controller.deadband_pu": (0.0, 0.2, True),
     "controller.margin_pu": (0.0, 0.2, False),
@@ -225,6 +231,13 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "controller.reset_return_c": (0.0, 5.0, False),
     "controller.reset_return_margin_pu": (0.0, 0.2, False),
     "deploy.pools": (1, 256, False),
+}
+
+
+#: Keys of earlier versions, with what replaces them.
+RENAMED = {
+    "grid.svr.delay_min": "use grid.svr.delay_s, in seconds (delay_min = 1 is delay_s = 60)",
+    "grid.svr.max_steps_per_minute": "use grid.svr.max_steps_per_move (the same number)",
 }
 
 
@@ -247,6 +260,9 @@ def _merge(defaults: dict, given: dict, prefix: str, errors: list[str]) -> dict:
     for key, value in given.items():
         name = f"{prefix}{key}"
         if key not in defaults:
+            if name in RENAMED:
+                errors.append(f"{name}: renamed: {RENAMED[name]}")
+                continue
             errors.append(f"{name}: unknown key (known: {', '.join(sorted(defaults))})")
             continue
         default = defaults[key]
@@ -475,8 +491,8 @@ def _strategy_problems(c: dict[str, Any], hvac_mode: str | None = None) -> list[
 
 
 def apply_overrides(raw: dict[str, Any], overrides: dict[str, Any], errors: list[str]) -> dict:
-    """A copy of ``raw`` with every dotted key of ``overrides`` set (``{"grid.svr.delay_min":
-    2}``); a key whose parent is not a table is reported in ``errors``."""
+    """A copy of ``raw`` with every dotted key of ``overrides`` set (``{"grid.svr.delay_s":
+    120}``); a key whose parent is not a table is reported in ``errors``."""
     out = copy.deepcopy(raw)
     for dotted, value in overrides.items():
         parts = str(dotted).split(".")
@@ -521,7 +537,7 @@ def _resolve_days(raw: dict[str, Any], s: dict[str, Any], errors: list[str]) -> 
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
-    """``"grid.svr.delay_min=2"`` -> ``("grid.svr.delay_min", 2)``: the value is read as a TOML
+    """``"grid.svr.delay_s=120"`` -> ``("grid.svr.delay_s", 120)``: the value is read as a TOML
     value (numbers, booleans, quoted strings, arrays); anything else is taken as a string.
 
     Raises
@@ -532,7 +548,7 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise ScenarioError([f"--set {text!r}: expected KEY=VALUE, e.g. grid.svr.delay_min=2"])
+        raise ScenarioError([f"--set {text!r}: expected KEY=VALUE, e.g. grid.svr.delay_s=120"])
     try:
         parsed = tomllib.loads(f"v = {value.strip()}")["v"]
     except tomllib.TOMLDecodeError:

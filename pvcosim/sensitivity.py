@@ -56,9 +56,9 @@ def variants() -> list[Variant]:
 
     peak = DEFAULTS["houses"]["house_peak_kw"]
     return [
-        Variant("SVR time delay", "0 min", {"grid.svr.delay_min": 0}, ("case2", "case3"),
+        Variant("SVR time delay", "0 min", {"grid.svr.delay_s": 0}, ("case2", "case3"),
                 "the tap moves in the first minute out of band"),
-        Variant("SVR time delay", "2 min", {"grid.svr.delay_min": 2}, ("case2", "case3")),
+        Variant("SVR time delay", "2 min", {"grid.svr.delay_s": 120}, ("case2", "case3")),
         Variant("deadband reading", "+-0.5 C (1 C wide)",
                 {"houses.deadband_c": 1.0, "houses.dhw_deadband_c": 1.0}, ALL,
                 "the paper's 'deadband of 0.5 C' as a half width"),

@@ -194,8 +194,8 @@ for table, key, bad in [
 ]:  # fmt: skip
     scen(f"range-{table}-{key}-{bad}", f"[{table}]\n{key} = {bad}\n", f"{table}.{key}")
 for key, bad in (("setpoint_pu", "0.5"), ("deadband_pu", "0.0"), ("deadband_pu", "0.5"),
-                 ("max_steps_per_minute", "0"), ("max_steps_per_minute", "100"),
-                 ("delay_min", "-1"), ("delay_min", "5000")):  # fmt: skip
+                 ("max_steps_per_move", "0"), ("max_steps_per_move", "100"),
+                 ("delay_s", "-1"), ("delay_s", "1e6"), ("mechanism_s", "-1")):  # fmt: skip
     scen(f"range-svr-{key}-{bad}", f"[grid.svr]\n{key} = {bad}\n", f"grid.svr.{key}")
 
 # Names and choices

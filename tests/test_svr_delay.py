@@ -1,5 +1,7 @@
 """The step voltage regulator's time delay, minute by minute (paper sec 2.2.2)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -134,3 +136,23 @@ def test_bad_times_are_refused(bad):
     dt = args.pop("dt_s")
     with pytest.raises(ValueError):
         svr_step_s(1.0, 0, 0.0, 0.0, dt, **args)
+
+
+def test_the_old_minute_keys_are_refused_naming_their_replacements():
+    from pvcosim.scenario import ScenarioError, from_dict
+
+    with pytest.raises(ScenarioError) as e:
+        from_dict({"grid": {"svr": {"enabled": True, "delay_min": 1, "max_steps_per_minute": 2}}})
+    text = str(e.value)
+    assert "2 problem(s)" in text, text
+    assert "grid.svr.delay_min: renamed: use grid.svr.delay_s, in seconds" in text, text
+    assert "grid.svr.max_steps_per_minute: renamed: use grid.svr.max_steps_per_move" in text
+
+
+def test_the_shipped_cases_keep_their_one_minute_delay_in_seconds():
+    from pvcosim.scenario import load
+
+    for case in ("case2", "case3"):
+        path = Path(__file__).resolve().parents[1] / f"deploy/scenarios/{case}.toml"
+        svr = load(path)["grid"]["svr"]
+        assert svr["delay_s"] == 60 and svr["mechanism_s"] == 0.0 and svr["max_steps_per_move"] == 1

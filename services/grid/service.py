@@ -18,7 +18,7 @@ from pvcosim.bus.participant import Participant, service_main
 from pvcosim.grid import placement
 from pvcosim.grid.lindistflow import LinDistFlow, surrogate_error
 from pvcosim.grid.powerflow import PowerFlowModel
-from pvcosim.grid.svr import svr_ratio, svr_step
+from pvcosim.grid.svr import svr_ratio, svr_step_s
 from pvcosim.plan import feeder_of
 
 
@@ -47,7 +47,10 @@ class GridService(Participant):
         if self.svr:
             self.feeder.branch_index(svr["from_bus"], svr["to_bus"])  # raises if there is none
             self.branch = (int(svr["from_bus"]), int(svr["to_bus"]))
-        self.out_of_band_min = 0  # consecutive minutes the regulated voltage left its band
+        # The regulator's delay timer [s, signed by side] and the time its mechanism still
+        # needs for the last move [s] (pvcosim.grid.svr.svr_step_s).
+        self.out_of_band_s = 0.0
+        self.busy_s = 0.0
         self.v0 = None
         self.theta0 = None
         self.monitored = self.index[int(self.cfg["monitored_bus"])]
@@ -92,14 +95,17 @@ class GridService(Participant):
         res = self._solve(p_net, q_load, minute)
         taps_moved = 0
         if self.svr:
-            new_tap, self.out_of_band_min = svr_step(
+            new_tap, self.out_of_band_s, self.busy_s = svr_step_s(
                 res.v_pu[self.index[int(self.svr["to_bus"])]],
                 self.tap,
-                self.out_of_band_min,
+                self.out_of_band_s,
+                self.busy_s,
+                float(self.plan.step_s),
                 setpoint_pu=self.svr["setpoint_pu"],
                 deadband_pu=self.svr["deadband_pu"],
-                max_steps=self.svr["max_steps_per_minute"],
-                delay_min=self.svr["delay_min"],
+                max_steps=self.svr["max_steps_per_move"],
+                delay_s=float(self.svr["delay_s"]),
+                mechanism_s=float(self.svr["mechanism_s"]),
             )
             if new_tap != self.tap:
                 taps_moved = abs(new_tap - self.tap)
@@ -133,12 +139,12 @@ class GridService(Participant):
 
     def checkpoint_state(self):
         # the regulator, and the last solution (the next solve starts from it)
-        return {"tap": self.tap, "out_of_band_min": self.out_of_band_min,
+        return {"tap": self.tap, "out_of_band_s": self.out_of_band_s, "busy_s": self.busy_s,
                 "v0": self.v0, "theta0": self.theta0}  # fmt: skip
 
     def restore_state(self, states) -> None:
         (st,) = states
-        self.tap, self.out_of_band_min = st["tap"], st["out_of_band_min"]
+        self.tap, self.out_of_band_s, self.busy_s = st["tap"], st["out_of_band_s"], st["busy_s"]
         self.v0, self.theta0 = st["v0"], st["theta0"]
 
 
