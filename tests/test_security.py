@@ -146,9 +146,9 @@ def weather_minute(session, run: str, at_least: int) -> int:
     sub = session.declare_subscriber(
         f"pvcosim/{run}/data/weather/*", lambda s: seen.append(decode(s.payload.to_bytes()))
     )
-    wait_for(lambda: seen and seen[-1]["minute"] >= at_least, 60, f"minute {at_least}")
+    wait_for(lambda: seen and seen[-1]["step"] >= at_least, 60, f"minute {at_least}")
     sub.undeclare()
-    return seen[-1]["minute"]
+    return seen[-1]["step"]
 
 
 @pytest.mark.parametrize("fault", ["garbage", "nan", "different duplicate"])
