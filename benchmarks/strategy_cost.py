@@ -57,11 +57,11 @@ def bare_step(
     guard (on by default), procurement, flexibility."""
     st = runner.setup
     hvac = vc.Units.from_state(
-        h["hvac_on"], h["hvac_lockout_min"], h["t_zone_c"], h["hvac_setpoint_c"],
+        h["hvac_on"], h["hvac_lockout_s"], h["t_zone_c"], h["hvac_setpoint_c"],
         st.hvac_deadband_c, h["hvac_mode"], h["p_hvac_nom_kw"],
     )  # fmt: skip
     dhw = vc.Units.from_state(
-        h["dhw_on"], h["dhw_lockout_min"], h["t_tank_c"], h["dhw_setpoint_c"],
+        h["dhw_on"], h["dhw_lockout_s"], h["t_tank_c"], h["dhw_setpoint_c"],
         st.dhw_deadband_c, -1, h["p_dhw_nom_kw"],
     )  # fmt: skip
     b = runner.bus_index_of_house[h["house"] - 1]

@@ -75,6 +75,7 @@ def run(
     seed: int | None = None,
     pools: int | None = None,
     warmup: int | None = None,
+    step_s: int | None = None,
     overrides: Mapping[str, Any] | None = None,
     out: str | Path | None = None,
     run_id: str | None = None,
@@ -90,9 +91,9 @@ def run(
     scenario : str, Path or dict
         A scenario file, or the scenario's tables as a dict (a relative feeder or weather file
         in it is resolved against the current folder).
-    houses, minutes, seed, pools, warmup : int, optional
-        Shortcuts for ``houses.count``, ``run.minutes``, ``run.seed``, ``deploy.pools`` and
-        ``run.warmup_min``.
+    houses, minutes, seed, pools, warmup, step_s : int, optional
+        Shortcuts for ``houses.count``, ``run.minutes``, ``run.seed``, ``deploy.pools``,
+        ``run.warmup_min`` and ``run.step_s``.
     overrides : dict, optional
         Dotted scenario keys to set, e.g. ``{"controller.strategy": "local_droop"}`` (checked
         like the file's keys).
@@ -131,6 +132,7 @@ def run(
         ("run.seed", seed),
         ("deploy.pools", pools),
         ("run.warmup_min", warmup),
+        ("run.step_s", step_s),
     ):
         if value is not None:
             ov[key] = value
@@ -245,8 +247,7 @@ class Results:
     def _table(self, name: str) -> pd.DataFrame:
         if name not in self._tables:
             df = pd.read_parquet(self.dir / f"{name}.parquet")
-            t0 = self.start_time
-            df.index = pd.DatetimeIndex(t0 + pd.to_timedelta(df["minute"], unit="min"), name="time")
+            df.index = self._time_index(df)
             self._tables[name] = df
         return self._tables[name]
 
@@ -288,14 +289,25 @@ class Results:
             files = [f for f in sorted(path.glob("day-*.parquet")) if lo <= day_of_file(f) <= hi]
             if not files:
                 raise ValueError(f"{path}: no day in {lo} .. {hi}")
-        cols = None if columns is None else ["minute", *[c for c in columns if c != "minute"]]
+        one = files[0] if files[0].is_file() else min(files[0].glob("day-*.parquet"), default=None)
+        names = pq.read_schema(one).names if one is not None else ["minute"]
+        time = [c for c in ("minute", "t_s") if c in names]
+        cols = None if columns is None else [*time, *[c for c in columns if c not in time]]
         filters = [(k, "=", v) for k, v in (where or {}).items()] or None
         df = pa.concat_tables(
             [pq.read_table(f, columns=cols, filters=filters) for f in files]
         ).to_pandas()
-        t0 = self.start_time
-        df.index = pd.DatetimeIndex(t0 + pd.to_timedelta(df["minute"], unit="min"), name="time")
+        df.index = self._time_index(df)
         return df
+
+    def _time_index(self, df: pd.DataFrame) -> pd.DatetimeIndex:
+        """Local time of every row's step start (``t_s``; ``minute`` in tables of before the
+        steps)."""
+        if "t_s" in df.columns:
+            offset = pd.to_timedelta(df["t_s"], unit="s")
+        else:
+            offset = pd.to_timedelta(df["minute"], unit="min")
+        return pd.DatetimeIndex(self.start_time + offset, name="time")
 
     @property
     def days(self) -> pd.DataFrame:

@@ -26,6 +26,8 @@ def _overrides(args: argparse.Namespace) -> dict:
         overrides["deploy.pools"] = args.pools
     if getattr(args, "warmup", None) is not None:
         overrides["run.warmup_min"] = args.warmup
+    if getattr(args, "step_s", None) is not None:
+        overrides["run.step_s"] = args.step_s
     return overrides
 
 
@@ -285,6 +287,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="MINUTES",
         help="minutes simulated before the first recorded one (run.warmup_min)",
+    )
+    r.add_argument(
+        "--step-s",
+        type=int,
+        default=None,
+        metavar="SECONDS",
+        help="length of every step (run.step_s; default 60): a divisor of 60 or whole minutes "
+        "up to 900 that divide a day",
     )
     r.add_argument("--run-id", default=None, help="run id (default: the scenario's name)")
     r.add_argument(

@@ -131,6 +131,32 @@ class Plan:
         """Start of ``step`` [s from the scenario's minute 0]."""
         return int(step) * self.step_s
 
+    @property
+    def controller_period_s(self) -> int:
+        """How often the controller acts [s] (``controller.period_s``; 0: every minute, or
+        every step where steps are longer)."""
+        p = int(self.scenario.get("controller", {}).get("period_s", 0) or 0)
+        return p if p > 0 else max(60, self.step_s)
+
+    def period_s_of(self, kind: str) -> int:
+        """How often a simulator ``kind`` steps [s]: the controller every
+        :attr:`controller_period_s`, every other one every step."""
+        return self.controller_period_s if kind == "controller" else self.step_s
+
+    def acts_at(self, kind: str, step: int) -> bool:
+        """Whether a simulator ``kind`` steps (and publishes) at ``step``: at the end of each
+        of its periods, counted from the scenario's minute 0 (a controller of 60 s at 1-s steps
+        acts at steps 59, 119, ...; its commands take effect from the next step on). Every
+        simulator acts at every step when its period is the step."""
+        p = self.period_s_of(kind)
+        return p == self.step_s or (int(step) + 1) * self.step_s % p == 0
+
+    def produces_at(self, sender: str, step: int) -> bool:
+        """Whether participant ``sender`` publishes its outputs of ``step`` (the orchestrator
+        its weather of every step)."""
+        p = self._by_name.get(sender)
+        return p is None or p["kind"] == "orchestrator" or self.acts_at(p["kind"], step)
+
     def step_text(self, step: int) -> str:
         """``step`` for a message: ``"step 59 (00:59:00)"``, with the day from the scenario's
         first local midnight where it is not the first (``"step 1500 (day 1, 01:00:00)"``)."""
@@ -252,7 +278,10 @@ class Plan:
             return False
 
         kinds = {p["kind"] for p in self.participants} - {"orchestrator", "recorder"}
-        return frozenset(k for k in kinds if not reaches(k, k))
+        # A batch holds consecutive steps: one that acts once a period sends step by step.
+        return frozenset(
+            k for k in kinds if not reaches(k, k) and self.period_s_of(k) == self.step_s
+        )
 
     @functools.cached_property
     def pipeline_blocks(self) -> int:

@@ -68,7 +68,16 @@ def make_report(results_dir: str | Path, out_dir: str | Path | None = None) -> l
     first = day_files[0].name if day_files else None  # the day figures show the first day
     bus = _read_day(d, "bus", first)
     house = _read_day(d, "house", first)
-    system = _read_day(d, "system", first).set_index("minute")
+    system = _read_day(d, "system", first)
+    # Runs of any step: the x-axis is the time of each step's start in minutes (float), one
+    # point a step; the controller's columns (NaN between its periods) hold their last value.
+    step_s = int(json.loads((d / "manifest.json").read_text())["scenario"]["run"].get("step_s", 60))
+    for df in (bus, house, system):
+        if "t_s" in df.columns and step_s != 60:
+            df["minute"] = df["t_s"] / 60.0
+    system = system.set_index("minute")
+    if step_s != 60:
+        system = system.ffill()
     scenario = json.loads((d / "manifest.json").read_text())["scenario"]
     sp = scenario["houses"]["hvac_setpoint_c"]
     half = 0.5 * scenario["houses"]["deadband_c"]
@@ -76,8 +85,9 @@ def make_report(results_dir: str | Path, out_dir: str | Path | None = None) -> l
 
     # Fig. 3: cycles per hour vs run-time fraction with the eq (1) fit.
     on = house.pivot(index="house", columns="minute", values="hvac_on").to_numpy().astype(bool)
-    if on.shape[1] >= 60:
-        n, x = hourly_cycles_and_runtime(on)
+    per_hour = 3600 // step_s if step_s <= 3600 else 1
+    if on.shape[1] >= per_hour and 3600 % step_s == 0:
+        n, x = hourly_cycles_and_runtime(on, per_hour)
         nmax = fit_nmax(n, x)
         fig, ax = plt.subplots(figsize=(6, 4.5))
         jitter = np.random.default_rng(0).uniform(-0.08, 0.08, n.shape)  # display only

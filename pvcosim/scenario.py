@@ -36,6 +36,15 @@ DEFAULTS: dict[str, Any] = {
         # community instead of every unit off. Before minute 0 the first day repeats
         # (EnergyPlus warm-up days). See docs/scenario.md for the choice of the default.
         "warmup_min": 1440,
+        # Length of every step [s]: a divisor of 60 or a whole number of minutes up to 15 that
+        # divides a day (pvcosim.timebase.STEP_S_ALLOWED). The FMUs, lock-out timers, draws,
+        # weather, PV, power flow and regulator all step at it; the paper's is 60.
+        "step_s": 60,
+    },
+    "record": {
+        # Write the tables' rows every this many seconds (0: every step); a multiple of the
+        # step. The metrics always take every step.
+        "every_s": 0,
     },
     "schedule": {
         # The paper's loose (ping-pong) exchange, section 2 and Figure 1: building pools and PV,
@@ -135,6 +144,10 @@ DEFAULTS: dict[str, Any] = {
     },
     "controller": {
         "mode": "none",  # "none" (Cases 1 and 2) or "voltage_support" (Cases 3-5)
+        # How often the controller acts [s] (0: every minute, or every step where steps are
+        # longer): a whole number of minutes and of steps. Its commands take effect from the
+        # next step on; between its actions the pools take none.
+        "period_s": 0,
         # The strategy run with voltage support (docs/controllers.md): "auto" (the paper's
         # "priority"), a built-in name (pvcosim.control.strategies.BUILT_IN) or
         # "package.module:ClassName" importable from the run's environment.
@@ -190,6 +203,9 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "run.checkpoint_every_min": (0, YEAR_MIN, False),
     "run.start_minute": (0, YEAR_MIN, False),
     "run.warmup_min": (0, 7 * 1440, False),
+    "run.step_s": (1, 900, False),  # and one of pvcosim.timebase.STEP_S_ALLOWED
+    "record.every_s": (0, 86_400, False),
+    "controller.period_s": (0, 86_400, False),
     "schedule.lookahead_min": (0, 60, False),
     "schedule.block_min": (1, 60, False),
     "houses.count": (0, 100_000, True),  # 10,000 is measured (docs/performance.md)
@@ -321,6 +337,26 @@ def _get(s: dict, dotted: str) -> Any:
     return cur
 
 
+def _period_problems(s: dict[str, Any]) -> list[str]:
+    """``controller.period_s`` and ``record.every_s`` against the step."""
+    from pvcosim.timebase import STEP_S_ALLOWED
+
+    step_s = s["run"]["step_s"]
+    if type(step_s) is not int or step_s not in STEP_S_ALLOWED:
+        return []  # step_problems says why
+    errors = []
+    period = s["controller"]["period_s"]
+    if type(period) is int and period > 0 and (period % 60 or period % step_s):
+        errors.append(f"controller.period_s: {period} s is not a whole number of minutes and of "
+                      f"run.step_s = {step_s} s steps (0: every minute, or every step where "
+                      "steps are longer)")  # fmt: skip
+    every = s["record"]["every_s"]
+    if type(every) is int and every > 0 and (every % step_s or 86_400 % every):
+        errors.append(f"record.every_s: {every} s is not a whole number of run.step_s = "
+                      f"{step_s} s steps that divides a day (0: every step)")  # fmt: skip
+    return errors
+
+
 def validate(s: dict[str, Any]) -> list[str]:
     """Every problem of a merged scenario (empty when it is valid)."""
     from pvcosim.weather import sources as weather_mod
@@ -335,8 +371,10 @@ def validate(s: dict[str, Any]) -> list[str]:
                 errors.append(f"{key}: must be >= 0, got {v}")
             else:
                 errors.append(f"{key}: must be in {_range_text(lo, hi, low_open)}, got {v}")
-    from pvcosim.plan import key_safe
+    from pvcosim.plan import key_safe, step_problems
 
+    errors += step_problems(s["run"])
+    errors += _period_problems(s)
     if not key_safe(s["run"]["name"]):
         errors.append(
             f"run.name: {s['run']['name']!r} must be 1-64 letters, digits, '-' or '_' "

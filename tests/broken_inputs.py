@@ -178,6 +178,21 @@ RANGE_CASES = [
 ]  # fmt: skip
 for table, key, bad in RANGE_CASES:
     scen_text(f"range-{key}-{bad}", sub(table, f"{key} = {bad}"), f"{table}.{key}")
+
+# The step's length and what must be whole steps of it
+for bad in ("45", "7", "0", "1000", "420", "60.0", '"60"'):
+    scen_text(f"step-s-{bad}", sub("run", f"step_s = {bad}"), "run.step_s")
+scen_text("step-s-minutes-not-whole", sub("run", "step_s = 300").replace("minutes = 30", "minutes = 32"),
+          "run.minutes: 32 minutes is not a whole number of run.step_s = 300 s steps")  # fmt: skip
+scen("controller-period-not-minutes", "[controller]\nperiod_s = 90\n",
+     "controller.period_s: 90 s is not a whole number of minutes")  # fmt: skip
+scen_text("controller-period-not-steps",
+          sub("run", "step_s = 300") + "[controller]\nperiod_s = 120\n",
+          "controller.period_s: 120 s is not a whole number of minutes and of run.step_s = 300")  # fmt: skip
+scen("record-every-not-steps", "[record]\nevery_s = 7\n",
+     "record.every_s: 7 s is not a whole number of run.step_s = 60 s steps")  # fmt: skip
+scen("svr-delay-min-renamed", "[grid.svr]\ndelay_min = 1\n",
+     "grid.svr.delay_min: renamed: use grid.svr.delay_s")  # fmt: skip
 for table, key, bad in [
     ("pv", "penetration", "0.0"), ("pv", "penetration", "7.0"), ("pv", "eta_tref", "1.5"),
     ("pv", "beta_ref_per_c", "0.5"), ("pv", "beta_ref_per_c", "-0.01"), ("pv", "t_ref_c", "900.0"),

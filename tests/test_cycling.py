@@ -35,7 +35,7 @@ def baseline_day():
     weather = load_weather(dict(s["weather"]), s["run"]["seed"], 1440)
     pool = HousePool(s, np.arange(1, 101), house_bus_of(s))
     keys = ("hvac_on", "dhw_on", "t_zone_c", "t_tank_c", "p_hvac_kw", "p_dhw_kw",
-            "hvac_lockout_min", "dhw_lockout_min")  # fmt: skip
+            "hvac_lockout_s", "dhw_lockout_s")  # fmt: skip
     rec = {k: np.zeros((100, 1440)) for k in keys}
     flex = np.zeros((1440, 4))
     try:
@@ -45,9 +45,9 @@ def baseline_day():
                 continue
             for key in keys:
                 rec[key][:, k] = out[key]
-            g_h = fx.classify(out["hvac_on"], out["hvac_lockout_min"], out["t_zone_c"],
+            g_h = fx.classify(out["hvac_on"], out["hvac_lockout_s"], out["t_zone_c"],
                               out["hvac_setpoint_c"], 0.5, out["hvac_mode"])  # fmt: skip
-            g_d = fx.classify(out["dhw_on"], out["dhw_lockout_min"], out["t_tank_c"],
+            g_d = fx.classify(out["dhw_on"], out["dhw_lockout_s"], out["t_tank_c"],
                               out["dhw_setpoint_c"], 0.5, np.full(100, HEATING))  # fmt: skip
             flex[k, :2] = fx.available_flexibility(g_h, out["p_hvac_nom_kw"])
             flex[k, 2:] = fx.available_flexibility(g_d, out["p_dhw_nom_kw"])

@@ -211,7 +211,9 @@ def test_short_case1_run_over_zenoh(tmp_path, router_endpoint, cleanup):
     house = pd.read_parquet(out / "house.parquet")
     system = pd.read_parquet(out / "system.parquet")
     assert len(bus) == 20 * 33 and len(house) == 20 * 100 and len(system) == 20
-    assert list(bus.columns) == ["minute", "bus", "v_pu", "p_load_kw", "q_load_kvar", "p_pv_kw"]
+    assert list(bus.columns) == ["minute", "t_s", "bus", "v_pu", "p_load_kw", "q_load_kvar",
+                                 "p_pv_kw"]  # fmt: skip
+    assert (bus["t_s"] == 60 * bus["minute"]).all()  # 60-s steps: a step is its minute
     for col in (
         "minute",
         "house",

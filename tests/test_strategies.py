@@ -51,8 +51,8 @@ def random_houses(rng, n, setpoint=23.0):
         "t_tank_c": rng.uniform(49.0, 51.5, n),
         "hvac_on": rng.random(n) < 0.5,
         "dhw_on": rng.random(n) < 0.3,
-        "hvac_lockout_min": rng.integers(0, 4, n) * (rng.random(n) < 0.4),
-        "dhw_lockout_min": rng.integers(0, 4, n) * (rng.random(n) < 0.4),
+        "hvac_lockout_s": 60 * rng.integers(0, 4, n) * (rng.random(n) < 0.4),
+        "dhw_lockout_s": 60 * rng.integers(0, 4, n) * (rng.random(n) < 0.4),
         "hvac_setpoint_c": np.full(n, setpoint),
         "dhw_setpoint_c": np.full(n, 50.0),
         "hvac_mode": np.ones(n, dtype=np.int64),
@@ -105,16 +105,16 @@ def test_whatever_a_strategy_asks_no_lockout_is_broken_and_no_unit_leaves_its_ba
     new_sp = kept["hvac_setpoint_c"]
     assert ((new_sp >= 20.5) & (new_sp <= 25.5)).all()
     assert kept["refused"]["setpoint"] == int(((sp < 20.5) | (sp > 25.5)).sum())
-    g = fx.classify(h["hvac_on"], h["hvac_lockout_min"], h["t_zone_c"], new_sp, 0.5, 1)
+    g = fx.classify(h["hvac_on"], h["hvac_lockout_s"], h["t_zone_c"], new_sp, 0.5, 1)
     k = kept["hvac"]
     assert np.all((k == 0) | ((k == -1) & (g == fx.RAMP_DOWN)) | ((k == 1) & (g == fx.RAMP_UP)))
     assert kept["refused"]["hvac"] == int(((cmd != 0) & (k == 0)).sum())
     on, lock, switched = thermostat_step(
-        h["hvac_on"], h["hvac_lockout_min"], h["t_zone_c"], new_sp, 0.5, 1, k, 4, 4
+        h["hvac_on"], h["hvac_lockout_s"], h["t_zone_c"], new_sp, 0.5, 1, k, 240, 240
     )
     obeyed = k != 0
     assert np.array_equal(on[obeyed], k[obeyed] > 0), "the pool ignored a kept command"
-    assert not (switched & (h["hvac_lockout_min"] > 0)).any(), "a lock-out was broken"
+    assert not (switched & (h["hvac_lockout_s"] > 0)).any(), "a lock-out was broken"
     assert not against_band(h["hvac_on"], on, h["t_zone_c"], new_sp, 0.5, 1).any()
 
 

@@ -36,3 +36,65 @@ def test_steps_in_minutes_and_the_warm_up_day_repeated():
     assert steps_in(1440, 1) == 86_400 and steps_in(1440, 60) == 1440 and steps_in(60, 900) == 4
     # a warm-up step before 0 takes the data of the same time of the first day
     assert data_step(-1, 1) == 86_399 and data_step(-1, 60) == 1439 and data_step(5, 10) == 5
+
+
+def _plan(**run):
+    from pvcosim.plan import make_plan
+    from pvcosim.scenario import from_dict
+
+    period = run.pop("period_s", 0)
+    s = from_dict({"run": {"minutes": 10, "warmup_min": 0, **run}, "houses": {"count": 4},
+                   "controller": {"mode": "voltage_support", "period_s": period}})  # fmt: skip
+    return make_plan(s, "t")
+
+
+def test_the_plan_counts_steps_and_tells_the_time_of_each():
+    p = _plan(step_s=10, start_minute=1439)
+    assert (p.first_step, p.last_step, p.steps) == (8634, 8693, 60)
+    assert p.t_s(8634) == 86_340 and p.step_text(8634) == "step 8634 (23:59:00)"
+    assert p.step_text(8640) == "step 8640 (day 1, 00:00:00)"
+    assert p.block_steps == 60 and p.block_end(8634) == 8693  # 10 minutes, cut at the end
+
+
+def test_the_controller_acts_at_the_last_step_of_each_period():
+    p = _plan(step_s=10)
+    acts = [k for k in p.step_range() if p.acts_at("controller", k)]
+    assert acts == list(range(5, 60, 6))  # t = 50 s of every minute
+    assert all(p.acts_at("building_pool", k) for k in p.step_range())
+    assert p.produces_at("controller", 5) and not p.produces_at("controller", 6)
+    assert p.produces_at("orchestrator", 6) and p.produces_at("pool-1", 6)
+    # a controller that acts once a period sends step by step (a batch holds consecutive steps)
+    assert "controller" not in p.batched_kinds
+    p5 = _plan(step_s=60, period_s=300)
+    assert [k for k in p5.step_range() if p5.acts_at("controller", k)] == [4, 9]
+    p300 = _plan(step_s=300)  # period 0: every step when steps are longer than a minute
+    assert p300.controller_period_s == 300 and all(
+        p300.acts_at("controller", k) for k in p300.step_range()
+    )
+    p60 = _plan()
+    assert all(p60.acts_at("controller", k) for k in p60.step_range())
+
+
+def test_a_periodic_receiver_drops_what_it_moved_past_instead_of_refusing_it():
+    """The controller moves past the steps it does not take without waiting; a message of
+    those that comes later is dropped (an ordinary receiver refuses it as already used)."""
+    import numpy as np
+
+    from pvcosim.bus import schema
+    from pvcosim.bus.codec import decode, encode
+
+    p = _plan(step_s=10)
+    msg = {"run": "t", "step": 3, "sender": "grid", "bus": np.arange(1, 34)}
+    for name, f in schema.DATA["grid"].items():
+        if name not in msg:
+            msg[name] = {"float": np.ones(33) if f.length else 1.0, "int": 6, "bool": True,
+                         "str": "x"}[f.kind]  # fmt: skip
+    msg.update(tap=0, tap_moves=0, monitored_bus=33, sens_bus=33, lin_err_worst_bus=33)
+    msg = decode(encode(msg))
+    key = "pvcosim/t/data/grid/grid"
+    periodic = schema.InboundCheck(p, "controller", 10, wants=lambda k: p.acts_at("controller", k))
+    assert periodic.messages(key, msg, 11) == []  # step 3 is not one it takes: dropped
+    assert [k for k, _ in periodic.messages(key, {**msg, "step": 5}, 5)] == [5]
+    plain = schema.InboundCheck(p, "controller", 10)
+    with pytest.raises(schema.MessageError, match="step 3 was already used"):
+        plain.messages(key, msg, 11)

@@ -331,7 +331,7 @@ def shed(
                     state[back] = 3
                 prev_shed = pool.fmus.get(temps)
                 prev_base = base.fmus.get(temps)
-                ready = (state == 0) & on & (np.asarray(out["hvac_lockout_min"]) == 0)
+                ready = (state == 0) & on & (np.asarray(out["hvac_lockout_s"]) == 0)
                 tz = np.asarray(out["t_zone_c"])
                 ready &= (tz <= SETPOINT_C) & (tz > SETPOINT_C - 0.25)
                 if ready.any():

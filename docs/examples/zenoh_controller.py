@@ -80,7 +80,7 @@ LOCKOUT, MUST_CHANGE, RAMP_DOWN, RAMP_UP, HELD = 0, 1, 2, 3, 4
 GROUPS = ("lockout", "must_change", "ramp_down", "ramp_up", "held")
 
 
-def classify(on, lockout_min, temp_c, setpoint_c, deadband_c, mode):
+def classify(on, lockout_s, temp_c, setpoint_c, deadband_c, mode):
     """The paper's unit groups (docs/glossary.md): deadband thermostat, lock-out first."""
     half = 0.5 * deadband_c
     hi, lo = temp_c >= setpoint_c + half, temp_c <= setpoint_c - half
@@ -92,7 +92,7 @@ def classify(on, lockout_min, temp_c, setpoint_c, deadband_c, mode):
     group = np.where(on, RAMP_DOWN, RAMP_UP)
     group = np.where(inside, group, HELD)
     group = np.where(demand != on, MUST_CHANGE, group)
-    return np.where(np.asarray(lockout_min) > 0, LOCKOUT, group).astype(np.int8)
+    return np.where(np.asarray(lockout_s) > 0, LOCKOUT, group).astype(np.int8)
 
 
 class LocalDroop:
@@ -122,9 +122,9 @@ class LocalDroop:
         self.setpoint = self.setpoint + np.clip(target - self.setpoint, -MAX_STEP, MAX_STEP)
         sp = np.clip(self.setpoint, self.sp_min, self.sp_max)
         n = len(sp)
-        hvac_g = classify(houses["hvac_on"], houses["hvac_lockout_min"], houses["t_zone_c"], sp,
+        hvac_g = classify(houses["hvac_on"], houses["hvac_lockout_s"], houses["t_zone_c"], sp,
                           self.db, houses["hvac_mode"])  # fmt: skip
-        dhw_g = classify(houses["dhw_on"], houses["dhw_lockout_min"], houses["t_tank_c"],
+        dhw_g = classify(houses["dhw_on"], houses["dhw_lockout_s"], houses["t_tank_c"],
                          houses["dhw_setpoint_c"], self.dhw_db, np.full(n, -1))  # fmt: skip
         flex = {}
         for unit, g, p in (("hvac", hvac_g, houses["p_hvac_nom_kw"]),

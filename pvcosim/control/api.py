@@ -92,9 +92,16 @@ class ControlSetup:
         Load power factor of the houses.
     seed : int
         The scenario seed (``run.seed``).
-    first_step, last_minute, record_from : int
+    first_minute, last_minute, record_from : int
         The minutes the strategy is stepped (warm-up included, ``last_minute`` exclusive) and
         the first recorded one.
+    period_min : int
+        How often the strategy is stepped [min] (``controller.period_s`` / 60; 1 by default):
+        every call sees the state after the last minute of a period, and its commands take
+        effect from the next step of the run on. A rate limit "per call" is per period.
+    step_s : int
+        The run's step [s] (``run.step_s``): the houses, grid and regulator step this often,
+        the strategy once a period.
     start : datetime.datetime
         Local time of minute 0 (time-zone aware).
     options : Mapping
@@ -130,13 +137,15 @@ class ControlSetup:
     house_scale: np.ndarray
     power_factor: float
     seed: int
-    first_step: int
+    first_minute: int
     last_minute: int
     record_from: int
     start: _dt.datetime
     options: Mapping[str, Any]
     scenario: Mapping[str, Any]
     forecast: Callable[[int, int], dict[str, np.ndarray]] = field(repr=False)
+    period_min: int = 1
+    step_s: int = 60
 
     @property
     def season_setpoint_c(self) -> float:
@@ -190,8 +199,8 @@ class HouseState:
         Zone air and tank temperature at the end of minute k [C].
     hvac_on, dhw_on : numpy.ndarray of bool
         Status during minute k.
-    hvac_lockout_min, dhw_lockout_min : numpy.ndarray of int
-        Lock-out minutes left after k (a unit with more than 0 cannot switch at k+1).
+    hvac_lockout_s, dhw_lockout_s : numpy.ndarray of int
+        Lock-out left after k [s] (a unit with more than 0 cannot switch at k+1).
     hvac_setpoint_c, dhw_setpoint_c : numpy.ndarray
         Setpoints in use [C].
     hvac_mode : numpy.ndarray of int
@@ -210,8 +219,8 @@ class HouseState:
     t_tank_c: np.ndarray
     hvac_on: np.ndarray
     dhw_on: np.ndarray
-    hvac_lockout_min: np.ndarray
-    dhw_lockout_min: np.ndarray
+    hvac_lockout_s: np.ndarray
+    dhw_lockout_s: np.ndarray
     hvac_setpoint_c: np.ndarray
     dhw_setpoint_c: np.ndarray
     hvac_mode: np.ndarray
@@ -223,8 +232,8 @@ class HouseState:
     occupants: np.ndarray
 
     FIELDS: ClassVar[tuple[str, ...]] = (
-        "house", "bus", "t_zone_c", "t_tank_c", "hvac_on", "dhw_on", "hvac_lockout_min",
-        "dhw_lockout_min", "hvac_setpoint_c", "dhw_setpoint_c", "hvac_mode", "p_kw",
+        "house", "bus", "t_zone_c", "t_tank_c", "hvac_on", "dhw_on", "hvac_lockout_s",
+        "dhw_lockout_s", "hvac_setpoint_c", "dhw_setpoint_c", "hvac_mode", "p_kw",
         "p_hvac_kw", "p_dhw_kw", "p_hvac_nom_kw", "p_dhw_nom_kw", "occupants",
     )  # fmt: skip
 

@@ -196,10 +196,10 @@ def enforce(
         hvac_group, dhw_group = groups
     else:
         hvac_group = fx.classify(
-            h.hvac_on, h.hvac_lockout_min, h.t_zone_c, sp_hvac, setup.hvac_deadband_c, h.hvac_mode
+            h.hvac_on, h.hvac_lockout_s, h.t_zone_c, sp_hvac, setup.hvac_deadband_c, h.hvac_mode
         )
         dhw_group = groups[1] if groups is not None else fx.classify(
-            h.dhw_on, h.dhw_lockout_min, h.t_tank_c, h.dhw_setpoint_c, setup.dhw_deadband_c,
+            h.dhw_on, h.dhw_lockout_s, h.t_tank_c, h.dhw_setpoint_c, setup.dhw_deadband_c,
             np.full(len(h.house), HEATING),
         )  # fmt: skip
     kept = {}
@@ -275,13 +275,15 @@ class StrategyRunner:
             house_scale=np.asarray(self.scale, float)[self.bus_index_of_house],
             power_factor=self.pf,
             seed=int(s["run"]["seed"]),
-            first_step=plan.first_step,
-            last_minute=plan.first_step + plan.steps,
-            record_from=plan.record_from,
+            first_minute=plan.t_s(plan.first_step) // 60,
+            last_minute=plan.t_s(plan.first_step + plan.steps) // 60,
+            record_from=plan.t_s(plan.record_from) // 60,
             start=self.weather().start(),
             options=options_of(self.name, dict(c["options"])) if strategy is None else {},
             scenario=s,
             forecast=self.forecast,
+            period_min=plan.controller_period_s // 60,
+            step_s=plan.step_s,
         )
         try:
             self.strategy.setup(self.setup)
@@ -354,11 +356,11 @@ class StrategyRunner:
         houses = HouseState.from_arrays(h)
         st = self.setup
         hvac = vc.Units.from_state(
-            houses.hvac_on, houses.hvac_lockout_min, houses.t_zone_c, houses.hvac_setpoint_c,
+            houses.hvac_on, houses.hvac_lockout_s, houses.t_zone_c, houses.hvac_setpoint_c,
             st.hvac_deadband_c, houses.hvac_mode, houses.p_hvac_nom_kw,
         )  # fmt: skip
         dhw = vc.Units.from_state(
-            houses.dhw_on, houses.dhw_lockout_min, houses.t_tank_c, houses.dhw_setpoint_c,
+            houses.dhw_on, houses.dhw_lockout_s, houses.t_tank_c, houses.dhw_setpoint_c,
             st.dhw_deadband_c, np.full(len(houses.house), HEATING), houses.p_dhw_nom_kw,
         )  # fmt: skip
         gs = None

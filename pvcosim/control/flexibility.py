@@ -30,7 +30,7 @@ GROUP_NAMES = ("lockout", "must_change", "ramp_down", "ramp_up", "held")
 
 def classify(
     on: np.ndarray,
-    lockout_min: np.ndarray,
+    lockout_s: np.ndarray,
     temp_c: np.ndarray,
     setpoint_c: np.ndarray,
     deadband_c: float,
@@ -42,7 +42,7 @@ def classify(
     ----------
     on : numpy.ndarray of bool
         Status during the minute just simulated.
-    lockout_min : numpy.ndarray of int
+    lockout_s : numpy.ndarray of int
         Anti-cycling minutes left before the unit may change status.
     temp_c, setpoint_c, deadband_c, mode
         Thermostat temperature [C], setpoint [C], full deadband [C], +1 cooling / -1 heating.
@@ -52,7 +52,7 @@ def classify(
     numpy.ndarray of int8
     """
     on = np.asarray(on, dtype=bool)
-    locked = np.asarray(lockout_min) > 0
+    locked = np.asarray(lockout_s) > 0
     change = must_change(on, temp_c, setpoint_c, deadband_c, mode)
     group = np.where(on, RAMP_DOWN, RAMP_UP)
     group = np.where(inside_band(temp_c, setpoint_c, deadband_c), group, HELD)

@@ -164,9 +164,9 @@ class Units:
         object.__setattr__(self, "mode", vec(self.mode, np.int8))
 
     @classmethod
-    def from_state(cls, on, lockout_min, temp_c, setpoint_c, deadband_c, mode, p_nom_kw) -> Units:
+    def from_state(cls, on, lockout_s, temp_c, setpoint_c, deadband_c, mode, p_nom_kw) -> Units:
         """Units from their raw state, grouped by :func:`pvcosim.control.flexibility.classify`."""
-        group = fx.classify(on, lockout_min, temp_c, setpoint_c, deadband_c, mode)
+        group = fx.classify(on, lockout_s, temp_c, setpoint_c, deadband_c, mode)
         return cls(group, on, p_nom_kw, temp_c, setpoint_c, deadband_c, mode)
 
     def __len__(self) -> int:
@@ -408,14 +408,16 @@ def comfort_guard(
     units: Units,
     rates: ZoneRates,
     direction: int,
-    min_on_min: int,
-    min_off_min: int,
+    lock_on: float,
+    lock_off: float,
     tolerance_c: float,
 ) -> np.ndarray:
     r"""Units a command may switch without driving them out of their band during the lock-out.
 
-    A commanded unit is held in its new status for the anti-cycling minimum (``min_on_min``
-    after a switch on, ``min_off_min`` after a switch off). With its learned rate in that
+    A commanded unit is held in its new status for the anti-cycling minimum (``lock_on``
+    after a switch on, ``lock_off`` after a switch off, counted in the controller's periods,
+    the time between two samples of :class:`ZoneRates`: minutes by default). With its learned
+    rate in that
     status :math:`r` (:class:`ZoneRates`), its temperature at the end of the lock-out is about
     :math:`T + r\,t_{lock}`; the unit may be commanded only if that stays within the band
     widened by ``tolerance_c``:
@@ -436,7 +438,7 @@ def comfort_guard(
     r = rates.rate(running)
     if len(r) != len(units):
         return np.ones(len(units), dtype=bool)
-    lock = min_on_min if running else min_off_min
+    lock = lock_on if running else lock_off
     t_end = units.temp_c + lock * r
     half = 0.5 * units.deadband_c
     inside = (t_end >= units.setpoint_c - half - tolerance_c) & (

@@ -232,30 +232,34 @@ class HouseFmuSet:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _fail(self, what: str, i: int, minute: int, status: int) -> None:
+    def _fail(self, what: str, i: int, t_s: float, status: int) -> None:
         raise HouseFmuError(
-            f"house {int(self.house_ids[i])}: {what} failed at minute {minute} "
-            f"with FMI status {status} ({_status_name(status)})"
+            f"house {int(self.house_ids[i])}: {what} failed at t = {t_s:g} s (minute "
+            f"{t_s / 60:g}) with FMI status {status} ({_status_name(status)})"
         )
 
     # ------------------------------------------------------------------ API
-    def step(self, minute: int, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Set the inputs of every instance, step ``[minute*60, minute*60 + 60)`` s, get outputs.
+    def step(
+        self, k: int, inputs: Mapping[str, np.ndarray], step_s: float = STEP_S
+    ) -> dict[str, np.ndarray]:
+        """Set the inputs of every instance, step ``[k, k + 1) * step_s`` s, get outputs.
 
         Parameters
         ----------
-        minute : int
-            Integer minute k; the FMU time is ``k * 60`` s.
+        k : int
+            Integer step; the FMU time of its start is ``k * step_s`` s.
         inputs : dict[str, numpy.ndarray]
             Input values aligned to ``house_ids`` (scalars broadcast); inputs not given keep
             their previous value.
+        step_s : float
+            Length of the step [s] (default 60).
 
         Returns
         -------
         dict[str, numpy.ndarray]
             Every output (temperatures at the end of the step, powers as means over it).
         """
-        t = self._set_inputs(minute, inputs)
+        t = self._set_inputs(k, inputs, step_s)
         n = len(self)
         if n:
             i = self._c_loop(
@@ -269,34 +273,36 @@ class HouseFmuSet:
                 len(self._vr_out),
                 self._out_c,
                 t,
-                STEP_S,
+                float(step_s),
                 ctypes.byref(self._failed_call),
                 ctypes.byref(self._status),
             )
             if i >= 0:
                 call = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")[self._failed_call.value]
-                self._fail(call, i, minute, self._status.value)
+                self._fail(call, i, t, self._status.value)
         return {name: self._out[:, j].copy() for j, name in enumerate(self.output_names)}
 
-    def step_each(self, minute: int, inputs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    def step_each(
+        self, k: int, inputs: Mapping[str, np.ndarray], step_s: float = STEP_S
+    ) -> dict[str, np.ndarray]:
         """:meth:`step` with the FMI calls made from Python, one instance at a time."""
-        t = self._set_inputs(minute, inputs)
+        t = self._set_inputs(k, inputs, step_s)
         nin, nout = len(self._vr_in), len(self._vr_out)
         set_real, do_step, get_real = self._set_real, self._do_step, self._get_real
         vr_in, vr_out = self._vr_in, self._vr_out
         for i, c in enumerate(self._components):
             s = set_real(c, vr_in, nin, self._in_ptr[i])
             if s > 1:
-                self._fail("fmi2SetReal", i, minute, s)
-            s = do_step(c, t, STEP_S, 1)
+                self._fail("fmi2SetReal", i, t, s)
+            s = do_step(c, t, float(step_s), 1)
             if s > 1:
-                self._fail("fmi2DoStep", i, minute, s)
+                self._fail("fmi2DoStep", i, t, s)
             s = get_real(c, vr_out, nout, self._out_ptr[i])
             if s > 1:
-                self._fail("fmi2GetReal", i, minute, s)
+                self._fail("fmi2GetReal", i, t, s)
         return {name: self._out[:, j].copy() for j, name in enumerate(self.output_names)}
 
-    def _set_inputs(self, minute: int, inputs: Mapping[str, np.ndarray]) -> float:
+    def _set_inputs(self, k: int, inputs: Mapping[str, np.ndarray], step_s: float) -> float:
         """Copy the inputs into the buffer; returns the FMU time of the step start [s]."""
         if self._closed:
             raise RuntimeError("HouseFmuSet is closed")
@@ -307,7 +313,7 @@ class HouseFmuSet:
             except ValueError:
                 raise KeyError(f"{name!r} is not an input of the house FMU") from None
             self._in[:, j] = self._column(name, val, n)
-        return float(int(minute)) * STEP_S
+        return float(int(k) * step_s)
 
     def get(self, names: tuple[str, ...] | list[str]) -> dict[str, np.ndarray]:
         """Current values of any variables (e.g. the outputs after initialisation)."""

@@ -1,9 +1,12 @@
 """The houses of one building pool: thermostats, anti-cycling timers and house FMUs.
 
 Pure of any bus: the building pool service wraps it (subscribe, step, publish), and calibration
-and benchmarks step it in-process. Each minute k: decide every HVAC and water-heater status
-from the deadband thermostats, the anti-cycling timers and the controller's commands of k-1
-(never breaking a lock-out), step every FMU from 60 k to 60 (k+1) s, count the timers down.
+and benchmarks step it in-process. Each step k of ``run.step_s`` seconds: decide every HVAC and
+water-heater status from the deadband thermostats, the anti-cycling timers (in seconds) and the
+controller's commands of k-1 (never breaking a lock-out), step every FMU over
+``[k, k + 1) * step_s`` s with the step's weather, occupancy and hot-water draws, count the
+timers down by the step. The pre-warm-up days before the run step minutes (60 s) whatever the
+run's step: they only bring the envelope to its periodic state.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from pvcosim.houses.fmu_pool import HouseFmuSet
-from pvcosim.houses.occupancy import occupancy_schedules
+from pvcosim.houses.occupancy import dhw_draws_at_step, occupancy_schedules
 from pvcosim.houses.params import house_parameters
 from pvcosim.houses.thermostat import (
     COOLING,
@@ -23,7 +26,7 @@ from pvcosim.houses.thermostat import (
     initial_mode,
     thermostat_step,
 )
-from pvcosim.plan import MIN_PER_DAY, data_minute, data_span, minute_bounds
+from pvcosim.plan import MIN_PER_DAY, S_PER_DAY, data_minute, data_span, data_step, minute_bounds
 
 # Weather fields the house FMU takes (the names of the weather message and of its inputs): the
 # sun position for the per-facade window and wall gains, the ground temperature for the slab.
@@ -62,6 +65,11 @@ class HousePool:
         self.ids = np.asarray(house_ids, dtype=np.int64)
         n = len(self.ids)
         seed = scenario["run"]["seed"]
+        #: Length of the run's steps [s] (``run.step_s``).
+        self.step_s = int(scenario["run"].get("step_s", 60))
+        #: Anti-cycling minimum on and off times [s] (``houses.min_on_min``/``min_off_min``).
+        self.min_on_s = 60 * int(self.h["min_on_min"])
+        self.min_off_s = 60 * int(self.h["min_off_min"])
         b = minute_bounds(scenario)
         lo, hi = data_span(b["prewarm_from"], b["end"] - b["prewarm_from"])
         self.params = house_parameters(seed, self.ids, deadband_c=float(self.h["deadband_c"]))
@@ -71,6 +79,7 @@ class HousePool:
         # The schedules of one day at a time (a year of 100 houses would hold 2 x 52 million
         # values otherwise); each day's are the same as those of a whole-span draw.
         self._sched_day: int | None = None
+        self._step_sched: tuple[int, dict[str, np.ndarray]] | None = None  # (day, at step_s)
         self._schedules_of_day(lo // MIN_PER_DAY)
         self.n_persons = self._sched["n_persons"]
         self.fmus = HouseFmuSet(fmu_path or build_house_fmu(), self.ids, self.params)
@@ -83,7 +92,7 @@ class HousePool:
         self.dhw_mode = np.full(n, HEATING, dtype=np.int64)
         self.hvac_on = np.zeros(n, dtype=bool)
         self.dhw_on = np.zeros(n, dtype=bool)
-        self.hvac_lock = np.zeros(n, dtype=np.int64)
+        self.hvac_lock = np.zeros(n, dtype=np.int64)  # lock-out left [s]
         self.dhw_lock = np.zeros(n, dtype=np.int64)
         # the setpoint of each mode (hvac_sp: the one of the present mode)
         self.sp_cool = np.full(n, float(self.h["hvac_setpoint_c"]))
@@ -112,7 +121,7 @@ class HousePool:
             dict(scenario["weather"]), scenario["run"]["seed"], min(data_end, need)
         )
         for minute in range(start, stop):
-            self.step(minute, weather.at(data_minute(minute)), None)
+            self.step(minute, weather.at(data_minute(minute)), None, step_s=60)
 
     def commands_for_me(self, msg: dict[str, Any] | None):
         """(hvac_cmd, dhw_cmd, setpoint or None) of this pool's houses from a commands message."""
@@ -130,8 +139,12 @@ class HousePool:
             )
         return np.asarray(msg["hvac_cmd"])[i], np.asarray(msg["dhw_cmd"])[i], sp
 
-    def step(self, minute: int, weather: dict[str, float], commands: dict | None) -> dict:
-        """Advance minute ``minute``; returns the houses' state (the ``houses`` payload)."""
+    def step(
+        self, k: int, weather: dict[str, float], commands: dict | None, step_s: int | None = None
+    ) -> dict:
+        """Advance step ``k`` (of ``step_s`` seconds, default the run's); returns the houses'
+        state (the ``houses`` payload)."""
+        step_s = self.step_s if step_s is None else int(step_s)
         hvac_cmd, dhw_cmd, sp = self.commands_for_me(commands)
         h = self.h
         take = np.ones(len(self.ids), dtype=bool)  # the houses the commands are meant for
@@ -145,27 +158,25 @@ class HousePool:
         hvac_sp = self.hvac_sp
         self.hvac_on, self.hvac_lock, _ = thermostat_step(
             self.hvac_on, self.hvac_lock, self.t_zone, hvac_sp, h["deadband_c"],
-            self.hvac_mode, hvac_cmd, h["min_on_min"], h["min_off_min"],
+            self.hvac_mode, hvac_cmd, self.min_on_s, self.min_off_s,
         )  # fmt: skip
         self.dhw_on, self.dhw_lock, _ = thermostat_step(
             self.dhw_on, self.dhw_lock, self.t_tank, self.dhw_sp, h["dhw_deadband_c"],
-            self.dhw_mode, dhw_cmd, h["min_on_min"], h["min_off_min"],
+            self.dhw_mode, dhw_cmd, self.min_on_s, self.min_off_s,
         )  # fmt: skip
-        d = data_minute(minute)
-        sched = self._schedules_of_day(d // MIN_PER_DAY)
-        i = d % MIN_PER_DAY
+        occupants, draw = self._schedule_at(k, step_s)
         fmu_in = {name: float(weather[name]) for name in WEATHER_INPUTS}
         fmu_in["hvac_on"] = self.hvac_on.astype(float)
         fmu_in["hvac_mode"] = self.hvac_mode.astype(float)
         fmu_in["dhw_on"] = self.dhw_on.astype(float)
-        fmu_in["occupants"] = sched["occupants"][:, i]
-        fmu_in["dhw_draw_l_min"] = sched["dhw_draw_l_min"][:, i]
-        out = self.fmus.step(minute, fmu_in)
+        fmu_in["occupants"] = occupants
+        fmu_in["dhw_draw_l_min"] = draw
+        out = self.fmus.step(k, fmu_in, float(step_s))
         self.t_zone = out["t_zone_c"]
         self.t_tank = out["t_tank_c"]
-        # Lock-out left once this minute has passed (what the controller sorts on).
-        self.hvac_lock = count_down(self.hvac_lock)
-        self.dhw_lock = count_down(self.dhw_lock)
+        # Lock-out left once this step has passed (what the controller sorts on).
+        self.hvac_lock = count_down(self.hvac_lock, step_s)
+        self.dhw_lock = count_down(self.dhw_lock, step_s)
         return {
             "house": self.ids,
             "bus": self.bus_of,
@@ -177,8 +188,8 @@ class HousePool:
             "t_tank_c": out["t_tank_c"],
             "hvac_on": self.hvac_on,
             "dhw_on": self.dhw_on,
-            "hvac_lockout_min": self.hvac_lock,
-            "dhw_lockout_min": self.dhw_lock,
+            "hvac_lockout_s": self.hvac_lock,
+            "dhw_lockout_s": self.dhw_lock,
             "hvac_mode": self.hvac_mode,
             "hvac_setpoint_c": hvac_sp,
             "dhw_setpoint_c": self.dhw_sp,
@@ -213,6 +224,34 @@ class HousePool:
             setattr(self, k, np.array([st[k][j] for st, j in picks], dtype=states[0][k].dtype))
         self._mode_set = all(st["mode_set"] for st in states)
         self._cmd_index = None
+
+    def _schedule_at(self, k: int, step_s: int) -> tuple[np.ndarray, np.ndarray]:
+        """Active occupants and hot-water draw [L/min, mean over the step] of step ``k`` of
+        ``step_s`` seconds. At 60 s the minute's values; otherwise the day's draws at the step
+        (:func:`pvcosim.houses.occupancy.dhw_draws_at_step`: a fixture's flow for part of a
+        minute below 60 s, the mean of the step's minutes above) and the occupants of the
+        minute the step lies in (below 60 s) or their mean over the step's minutes (above)."""
+        if step_s == 60:
+            d = data_minute(k)
+            sched = self._schedules_of_day(d // MIN_PER_DAY)
+            i = d % MIN_PER_DAY
+            return sched["occupants"][:, i], sched["dhw_draw_l_min"][:, i]
+        per_day = S_PER_DAY // step_s
+        d = data_step(k, step_s)
+        day, i = divmod(d, per_day)
+        if self._step_sched is None or self._step_sched[0] != day:
+            sched = self._schedules_of_day(day)
+            occ = np.asarray(sched["occupants"], dtype=float)
+            if step_s < 60:
+                occ = np.repeat(occ, 60 // step_s, axis=1)
+            else:
+                occ = occ.reshape(len(self.ids), per_day, step_s // 60).mean(axis=2)
+            draw = dhw_draws_at_step(
+                sched["dhw_draw_l_min"], self.seed, self.ids, MIN_PER_DAY * day, step_s
+            )
+            self._step_sched = (day, {"occupants": occ, "dhw_draw_l_min": draw})
+        sched = self._step_sched[1]
+        return sched["occupants"][:, i], sched["dhw_draw_l_min"][:, i]
 
     def _schedules_of_day(self, day: int) -> dict[str, np.ndarray]:
         """Occupancy and hot-water draws of data day ``day`` (minutes ``1440 day ..``)."""

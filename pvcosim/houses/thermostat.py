@@ -1,7 +1,7 @@
 """Deadband thermostats with anti-cycling lock-outs, vectorised over units.
 
 As in the paper (section 2.1), the thermostat and water-heater control lives outside the house
-model: each minute the building pool decides every unit's on/off status from its temperature,
+model: each step the building pool decides every unit's on/off status from its temperature,
 its deadband, its anti-cycling timer and the controller's command, then steps the FMUs.
 """
 
@@ -112,23 +112,23 @@ def must_change(
 
 def thermostat_step(
     on: np.ndarray,
-    lockout_min: np.ndarray,
+    lockout_s: np.ndarray,
     temp_c: np.ndarray,
     setpoint_c: np.ndarray,
     deadband_c: float,
     mode: np.ndarray,
     command: np.ndarray,
-    min_on_min: int,
-    min_off_min: int,
+    min_on_s: int,
+    min_off_s: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Decide every unit's status for the coming minute.
+    """Decide every unit's status for the coming step.
 
     Parameters
     ----------
     on : numpy.ndarray of bool
-        Status during the past minute.
-    lockout_min : numpy.ndarray of int
-        Anti-cycling minutes left; a unit with ``lockout_min > 0`` cannot change status.
+        Status during the past step.
+    lockout_s : numpy.ndarray of int
+        Anti-cycling time left [s]; a unit with ``lockout_s > 0`` cannot change status.
     temp_c, setpoint_c, deadband_c, mode
         As in :func:`thermostat_demand`.
     command : numpy.ndarray of int
@@ -137,40 +137,42 @@ def thermostat_step(
         (:func:`inside_band`); at or past a bound the thermostat decides. So a command never
         breaks a lock-out and never switches a unit against its band (:func:`against_band` is
         all False for the result), whatever the controller sends.
-    min_on_min, min_off_min : int
-        Anti-cycling minimum on and off times [min] (4 and 4 in the paper).
+    min_on_s, min_off_s : int
+        Anti-cycling minimum on and off times [s] (4 min and 4 min in the paper: 240, 240).
 
     Returns
     -------
     new_on : numpy.ndarray of bool
-        Status for the coming minute.
-    new_lockout_min : numpy.ndarray of int
-        Lock-out left at the start of the coming minute, before it is counted down.
+        Status for the coming step.
+    new_lockout_s : numpy.ndarray of int
+        Lock-out left at the start of the coming step [s], before it is counted down.
     switched : numpy.ndarray of bool
         Units that changed status.
 
     Notes
     -----
-    A unit switched on at minute k stays on at least through minute k + min_on_min - 1. Call
-    :func:`count_down` after stepping the minute.
+    A unit switched on at the start of step k (at time t) stays on at least until
+    t + min_on_s: call :func:`count_down` with the step's length after stepping it; the unit is
+    free again at the first step boundary where the lock-out has run down to 0 (with 60-s steps
+    and 240 s, through step k + 3).
     """
     demand = thermostat_demand(on, temp_c, setpoint_c, deadband_c, mode)
     command = np.asarray(command)
     inside = inside_band(temp_c, setpoint_c, deadband_c)
     commanded = np.where(command > 0, True, np.where(command < 0, False, on))
     want = np.where(inside, commanded, demand)
-    free = np.asarray(lockout_min) <= 0
+    free = np.asarray(lockout_s) <= 0
     new_on = np.where(free, want, on)
     switched = new_on != on
     new_lockout = np.where(
-        switched, np.where(new_on, min_on_min, min_off_min), np.asarray(lockout_min)
+        switched, np.where(new_on, min_on_s, min_off_s), np.asarray(lockout_s)
     ).astype(np.int64)
     return new_on.astype(bool), new_lockout, switched
 
 
-def count_down(lockout_min: np.ndarray) -> np.ndarray:
-    """Lock-out left after one minute has passed."""
-    return np.maximum(np.asarray(lockout_min) - 1, 0)
+def count_down(lockout_s: np.ndarray, dt_s: int) -> np.ndarray:
+    """Lock-out left [s] after a step of ``dt_s`` seconds has passed (never below 0)."""
+    return np.maximum(np.asarray(lockout_s) - int(dt_s), 0)
 
 
 def changeover(

@@ -1,7 +1,8 @@
 """Building pool service: a set of houses, their FMUs and their thermostats on the bus.
 
-Each minute k: take the weather of k and the controller's commands of k-1 (none where the
-strategy is ``"none"``: :func:`pvcosim.services.registry.inputs_of`), step the pool's
+Each step k: take the weather of k and the controller's commands of k-1 (none where the
+strategy is ``"none"``, or the controller did not act at k-1:
+:func:`pvcosim.services.registry.inputs_of`, :meth:`pvcosim.plan.Plan.acts_at`), step the pool's
 houses (:class:`pvcosim.houses.pool.HousePool`) and publish their state. A pool may hold any
 subset of the houses; every random draw is keyed by (seed, house id), so a house behaves the
 same in whichever pool or host it runs.
@@ -26,11 +27,12 @@ class BuildingPool(Participant):
             prewarm=self.plan.resume_step is None,
         )
 
-    def step(self, minute, inputs):
+    def step(self, k, inputs):
         weather = inputs["weather"]["orchestrator"]
-        # None: no commands yet (the first minute), or none in this run (registry.inputs_of)
+        # None: no commands yet (the first step), none sent at k-1 (the controller acts once a
+        # period), or none in this run (registry.inputs_of)
         commands = next(iter(inputs.get("commands", {}).values()), None)
-        return {"houses": self.pool.step(minute, weather, commands)}
+        return {"houses": self.pool.step(k, weather, commands)}
 
     def checkpoint_state(self):
         return self.pool.state()

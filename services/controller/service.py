@@ -1,13 +1,15 @@
 """Controller service: runs the scenario's voltage-control strategy (docs/controllers.md).
 
-Each minute k it gathers the house states of every pool and the grid's state of k, hands them
-with the weather of k to the strategy (``controller.strategy``; the paper's priority controller
-by default, :mod:`pvcosim.control.strategies`), checks and enforces the commands it returns
-(:mod:`pvcosim.control.enforce`: no lock-out broken, no unit switched against its band,
-setpoints within the houses' limits) and publishes the community's available flexibility
-(Fig. 9) and the commands, which take effect at minute k+1. A strategy that raises or returns
-malformed commands stops the run with its name, the minute and the problem. With
-``controller.mode = "none"`` (Cases 1 and 2) the strategy is ``"none"``: no command; the
+It acts once a period (``controller.period_s``: every minute by default), at the run's last
+step of each period; the strategy sees the minute that period ends with (at 60-s steps the
+step itself). Each time, at step k, it gathers the house states of every pool and the grid's
+state of k, hands them with the weather of k to the strategy (``controller.strategy``; the
+paper's priority controller by default, :mod:`pvcosim.control.strategies`), checks and
+enforces the commands it returns (:mod:`pvcosim.control.enforce`: no lock-out broken, no unit
+switched against its band, setpoints within the houses' limits) and publishes the community's
+available flexibility (Fig. 9) and the commands, which take effect at step k+1. A strategy that
+raises or returns malformed commands stops the run with its name, the minute and the problem.
+With ``controller.mode = "none"`` (Cases 1 and 2) the strategy is ``"none"``: no command; the
 controller publishes only the flexibility, and the pools step without waiting for it
 (:func:`pvcosim.services.registry.inputs_of`).
 """
@@ -28,7 +30,9 @@ class ControllerService(Participant):
         pools_take = inputs_of(self.plan.scenario, "building_pool")
         self.sends_commands = ("commands", "controller") in pools_take
 
-    def step(self, minute, inputs):
+    def step(self, k, inputs):
+        # the minute that ends with step k: the strategy's clock (at 60-s steps, k itself)
+        minute = self.plan.t_s(k + 1) // 60 - 1
         if any(m is None for m in inputs["houses"].values()):
             # A lagged input (fully parallel schedule) at the first minute: nothing to sort.
             out = self.runner.idle()

@@ -1,13 +1,14 @@
-"""Grid service: the feeder's Newton-Raphson power flow every minute (paper sec 2.2), with the
+"""Grid service: the feeder's Newton-Raphson power flow every step (paper sec 2.2), with the
 LinDistFlow surrogate beside it.
 
 Subscribes to the house states of every building pool and to the PV, scales the houses of each
 bus to the bus's capacity, solves, applies the step voltage regulator when the scenario has one
-(re-solving the minute with the new ratio after a tap move), evaluates the linear surrogate on
+(re-solving the step with the new ratio after a tap move; its time delay and mechanism in
+seconds, :func:`pvcosim.grid.svr.svr_step_s`), evaluates the linear surrogate on
 the same injections (shadow mode: its voltage error against Newton-Raphson at every bus) and
 publishes the voltages, the per-bus powers the solve used, the tap, the surrogate's error and
 the sensitivities of the control bus voltage to every bus's injection (for the controller).
-A power flow that does not converge stops the run with the minute and the worst mismatch.
+A power flow that does not converge stops the run with the step and the worst mismatch.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ class GridService(Participant):
             self.models[self.tap] = got
         return got
 
-    def _solve(self, p_net, q_net, minute):
+    def _solve(self, p_net, q_net, k):
         res = self._models()[0].solve(
             p_net,
             q_net,
@@ -77,10 +78,10 @@ class GridService(Participant):
             tol_kva=self.cfg["tolerance_kva"],
             max_iter=self.cfg["max_iterations"],
         )
-        res.raise_if_failed(f"grid power flow at minute {minute}")
+        res.raise_if_failed(f"grid power flow at {self.plan.step_text(k)}")
         return res
 
-    def step(self, minute, inputs):
+    def step(self, k, inputs):
         # A lagged input (fully parallel schedule) is None at the first minute: no load yet.
         p_house = np.zeros(self.plan.n_houses)
         for msg in inputs["houses"].values():
@@ -92,7 +93,7 @@ class GridService(Participant):
         pv = next(iter(inputs["pv"].values()))
         p_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["p_pv_kw"], float)
         p_net = p_load - p_pv
-        res = self._solve(p_net, q_load, minute)
+        res = self._solve(p_net, q_load, k)
         taps_moved = 0
         if self.svr:
             new_tap, self.out_of_band_s, self.busy_s = svr_step_s(
@@ -110,7 +111,7 @@ class GridService(Participant):
             if new_tap != self.tap:
                 taps_moved = abs(new_tap - self.tap)
                 self.tap = new_tap
-                res = self._solve(p_net, q_load, minute)
+                res = self._solve(p_net, q_load, k)
         self.v0, self.theta0 = res.v_pu, res.theta_rad
         lin = self._models()[1]
         err = surrogate_error(res.v_pu, lin.voltages(p_net, q_load), bus=self.feeder.bus)

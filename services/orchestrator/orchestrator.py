@@ -34,8 +34,8 @@ from pvcosim.bus import schema, topics
 from pvcosim.bus.participant import Bus, BusError, needs_release
 from pvcosim.bus.schema import WEATHER_FIELDS
 from pvcosim.bus.security import ROUTER
-from pvcosim.plan import Plan, data_minute
-from pvcosim.weather.sources import Weather
+from pvcosim.plan import Plan, data_step
+from pvcosim.weather.sources import Weather, weather_at_steps
 
 log = logging.getLogger("pvcosim.orchestrator")
 
@@ -215,10 +215,14 @@ class Orchestrator:
         while self.released < upto:
             k0 = self.released + 1
             k1 = self.plan.block_end(k0)
-            d = [data_minute(k) for k in range(k0, k1 + 1)]
+            step_s = self.plan.step_s
+            d = [data_step(k, step_s) for k in range(k0, k1 + 1)]
+            # the weather at the run's step (pvcosim.weather.sources.weather_at_steps; at 60 s
+            # the minute arrays themselves)
+            at = weather_at_steps(self.weather, step_s, np.asarray(d, dtype=np.int64))
             w: dict[str, Any] = {"steps": k1 - k0 + 1}
             for f in WEATHER_FIELDS:
-                w[f] = np.asarray(getattr(self.weather, f), dtype=float)[d]
+                w[f] = np.asarray(at[f], dtype=float)
             self.bus.publish(topics.data(run, "weather", "orchestrator"), k0, w)
             self.released = k1
         if self.send_ticks:

@@ -1,4 +1,4 @@
-"""PV service: per-bus PV output from the weather of the minute (paper sec 2.3, eqs 3-5)."""
+"""PV service: per-bus PV output from the weather of the step (paper sec 2.3, eqs 3-5)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ class PvService(Participant):
             "cell_temperature": cfg["cell_temperature"],
         }
 
-    def step(self, minute, inputs):
+    def step(self, k, inputs):
         w = inputs["weather"]["orchestrator"]
         p = pv_power_kw(w["ghi_w_m2"], w["t_out_c"], self.nameplate_kw, **self.params)
         return {"pv": {"bus": self.bus, "p_pv_kw": np.asarray(p, dtype=float)}}

@@ -138,19 +138,27 @@ def read_stream(path: Path) -> pa.Table | None:
     return pa.Table.from_batches(batches) if batches else None
 
 
-def stream_max_minute(path: Path) -> int | None:
-    """The last minute a stream holds whole (None: none)."""
+def row_t_s(rows) -> pa.Array:
+    """The time of every row of a table or record batch [s from minute 0]: its ``t_s``
+    column, or ``60 minute`` for tables of before the steps (no ``t_s``)."""
+    if "t_s" in rows.schema.names:
+        return rows.column("t_s")
+    return pa.compute.multiply(rows.column("minute"), 60)
+
+
+def stream_max_t_s(path: Path) -> int | None:
+    """The start of the last step a stream holds whole [s] (None: none)."""
     last = None
     for b in _batches(path):
         if b.num_rows:
-            last = int(pa.compute.max(b.column("minute")).as_py())
+            last = int(pa.compute.max(row_t_s(b)).as_py())
     return last
 
 
-def stream_to_parquet(path: Path, dest: Path, last_minute: int | None = None) -> int:
-    """Write the complete batches of a stream (up to ``last_minute``) as one Parquet file,
-    atomically, one row group at a time; returns the rows written (a file is written even
-    with none, so the table exists)."""
+def stream_to_parquet(path: Path, dest: Path, last_t_s: int | None = None) -> int:
+    """Write the complete batches of a stream (up to the step starting at ``last_t_s``) as one
+    Parquet file, atomically, one row group at a time; returns the rows written (a file is
+    written even with none, so the table exists)."""
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = dest.with_name(f".{dest.name}.tmp")
     writer = None
@@ -159,8 +167,8 @@ def stream_to_parquet(path: Path, dest: Path, last_minute: int | None = None) ->
     n_group = 0
     try:
         for b in _batches(path):
-            if last_minute is not None:
-                b = b.filter(pa.compute.less_equal(b.column("minute"), last_minute))
+            if last_t_s is not None:
+                b = b.filter(pa.compute.less_equal(row_t_s(b), last_t_s))
             if writer is None:
                 writer = pq.ParquetWriter(str(tmp), b.schema)
             group.append(b)
@@ -211,12 +219,12 @@ def finalize_tables(out_dir: str | Path) -> dict[str, int]:
         legacy = parts_root / f"{t}.arrows"
         first = next(_batches(legacy), None) if legacy.exists() else None
         if first is not None and first.num_rows:
-            day = int(pa.compute.min(first.column("minute")).as_py()) // MIN_PER_DAY
+            day = int(pa.compute.min(row_t_s(first)).as_py()) // (60 * MIN_PER_DAY)
             streams[t].setdefault(day, legacy)
     days = sorted(set().union(*(set(v) for v in streams.values())))
     if days:
         last_day = days[-1]
-        ends = [stream_max_minute(streams[t][last_day]) if last_day in streams[t] else None
+        ends = [stream_max_t_s(streams[t][last_day]) if last_day in streams[t] else None
                 for t in TABLES]  # fmt: skip
         last = -(2**62) if any(e is None for e in ends) else min(ends)  # a table lacks it
         for t in TABLES:
@@ -229,12 +237,12 @@ def finalize_tables(out_dir: str | Path) -> dict[str, int]:
     return rows
 
 
-def cut_tables_after(out_dir: Path, minute: int, day: int | None) -> dict[str, TableWriter]:
-    """Cut the tables of a results folder after ``minute`` (a resume from its checkpoint) and
-    return writers that go on from there.
+def cut_tables_after(out_dir: Path, t_s: int, day: int | None) -> dict[str, TableWriter]:
+    """Cut the tables of a results folder after the step that starts at ``t_s`` [s] (a resume
+    from its checkpoint) and return writers that go on from there.
 
     Every day file and stream of a later day goes; the rows of ``day`` (the day of the last
-    recorded minute, None: none yet) up to ``minute`` are taken from its stream or its day file
+    recorded step, None: none yet) up to that step are taken from its stream or its day file
     (whichever the stopped recorder left) into a new stream of that day, which the returned
     writer appends to. ``days.csv`` keeps the days before ``day``.
     """
@@ -260,7 +268,7 @@ def cut_tables_after(out_dir: Path, minute: int, day: int | None) -> dict[str, T
         w = TableWriter(out_dir, t, 0 if day is None else day)
         if rows is not None:  # the stopped run's schema goes on
             w.schema = rows.schema
-            rows = rows.filter(pa.compute.less_equal(rows["minute"], minute))
+            rows = rows.filter(pa.compute.less_equal(row_t_s(rows), t_s))
             for batch in rows.to_batches():
                 w.append({name: batch.column(name).to_numpy(zero_copy_only=False)
                           for name in batch.schema.names})  # fmt: skip
@@ -278,7 +286,7 @@ def cut_tables_after(out_dir: Path, minute: int, day: int | None) -> dict[str, T
 
 
 class Metrics:
-    """Run metrics accumulated minute by minute (never needs the whole run in memory).
+    """Run metrics accumulated step by step (never needs the whole run in memory).
 
     Parameters
     ----------
@@ -293,6 +301,9 @@ class Metrics:
         With ``houses.hvac_mode = "auto"``: the heating setpoint and the cooling setpoint [C].
         A zone between the two bands (the changeover deadband) is then not outside its band:
         the zone excursion counts below the heating band and above the cooling band only.
+    step_s : int
+        Length of a step [s]: the voltage excursion is a time integral in p.u.-minutes,
+        each step's distance outside the band times ``step_s / 60``.
     """
 
     def __init__(
@@ -303,15 +314,17 @@ class Metrics:
         monitored_bus: int,
         dhw_deadband_c: float = 0.5,
         auto_range_c: tuple[float, float] | None = None,
+        step_s: int = 60,
     ):
         self.n_houses = n_houses
+        self.step_s = int(step_s)
+        self.steps = 0  # recorded steps
         self.auto_range_c = auto_range_c
         self.deadband_c = deadband_c
         self.dhw_deadband_c = dhw_deadband_c
         self.half_band = 0.5 * deadband_c
         self.svr = svr
         self.monitored_bus = monitored_bus
-        self.minutes = 0
         self.prev_hvac_on = np.zeros(n_houses, dtype=bool)
         # The state the last decision saw (NaN: no minute before, nothing to check).
         self.prev_dhw_on = np.zeros(n_houses, dtype=bool)
@@ -332,6 +345,13 @@ class Metrics:
         self.zone_exc = 0.0
         self.lin_err_max = 0.0
 
+    @property
+    def minutes(self) -> int | float:
+        """Recorded time [min] (a whole number unless steps shorter than a minute end
+        inside one)."""
+        t = self.steps * self.step_s
+        return t // 60 if t % 60 == 0 else t / 60
+
     def prime(self, houses: dict[str, np.ndarray]) -> None:
         """Take a minute that is not recorded (warm-up) as the state before the next one."""
         idx = np.asarray(houses["house"]) - 1
@@ -339,9 +359,9 @@ class Metrics:
         self.prev_dhw_on[idx] = np.asarray(houses["dhw_on"], dtype=bool)
         self.prev_t_zone[idx] = np.asarray(houses["t_zone_c"], dtype=float)
         self.prev_t_tank[idx] = np.asarray(houses["t_tank_c"], dtype=float)
-        if "hvac_lockout_min" in houses:
-            self.prev_hvac_lock[idx] = np.asarray(houses["hvac_lockout_min"], dtype=np.int64)
-            self.prev_dhw_lock[idx] = np.asarray(houses["dhw_lockout_min"], dtype=np.int64)
+        if "hvac_lockout_s" in houses:
+            self.prev_hvac_lock[idx] = np.asarray(houses["hvac_lockout_s"], dtype=np.int64)
+            self.prev_dhw_lock[idx] = np.asarray(houses["dhw_lockout_s"], dtype=np.int64)
 
     def _count_against_band(self, idx: np.ndarray, houses: dict[str, np.ndarray]) -> None:
         """Switchings of this minute against the band, judged on the previous minute's
@@ -368,7 +388,9 @@ class Metrics:
         houses: dict[str, np.ndarray],
         flex: dict[str, Any] | None = None,
     ) -> None:
-        self.minutes += 1
+        """Take one recorded step; ``minute`` is the minute it starts in (for the time of
+        the lowest voltage), ``flex`` None where the controller did not act."""
+        self.steps += 1
         if flex is not None:
             self.refused += int(sum((flex.get("refused") or {}).values()))
         bus = np.asarray(grid["bus"])
@@ -379,7 +401,8 @@ class Metrics:
             self.v_min, self.v_min_bus, self.v_min_minute = float(v[i]), int(bus[i]), minute
         self.v_max = max(self.v_max, float(v[load].max()))
         vc = float(grid["v_control_pu"])
-        self.excursion += max(0.0, ANSI_LOW_PU - vc) + max(0.0, vc - ANSI_HIGH_PU)
+        dist = max(0.0, ANSI_LOW_PU - vc) + max(0.0, vc - ANSI_HIGH_PU)
+        self.excursion += dist if self.step_s == 60 else dist * (self.step_s / 60.0)
         self.tap_ops += int(grid.get("tap_moves", 0) or 0)
         self.lin_err_max = max(self.lin_err_max, float(grid.get("lin_err_max_pu", 0.0)))
         on = np.asarray(houses["hvac_on"], dtype=bool)
@@ -388,7 +411,7 @@ class Metrics:
         self.hvac_cycles += int((on & ~prev).sum())
         if "hvac_mode" in houses:
             self._count_against_band(idx, houses)
-        if "hvac_lockout_min" in houses:
+        if "hvac_lockout_s" in houses:
             # a switch while the lock-out left after the previous minute was not over
             dhw_on = np.asarray(houses["dhw_on"], dtype=bool)
             self.hvac_lock_broken += int(((on != prev) & (self.prev_hvac_lock[idx] > 0)).sum())
@@ -441,9 +464,10 @@ class DailyMetrics:
     the day's own. Columns: :data:`DAILY_COLUMNS`.
     """
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, step_s: int = 60):
         self.path = Path(path)
         self.day: int | None = None
+        self.steps_per_hour = 3600.0 / int(step_s)  # kW to kWh: the mean over an hour
 
     def start(self, day: int, whole: Metrics) -> None:
         self.day = day
@@ -458,10 +482,11 @@ class DailyMetrics:
         self.v_min = min(self.v_min, float(v.min()))
         self.v_max = max(self.v_max, float(v.max()))
         k = self.kwh
-        k["load_kwh"] += float(np.sum(grid["p_load_kw"])) / 60.0
-        k["pv_kwh"] += float(np.sum(grid["p_pv_kw"])) / 60.0
-        k["hvac_kwh"] += float(np.sum(houses["p_hvac_kw"])) / 60.0
-        k["dhw_kwh"] += float(np.sum(houses["p_dhw_kw"])) / 60.0
+        n = self.steps_per_hour
+        k["load_kwh"] += float(np.sum(grid["p_load_kw"])) / n
+        k["pv_kwh"] += float(np.sum(grid["p_pv_kw"])) / n
+        k["hvac_kwh"] += float(np.sum(houses["p_hvac_kw"])) / n
+        k["dhw_kwh"] += float(np.sum(houses["p_dhw_kw"])) / n
 
     def end(self, whole: Metrics) -> None:
         """Write the day's row (nothing if no day was started)."""

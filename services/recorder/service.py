@@ -37,7 +37,7 @@ from pvcosim.bus.participant import (
     topic_and_sender,
 )
 from pvcosim.bus.schema import gather_houses
-from pvcosim.plan import IDLE_REPORT_S, MIN_PER_DAY, Plan
+from pvcosim.plan import IDLE_REPORT_S, S_PER_DAY, Plan
 from pvcosim.services.recorder.results import (
     DailyMetrics,
     Metrics,
@@ -141,7 +141,7 @@ class Recorder:
         self.status_sub = None
         self.record_names: list[str] | None = None
         self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
-        self.daily = DailyMetrics(self.out / "days.csv")
+        self.daily = DailyMetrics(self.out / "days.csv", plan.step_s)
         self.day: int | None = None  # the day being recorded (step // 1440)
         sc = plan.scenario
         self.metrics = Metrics(
@@ -155,6 +155,7 @@ class Recorder:
                 if sc["houses"]["hvac_mode"] == "auto"
                 else None
             ),
+            step_s=plan.step_s,
         )
         if plan.resume_step is not None:
             self._resume(plan.resume_step)  # may replace the writers, metrics and the day
@@ -193,7 +194,7 @@ class Recorder:
         self.metrics, self.daily, self.day = saved["metrics"], saved["daily"], saved["day"]
         self.daily.path = self.out / "days.csv"
         self.record_names = saved["record_names"]
-        self.writers = cut_tables_after(self.out, k, self.day)
+        self.writers = cut_tables_after(self.out, self.plan.t_s(k), self.day)
         self.next_step = k + 1
         self.written = k
         try:
@@ -240,23 +241,32 @@ class Recorder:
         for (t, s), msg in got.items():
             by_topic.setdefault(t, {})[s] = msg
         grid = next(iter(by_topic["grid"].values()))
-        flex = next(iter(by_topic["flex"].values()))
+        # the controller's of this step; None between its periods (it acts once a period)
+        flex = next(iter(by_topic.get("flex", {}).values()), None)
         weather = by_topic["weather"]["orchestrator"]
         houses = gather_houses(by_topic["houses"])
         if k < self.plan.record_from:  # warm-up: not recorded, only the state carried on
             self.metrics.prime(houses)
             return
-        day = k // MIN_PER_DAY
+        t_s = self.plan.t_s(k)
+        minute = t_s // 60  # the minute the step starts in
+        day = t_s // S_PER_DAY
         if day != self.day:  # a new day: the last one's streams become its Parquet files
             for w in self.writers.values():
                 w.roll(day)
             self.daily.end(self.metrics)
             self.daily.start(day, self.metrics)
             self.day = day
+        self.metrics.add(minute, grid, houses, flex)  # every step, written or not
+        self.daily.add(grid, houses)
+        every = int(self.plan.scenario.get("record", {}).get("every_s", 0))
+        if every and t_s % every:
+            return  # record.every_s: not a step whose rows are written
         nb = len(grid["bus"])
         self.writers["bus"].append(
             {
-                "minute": np.full(nb, k, dtype=np.int64),
+                "minute": np.full(nb, minute, dtype=np.int64),
+                "t_s": np.full(nb, t_s, dtype=np.int64),
                 "bus": np.asarray(grid["bus"], dtype=np.int64),
                 "v_pu": np.asarray(grid["v_pu"], dtype=float),
                 "p_load_kw": np.asarray(grid["p_load_kw"], dtype=float),
@@ -265,44 +275,67 @@ class Recorder:
             },
         )
         nh = len(houses["house"])
-        cols = {"minute": np.full(nh, k, dtype=np.int64), "house": houses["house"].astype(np.int64)}
+        cols = {"minute": np.full(nh, minute, dtype=np.int64),
+                "t_s": np.full(nh, t_s, dtype=np.int64),
+                "house": houses["house"].astype(np.int64)}  # fmt: skip
         for c in HOUSE_COLUMNS:
             cols[c] = np.asarray(houses[c])
         cols["hvac_mode"] = np.asarray(houses["hvac_mode"], dtype=np.int8)  # +1 cool, -1 heat
         self.writers["house"].append(cols)
         tap = grid.get("tap")
         sys_cols = {
-            "minute": np.array([k], dtype=np.int64),
+            "minute": np.array([minute], dtype=np.int64),
+            "t_s": np.array([t_s], dtype=np.int64),
             "tap": np.array([tap if tap is not None else np.nan], dtype=float),
             "tap_moves": np.array([int(grid.get("tap_moves") or 0)], dtype=np.int64),
             "v_control_pu": np.array([grid["v_control_pu"]], dtype=float),
             "lin_err_max_pu": np.array([grid["lin_err_max_pu"]], dtype=float),
             "lin_err_mean_pu": np.array([grid["lin_err_mean_pu"]], dtype=float),
         }
+        # Between the controller's periods its columns are NaN (it did not act) and its
+        # counts 0; the strategy's own columns are known from its first message (_drain).
         for c in FLEX_COLUMNS:
-            sys_cols[c] = np.array([flex[c]], dtype=float)
-        refused = flex["refused"]
+            sys_cols[c] = np.array([np.nan if flex is None else flex[c]], dtype=float)
+        refused = {} if flex is None else flex["refused"]
         sys_cols["cmd_refused"] = np.array(
             [int(refused.get("hvac", 0)) + int(refused.get("dhw", 0))], dtype=np.int64
         )
         sys_cols["sp_clipped"] = np.array([int(refused.get("setpoint", 0))], dtype=np.int64)
-        if self.record_names is None:  # the first recorded step fixes the strategy's columns
-            self.record_names = sorted(flex["record"])
-        for name in self.record_names:
-            sys_cols[f"ctl_{name}"] = np.array([flex["record"].get(name, np.nan)], dtype=float)
+        record = {} if flex is None else flex["record"]
+        for name in self.record_names or ():
+            sys_cols[f"ctl_{name}"] = np.array([record.get(name, np.nan)], dtype=float)
         sys_cols["ghi_w_m2"] = np.array([weather["ghi_w_m2"]], dtype=float)
         sys_cols["t_out_c"] = np.array([weather["t_out_c"]], dtype=float)
         self.writers["system"].append(sys_cols)
-        self.metrics.add(k, grid, houses, flex)
-        self.daily.add(grid, houses)
+
+    def _learn_record_names(self) -> bool:
+        """The strategy's record names (the system table's ``ctl_`` columns, fixed by its
+        first row) from the first ``flex`` message held; False while none came yet (a
+        controller that acts once a period may first act some steps after the first
+        recorded one: the recorder then holds those steps back, at most a period)."""
+        held = [(k, g) for k, g in self.pending.items() if any(t == "flex" for t, _ in g)]
+        if not held:
+            return False
+        _, got = min(held, key=lambda kg: kg[0])
+        flex = next(m for (t, _s), m in got.items() if t == "flex")
+        self.record_names = sorted(flex["record"])
+        return True
+
+    def _expected_at(self, k: int) -> set[tuple[str, str]]:
+        """What the recorder holds of step ``k`` before it writes it: every input, less the
+        outputs of a simulator that does not act at ``k`` (the controller between its
+        periods)."""
+        return {(t, s) for t, s in self.expected if self.plan.produces_at(s, k)}
 
     def _drain(self, report: bool = True) -> None:
         """Record every complete step in order. A SIGTERM waits until the step in hand is
         written whole (a step half in the tables would be worse than one missing)."""
         while True:
             got = self.pending.get(self.next_step)
-            if got is None or not self.expected <= set(got):
+            if got is None or not self._expected_at(self.next_step) <= set(got):
                 return
+            if self.record_names is None and not self._learn_record_names():
+                return  # the strategy's columns come with the controller's first message
             k = self.next_step
             with self.whole_step:
                 if self.plan.saves_checkpoint(k - 1):

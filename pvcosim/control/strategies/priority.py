@@ -60,7 +60,7 @@ class Priority(Strategy):
         """The HVAC units as their thermostats will see them at ``setpoint_c``."""
         h, p = obs.houses, self.plan
         return vc.Units.from_state(
-            h.hvac_on, h.hvac_lockout_min, h.t_zone_c, setpoint_c,
+            h.hvac_on, h.hvac_lockout_s, h.t_zone_c, setpoint_c,
             p.hvac_deadband_c, h.hvac_mode, h.p_hvac_nom_kw,
         )  # fmt: skip
 
@@ -81,7 +81,14 @@ class Priority(Strategy):
         allowed = None
         if self.guard_c is not None:
             allowed = {
-                d: vc.comfort_guard(hvac, self.rates, d, p.min_on_min, p.min_off_min, self.guard_c)
+                d: vc.comfort_guard(
+                    hvac,
+                    self.rates,
+                    d,
+                    p.min_on_min / p.period_min,
+                    p.min_off_min / p.period_min,
+                    self.guard_c,
+                )
                 for d in (vc.ON, vc.OFF)
             }
         grid = obs.grid

@@ -1,0 +1,117 @@
+"""The regulator's tap operations by step length and time delay (issue 14, docs/cases/steps.md).
+
+Runs Cases 2 and 3 (the SVR alone, and the SVR with building voltage support) through
+``pvcosim run`` for every step length and SVR time delay asked, every seed, and prints the
+table of tap operations, with the voltage excursion of the monitored bus, the HVAC cycles per
+unit and the wall time of each run; the raw figures go to
+``benchmarks/results/tap_table.json``. A run is the scenario's day (1440 minutes from
+midnight) after ``--warmup`` minutes; the controller acts every minute at every step length
+(``controller.period_s`` = 60), and the tap mechanism takes ``--mechanism`` seconds a move.
+
+    python benchmarks/tap_table.py [--steps 60 10 1] [--delays 0 30 60 120] [--seeds 2019]
+        [--houses 100] [--warmup 60] [--mechanism 0] [--cases case2 case3]
+
+Each combination is its own run (a 1-s day of 100 houses takes about five minutes here);
+``--resume`` skips the combinations already in the JSON file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from bench_common import RESULTS, free_port, write_result
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_one(case: str, step_s: int, delay_s: int, seed: int, args) -> dict:
+    """One day of ``case``; its metrics, the taps of the day and the wall time."""
+    with tempfile.TemporaryDirectory(prefix="pvcosim-taps-") as tmp:
+        out = Path(tmp) / "run"
+        cmd = [sys.executable, "-m", "pvcosim", "run", str(ROOT / f"deploy/scenarios/{case}.toml"),
+               "--out", str(out), "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet",
+               "--houses", str(args.houses), "--minutes", str(args.minutes),
+               "--warmup", str(args.warmup), "--step-s", str(step_s),
+               "--set", f"grid.svr.delay_s={delay_s}",
+               "--set", f"grid.svr.mechanism_s={args.mechanism}",
+               "--set", f"run.seed={seed}", "--set", "controller.period_s=60"]  # fmt: skip
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=7200)
+        wall = time.perf_counter() - t0
+        if res.returncode != 0:
+            raise SystemExit(f"{case} step {step_s} s delay {delay_s} s seed {seed}: {res.stderr}")
+        m = json.loads((out / "metrics.json").read_text())
+    return {
+        "case": case, "step_s": step_s, "delay_s": delay_s, "seed": seed,
+        "taps": m["svr_tap_operations"], "excursion_pu_min": m["voltage_excursion_pu_min"],
+        "hvac_cycles_per_unit": m["hvac_cycles_per_unit"], "lockstep_s": m["wall_s"],
+        "command_s": wall,
+    }  # fmt: skip
+
+
+def table(rows: list[dict], steps: list[int], delays: list[int], cases: list[str]) -> str:
+    """Markdown: a row per case and delay, a column per step; the tap count (median and range
+    over the seeds where there are several)."""
+
+    def cell(case, step, delay):
+        taps = [r["taps"] for r in rows if (r["case"], r["step_s"], r["delay_s"]) ==
+                (case, step, delay)]  # fmt: skip
+        if not taps:
+            return "-"
+        if len(taps) == 1:
+            return str(taps[0])
+        return f"{np.median(taps):g} ({min(taps)}-{max(taps)})"
+
+    head = "| case | SVR delay [s] | " + " | ".join(f"step {s} s" for s in steps) + " |"
+    lines = [head, "|" + " --- |" * (2 + len(steps))]
+    for case in cases:
+        for d in delays:
+            lines.append(f"| {case} | {d} | " + " | ".join(cell(case, s, d) for s in steps) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--steps", type=int, nargs="+", default=[60, 10, 1])
+    ap.add_argument("--delays", type=int, nargs="+", default=[0, 30, 60, 120])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[2019])
+    ap.add_argument("--cases", nargs="+", default=["case2", "case3"])
+    ap.add_argument("--houses", type=int, default=100)
+    ap.add_argument("--minutes", type=int, default=1440)
+    ap.add_argument("--warmup", type=int, default=60)
+    ap.add_argument("--mechanism", type=float, default=0.0)
+    ap.add_argument("--name", default="tap_table")
+    ap.add_argument("--resume", action="store_true", help="keep the runs already in the file")
+    args = ap.parse_args(argv)
+    path = RESULTS / f"{args.name}.json"
+    rows = json.loads(path.read_text())["runs"] if args.resume and path.exists() else []
+    done = {(r["case"], r["step_s"], r["delay_s"], r["seed"]) for r in rows}
+    settings = {k: getattr(args, k) for k in ("houses", "minutes", "warmup", "mechanism")}
+    for step in args.steps:  # the quick ones first
+        for case in args.cases:
+            for delay in args.delays:
+                for seed in args.seeds:
+                    if (case, step, delay, seed) in done:
+                        continue
+                    r = run_one(case, step, delay, seed, args)
+                    print(f"{case} step {step:>3} s delay {delay:>3} s seed {seed}: {r['taps']} "
+                          f"taps, {r['excursion_pu_min']:.3f} p.u.-min, {r['lockstep_s']:.1f} s",
+                          flush=True)  # fmt: skip
+                    rows.append(r)
+                    write_result(args.name, {"settings": settings, "runs": rows})
+    steps = sorted({r["step_s"] for r in rows}, reverse=True)
+    delays = sorted({r["delay_s"] for r in rows})
+    cases = sorted({r["case"] for r in rows})
+    print(table(rows, steps, delays, cases))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
