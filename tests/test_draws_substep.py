@@ -202,3 +202,26 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="start_minute"):
         occ.dhw_draws_at_step(np.zeros((1, 60)), SEED, np.array([1]), -1, 10)
     assert occ.dhw_draws_at_step(np.zeros((2, 0)), SEED, np.array([1, 2]), 0, 5).shape == (2, 0)
+
+
+@pytest.mark.parametrize("step_s", [1, 10, 300, 480])
+def test_the_pool_takes_the_days_draws_at_its_step_an_hour_at_a_time(step_s):
+    """HousePool._schedule_at makes the draws an hour (below a minute) or a day (above) at a
+    time: every step equals the whole day's dhw_draws_at_step, and the occupants are those of
+    the step's minute (their mean over the step's minutes above a minute)."""
+    from pvcosim.houses.pool import HousePool
+
+    pool = HousePool.__new__(HousePool)  # the schedule part only: no FMU
+    pool.seed, pool.ids = SEED, np.array([3, 8, 21])
+    pool._sched_day, pool._step_sched = None, None
+    day = occ.occupancy_schedules(SEED, pool.ids, 1440, 1440)  # data day 1
+    whole = occ.dhw_draws_at_step(day["dhw_draw_l_min"], SEED, pool.ids, 1440, step_s)
+    per_day = 86_400 // step_s
+    ks = range(per_day, 2 * per_day, max(1, per_day // 500))  # day 1, ~500 steps through it
+    for k in ks:
+        occupants, draw = pool._schedule_at(k, step_s)
+        i = k - per_day
+        np.testing.assert_array_equal(draw, whole[:, i])
+        m0 = i * step_s // 60
+        want = day["occupants"][:, m0 : m0 + max(1, step_s // 60)].mean(axis=1)
+        np.testing.assert_array_equal(occupants, want)

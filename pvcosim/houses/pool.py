@@ -79,7 +79,8 @@ class HousePool:
         # The schedules of one day at a time (a year of 100 houses would hold 2 x 52 million
         # values otherwise); each day's are the same as those of a whole-span draw.
         self._sched_day: int | None = None
-        self._step_sched: tuple[int, dict[str, np.ndarray]] | None = None  # (day, at step_s)
+        # ((day, part), the draws at step_s of an hour (below 60 s) or a day (above))
+        self._step_sched: tuple[tuple[int, int], np.ndarray] | None = None
         self._schedules_of_day(lo // MIN_PER_DAY)
         self.n_persons = self._sched["n_persons"]
         self.fmus = HouseFmuSet(fmu_path or build_house_fmu(), self.ids, self.params)
@@ -230,28 +231,30 @@ class HousePool:
         ``step_s`` seconds. At 60 s the minute's values; otherwise the day's draws at the step
         (:func:`pvcosim.houses.occupancy.dhw_draws_at_step`: a fixture's flow for part of a
         minute below 60 s, the mean of the step's minutes above) and the occupants of the
-        minute the step lies in (below 60 s) or their mean over the step's minutes (above)."""
+        minute the step lies in (below 60 s) or their mean over the step's minutes (above).
+        The draws at sub-minute steps are made an hour at a time (a day of 1-s steps would hold
+        86,400 values a house), above a minute a day at a time (8-minute steps do not divide
+        an hour)."""
         if step_s == 60:
             d = data_minute(k)
             sched = self._schedules_of_day(d // MIN_PER_DAY)
             i = d % MIN_PER_DAY
             return sched["occupants"][:, i], sched["dhw_draw_l_min"][:, i]
-        per_day = S_PER_DAY // step_s
         d = data_step(k, step_s)
-        day, i = divmod(d, per_day)
-        if self._step_sched is None or self._step_sched[0] != day:
-            sched = self._schedules_of_day(day)
-            occ = np.asarray(sched["occupants"], dtype=float)
-            if step_s < 60:
-                occ = np.repeat(occ, 60 // step_s, axis=1)
-            else:
-                occ = occ.reshape(len(self.ids), per_day, step_s // 60).mean(axis=2)
+        day, t = divmod(d * step_s, S_PER_DAY)  # the step's start [s into its day]
+        sched = self._schedules_of_day(day)
+        m0, n = t // 60, max(1, step_s // 60)  # the step's minutes of the day
+        occupants = np.asarray(sched["occupants"][:, m0 : m0 + n], dtype=float).mean(axis=1)
+        chunk_s = 3600 if step_s < 60 else S_PER_DAY
+        part = t // chunk_s
+        if self._step_sched is None or self._step_sched[0] != (day, part):
+            lo, n_min = part * chunk_s // 60, chunk_s // 60
             draw = dhw_draws_at_step(
-                sched["dhw_draw_l_min"], self.seed, self.ids, MIN_PER_DAY * day, step_s
-            )
-            self._step_sched = (day, {"occupants": occ, "dhw_draw_l_min": draw})
-        sched = self._step_sched[1]
-        return sched["occupants"][:, i], sched["dhw_draw_l_min"][:, i]
+                sched["dhw_draw_l_min"][:, lo : lo + n_min], self.seed, self.ids,
+                MIN_PER_DAY * day + lo, step_s,
+            )  # fmt: skip
+            self._step_sched = ((day, part), draw)
+        return occupants, self._step_sched[1][:, (t - chunk_s * part) // step_s]
 
     def _schedules_of_day(self, day: int) -> dict[str, np.ndarray]:
         """Occupancy and hot-water draws of data day ``day`` (minutes ``1440 day ..``)."""
