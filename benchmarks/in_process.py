@@ -85,13 +85,20 @@ def make_models(plan, names=None):
 
 
 def weather_of(plan):
+    """The orchestrator's weather message of step k (the weather at the run's step, as
+    ``Orchestrator.release`` computes it)."""
     from pvcosim.bus.schema import WEATHER_FIELDS
-    from pvcosim.weather.sources import load_weather
+    from pvcosim.plan import data_step
+    from pvcosim.weather.sources import load_weather, weather_at_steps
 
     s = plan.scenario
-    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.first_step + plan.steps)
-    cols = {f: np.asarray(getattr(w, f)) for f in WEATHER_FIELDS}
-    return lambda k: {"step": k, "sender": "orchestrator", **{f: float(cols[f][k]) for f in cols}}
+    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
+    ks = list(plan.step_range())
+    d = np.array([data_step(k, plan.step_s) for k in ks], dtype=np.int64)
+    at = weather_at_steps(w, plan.step_s, d)
+    row = {k: i for i, k in enumerate(ks)}
+    return lambda k: {"step": k, "sender": "orchestrator",
+                      **{f: float(at[f][row[k]]) for f in WEATHER_FIELDS}}  # fmt: skip
 
 
 class InProcessRun:
@@ -124,10 +131,13 @@ class InProcessRun:
             store[("weather", "orchestrator")] = {k: self.weather(k)}
             for stage in self.stages:
                 for name in stage:
+                    if not plan.acts_at(self.models[name].kind, k):
+                        continue  # the controller between its periods
                     inputs: dict[str, dict] = {}
                     for topic, sender, lag in self.lags[name]:
                         want = k - lag
-                        msg = store[(topic, sender)][want] if want >= first else None
+                        sent = want >= first and plan.produces_at(sender, want)
+                        msg = store[(topic, sender)][want] if sent else None
                         inputs.setdefault(topic, {})[sender] = msg
                     out = self.models[name].step(k, inputs)
                     for topic, payload in out.items():
@@ -153,7 +163,12 @@ class InProcessRun:
 
 
 def in_process(
-    houses: int, minutes: int, check_minutes: int, codec: bool = False, scenario: Path = SCENARIO
+    houses: int,
+    minutes: int,
+    check_minutes: int,
+    codec: bool = False,
+    scenario: Path = SCENARIO,
+    step_s: int = 60,
 ) -> dict:
     import fmpy  # noqa: F401 - imported before the baseline so RSS counts the models only
 
@@ -163,8 +178,8 @@ def in_process(
 
     rss0 = rss_kb()
     t0 = time.perf_counter()
-    plan = build_plan(houses, minutes, scenario_path=scenario)
-    r = InProcessRun(plan, check_minutes, codec=codec)
+    plan = build_plan(houses, minutes, scenario_path=scenario, overrides={"run.step_s": step_s})
+    r = InProcessRun(plan, plan.steps_in(check_minutes), codec=codec)
     setup_s = time.perf_counter() - t0
     rss_setup = rss_kb()
     try:
@@ -174,10 +189,13 @@ def in_process(
     return {
         "houses": houses,
         "minutes": minutes,
+        "step_s": step_s,
+        "steps": plan.steps,
         "codec_roundtrip": codec,
         "wall_s": wall,
         "setup_s": setup_s,
         "ms_per_minute": 1000.0 * wall / minutes,
+        "ms_per_step": 1000.0 * wall / plan.steps,
         "rss_before_models_kb": rss0,
         "rss_after_setup_kb": rss_setup,
         "peak_rss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
@@ -203,7 +221,9 @@ class HwmSampler(threading.Thread):
                 self.hwm[name] = max(self.hwm.get(name, 0), v)
 
 
-def pvcosim_run(houses: int, minutes: int, pools: int = 1, scenario: Path = SCENARIO) -> dict:
+def pvcosim_run(
+    houses: int, minutes: int, pools: int = 1, scenario: Path = SCENARIO, step_s: int = 60
+) -> dict:
     """``pvcosim run`` of the same scenario; returns timings, peak RSS and the checked columns."""
     import pyarrow.parquet as pq
 
@@ -213,6 +233,7 @@ def pvcosim_run(houses: int, minutes: int, pools: int = 1, scenario: Path = SCEN
             sys.executable, "-m", "pvcosim", "run", str(scenario), "--out", str(out),
             "--houses", str(houses), "--pools", str(pools), "--minutes", str(minutes),
             "--warmup", "0", "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet",
+            "--step-s", str(step_s),
         ]  # fmt: skip
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -224,20 +245,22 @@ def pvcosim_run(houses: int, minutes: int, pools: int = 1, scenario: Path = SCEN
         if proc.returncode != 0:
             raise RuntimeError(f"pvcosim run failed: {stderr.decode()[-2000:]}")
         m = json.loads((out / "metrics.json").read_text())
-        bus = pq.read_table(out / "bus.parquet", columns=["minute", "bus", "v_pu"]).to_pandas()
-        house = pq.read_table(
-            out / "house.parquet", columns=["minute", "house", "p_kw"]
-        ).to_pandas()
-    bus = bus.sort_values(["minute", "bus"])
-    house = house.sort_values(["minute", "house"])
+        bus = pq.read_table(out / "bus.parquet", columns=["t_s", "bus", "v_pu"]).to_pandas()
+        house = pq.read_table(out / "house.parquet", columns=["t_s", "house", "p_kw"]).to_pandas()
+    bus = bus.sort_values(["t_s", "bus"])
+    house = house.sort_values(["t_s", "house"])
+    steps = minutes * 60 // step_s
     nb = bus["bus"].nunique()
     return {
         "houses": houses,
         "pools": pools,
         "minutes": minutes,
+        "step_s": step_s,
+        "steps": steps,
         "lockstep_wall_s": m["wall_s"],
         "command_s": total,
         "ms_per_minute": 1000.0 * m["wall_s"] / minutes,
+        "ms_per_step": 1000.0 * m["wall_s"] / steps,
         "peak_rss_kb": sampler.hwm,
         "_v_pu": bus["v_pu"].to_numpy().reshape(-1, nb),
         "_p_house": house["p_kw"].to_numpy().reshape(-1, houses),
@@ -245,11 +268,11 @@ def pvcosim_run(houses: int, minutes: int, pools: int = 1, scenario: Path = SCEN
 
 
 def compare(a: dict, b: dict, n: int) -> dict:
-    """Largest absolute differences of the first n minutes' bus voltages and house powers."""
+    """Largest absolute differences of the first n steps' bus voltages and house powers."""
     dv = np.abs(a["_v_pu"][:n] - b["_v_pu"][:n])
     dp = np.abs(a["_p_house"][:n] - b["_p_house"][:n])
     return {
-        "minutes_compared": int(min(len(a["_v_pu"]), len(b["_v_pu"]), n)),
+        "steps_compared": int(min(len(a["_v_pu"]), len(b["_v_pu"]), n)),
         "max_abs_dv_pu": float(dv.max()),
         "max_abs_dp_kw": float(dp.max()),
         "identical": bool((dv == 0).all() and (dp == 0).all()),
@@ -269,45 +292,63 @@ def main() -> None:
     ap.add_argument("--tol", type=float, default=1e-12)
     ap.add_argument("--no-pvcosim", action="store_true", help="in-process only")
     ap.add_argument("--scenario", type=Path, default=SCENARIO)
+    ap.add_argument("--step-s", type=int, default=60, help="run.step_s of both runs")
+    ap.add_argument("--no-codec", action="store_true", help="skip the msgpack round-trip run")
+    ap.add_argument("--name", default=None, help="results file name (default from the scenario)")
     args = ap.parse_args()
     args.scenario = args.scenario.resolve()
     rows = []
     for h in args.houses:
         runs = [
-            in_process(h, args.minutes, args.check_minutes, scenario=args.scenario)
+            in_process(
+                h, args.minutes, args.check_minutes, scenario=args.scenario, step_s=args.step_s
+            )  # fmt: skip
             for _ in range(args.repeat)
         ]
         ip = min(runs, key=lambda r: r["wall_s"])
-        codec = in_process(h, args.minutes, 0, codec=True, scenario=args.scenario)
-        row = {"houses": h, "minutes": args.minutes, "in_process": public(ip)}
-        row["in_process_codec"] = public(codec)
+        codec = (
+            None
+            if args.no_codec
+            else in_process(
+                h, args.minutes, 0, codec=True, scenario=args.scenario, step_s=args.step_s
+            )
+        )
+        row = {"houses": h, "minutes": args.minutes, "step_s": args.step_s,
+               "in_process": public(ip)}  # fmt: skip
+        row["in_process_codec"] = None if codec is None else public(codec)
+        rt = "-" if codec is None else f"{codec['wall_s']:6.2f} s"
         print(
             f"houses {h:5d}  in-process {ip['wall_s']:6.2f} s  (+msgpack round trip "
-            f"{codec['wall_s']:6.2f} s)  model RSS {ip['model_rss_per_house_kb']:.0f} kB/house",
+            f"{rt})  model RSS {ip['model_rss_per_house_kb']:.0f} kB/house",
             flush=True,
         )
         if not args.no_pvcosim:
-            pv = pvcosim_run(h, args.minutes, scenario=args.scenario)
-            cmp = compare(ip, pv, args.check_minutes)
+            pv = pvcosim_run(h, args.minutes, scenario=args.scenario, step_s=args.step_s)
+            cmp = compare(ip, pv, args.check_minutes * 60 // args.step_s)
             ok = cmp["max_abs_dv_pu"] <= args.tol and cmp["max_abs_dp_kw"] <= args.tol
             row["pvcosim"] = public(pv)
             row["check"] = {**cmp, "tol": args.tol, "ok": ok}
             row["coupling_overhead"] = pv["lockstep_wall_s"] / ip["wall_s"] - 1.0
+            # the issue-14 figure: pvcosim's step time less the in-process step time [ms]
+            row["coupling_ms_per_step"] = pv["ms_per_step"] - ip["ms_per_step"]
             pool_kb = max((v for k, v in pv["peak_rss_kb"].items() if "pool" in k), default=0)
             row["pool_process_peak_rss_kb"] = pool_kb
             row["pool_peak_rss_per_house_kb"] = pool_kb / h
             print(
                 f"houses {h:5d}  pvcosim run {pv['lockstep_wall_s']:6.2f} s "
                 f"(command {pv['command_s']:.2f} s)  "
-                f"overhead {100 * row['coupling_overhead']:.0f} %"
+                f"overhead {100 * row['coupling_overhead']:.0f} % "
+                f"({row['coupling_ms_per_step']:.2f} ms a step)"
                 f"  check {cmp}  pool VmHWM {pool_kb / 1024:.0f} MB",
                 flush=True,
             )
         rows.append(row)
     stem = "" if args.scenario == SCENARIO else "_" + args.scenario.stem
+    stem += "" if args.step_s == 60 else f"_step{args.step_s}"
     stem += "_no_pvcosim" if args.no_pvcosim else ""
     write_result(
-        f"in_process{stem}", {"scenario": str(args.scenario.relative_to(ROOT)), "rows": rows}
+        args.name or f"in_process{stem}",
+        {"scenario": str(args.scenario.relative_to(ROOT)), "rows": rows},
     )
 
 
