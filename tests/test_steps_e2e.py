@@ -127,3 +127,53 @@ def test_a_controller_every_five_minutes_and_tables_every_minute(tmp_path, route
     # it acts at t = 4:30 of every 5 minutes, a step the tables (one a minute) do not hold
     assert system["flex_hvac_up_kw"].isna().all()
     assert m["hvac_lockouts_broken"] == 0 and m["hvac_switches_against_band"] == 0
+
+
+def test_a_sub_minute_run_killed_mid_way_resumes_to_the_same_tables(tmp_path, router_endpoint):
+    """10-s steps, the controller acting once a minute, a checkpoint every hour: SIGKILL of the
+    controller after the checkpoint of step 359 (the end of the first hour), then `pvcosim
+    resume`: every table and metric equals the uninterrupted run's."""
+    import os
+    import signal
+    import time
+
+    from conftest import free_port
+
+    args = [str(CASE3), "--houses", "20", "--minutes", "240", "--warmup", "0", "--step-s", "10",
+            "--checkpoint-every", "60", "--quiet"]  # fmt: skip
+    py = [sys.executable, "-m", "pvcosim"]
+    whole = tmp_path / "whole"
+    res = subprocess.run([*py, "run", *args, "--out", str(whole), "--router", router_endpoint],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    out = tmp_path / "killed"
+    router = f"tcp/127.0.0.1:{free_port()}"
+    proc = subprocess.Popen([*py, "run", *args, "--out", str(out), "--router", router],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        done = out / "checkpoints" / "step359" / "COMPLETE.json"
+        deadline = time.monotonic() + 120
+        while not done.exists():
+            assert proc.poll() is None, proc.communicate()[1]
+            assert time.monotonic() < deadline, "no checkpoint of step 359"
+            time.sleep(0.01)
+        roster = json.loads((out / "manifest.json").read_text())["services"]
+        os.kill(next(s["pid"] for s in roster if s["name"] == "controller"), signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 1 and "controller" in err, err
+    res = subprocess.run([*py, "resume", str(out), "--router", f"tcp/127.0.0.1:{free_port()}",
+                          "--quiet"], capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    for table, keys in (("bus", ["t_s", "bus"]), ("house", ["t_s", "house"]), ("system", ["t_s"])):
+        a = pd.read_parquet(whole / f"{table}.parquet").sort_values(keys, ignore_index=True)
+        b = pd.read_parquet(out / f"{table}.parquet").sort_values(keys, ignore_index=True)
+        pd.testing.assert_frame_equal(a, b)
+    m_whole = json.loads((whole / "metrics.json").read_text())
+    m_resumed = json.loads((out / "metrics.json").read_text())
+    assert {k: v for k, v in m_whole.items() if k != "wall_s"} == {
+        k: v for k, v in m_resumed.items() if k != "wall_s"
+    }
