@@ -1,4 +1,4 @@
-"""The step voltage regulator's time delay, minute by minute (paper sec 2.2.2)."""
+"""The step voltage regulator's time delay (paper sec 2.2.2), minute by minute and in seconds."""
 
 from pathlib import Path
 
@@ -7,15 +7,25 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pvcosim.grid.svr import svr_step, svr_step_s
+from pvcosim.grid.svr import svr_step_s
+
+
+def run_s(voltages, dt_s, delay_s, mechanism_s=0.0):
+    """Taps after each step, and the time of each move [s from the start of the first step]."""
+    tap, timer, busy, taps, moves = 0, 0.0, 0.0, [], []
+    for k, v in enumerate(voltages):
+        new, timer, busy = svr_step_s(v, tap, timer, busy, dt_s, delay_s=delay_s,
+                                      mechanism_s=mechanism_s)  # fmt: skip
+        if new != tap:
+            moves.append((k + 1) * dt_s)
+        tap = new
+        taps.append(tap)
+    return taps, moves
 
 
 def run(voltages, delay_min):
-    tap, counter, taps = 0, 0, []
-    for v in voltages:
-        tap, counter = svr_step(v, tap, counter, delay_min=delay_min)
-        taps.append(tap)
-    return taps
+    """Taps of the regulator stepped once a minute with a delay of ``delay_min`` minutes."""
+    return run_s(voltages, 60.0, 60.0 * delay_min)[0]
 
 
 def test_no_delay_moves_in_the_first_minute_out_of_band():
@@ -49,7 +59,7 @@ def test_the_delay_restarts_after_a_move_and_when_the_side_changes():
     st.integers(0, 4),
 )
 def test_every_move_follows_more_than_delay_minutes_out_of_band_on_its_side(voltages, delay):
-    tap, counter = 0, 0
+    tap, timer, busy = 0, 0.0, 0.0
     side_run = 0  # consecutive minutes out of band on the present side since the last move
     last_side = 0
     for v in voltages:
@@ -57,32 +67,19 @@ def test_every_move_follows_more_than_delay_minutes_out_of_band_on_its_side(volt
         side = 0 if abs(err) <= 0.0125 else int(np.sign(err))
         side_run = side_run + 1 if side != 0 and side == last_side else (1 if side else 0)
         last_side = side
-        new, counter = svr_step(v, tap, counter, delay_min=delay)
+        new, timer, busy = svr_step_s(v, tap, timer, busy, 60.0, delay_s=60.0 * delay)
         if new != tap:
             assert side_run > delay  # the voltage stayed out on this side long enough
             assert np.sign(tap - new) == side  # toward the band
             side_run = 0  # the delay restarts after a move
-            assert counter == 0
+            assert timer == 0.0
         tap = new
 
 
-# -- the regulator in seconds (pvcosim.grid.svr.svr_step_s) ------------------------------------
-def run_s(voltages, dt_s, delay_s, mechanism_s=0.0):
-    """Taps after each step, and the time of each move [s from the start of the first step]."""
-    tap, timer, busy, taps, moves = 0, 0.0, 0.0, [], []
-    for k, v in enumerate(voltages):
-        new, timer, busy = svr_step_s(v, tap, timer, busy, dt_s, delay_s=delay_s,
-                                      mechanism_s=mechanism_s)  # fmt: skip
-        if new != tap:
-            moves.append((k + 1) * dt_s)
-        tap = new
-        taps.append(tap)
-    return taps, moves
-
-
+# -- the regulator in seconds against the minute rule ------------------------------------------
 def minute_rule(voltages, delay_min):
     """The minute regulator written out on its own (the rule of pvcosim before the seconds
-    version; svr_step now calls svr_step_s): a signed count of minutes out of band on one
+    version): a signed count of minutes out of band on one
     side, restarted in band, on a side change and after a move; one step when it exceeds the
     delay."""
     tap, count, taps = 0, 0, []
@@ -103,7 +100,6 @@ def minute_rule(voltages, delay_min):
 def test_in_seconds_equals_the_minute_rule_at_60_s_steps(voltages, delay_min):
     """svr_step_s at dt = 60 s, delay = 60 * delay_min, no mechanism time, is the minute
     rule (these voltages are at most 0.0075 p.u. out of band: one step a move)."""
-    assert run_s(voltages, 60.0, 60.0 * delay_min)[0] == minute_rule(voltages, delay_min)
     assert run(voltages, delay_min) == minute_rule(voltages, delay_min)
 
 

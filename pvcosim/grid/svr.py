@@ -27,7 +27,6 @@ __all__ = [
     "TAP_STEP_PU",
     "svr_control",
     "svr_ratio",
-    "svr_step",
     "svr_step_s",
 ]
 
@@ -125,7 +124,7 @@ def svr_control(
               \min(n, \mathrm{max\_steps}), -16, 16).
 
     A band of +-0.0125 p.u. is four steps wide, so one step can never jump across it (no
-    hunting). The time delay is counted by the caller (:func:`svr_step`), which passes
+    hunting). The time delay is counted by the caller (:func:`svr_step_s`), which passes
     ``delay_expired``.
     """
     tap = _check_tap(tap)
@@ -143,59 +142,6 @@ def svr_control(
     n = min(n, int(max_steps))
     new = tap - n if err > 0 else tap + n
     return max(TAP_MIN, min(TAP_MAX, new))
-
-
-def svr_step(
-    v_reg_pu: float,
-    tap: int,
-    out_of_band_min: int,
-    *,
-    setpoint_pu: float = 1.0,
-    deadband_pu: float = 0.0125,
-    max_steps: int = 1,
-    delay_min: int = 0,
-) -> tuple[int, int]:
-    """One minute of the regulator with its time delay: ``(new_tap, out_of_band_min)``.
-
-    Parameters
-    ----------
-    v_reg_pu, tap, setpoint_pu, deadband_pu, max_steps
-        As in :func:`svr_control`.
-    out_of_band_min : int
-        The delay counter before this minute, signed by side: ``+n`` after ``n`` consecutive
-        minutes above the band, ``-n`` below it, 0 in band or right after a tap move.
-    delay_min : int
-        The tap moves only once the voltage has been out of band on the same side for more
-        than ``delay_min`` consecutive minutes (0: in the first minute out of band, the
-        paper's description).
-
-    Returns
-    -------
-    new_tap : int
-    out_of_band_min : int
-        The counter after this minute (pass it back next minute).
-
-    Notes
-    -----
-    The counter is kept per side and restarted
-
-    - when the voltage is back in band (0),
-    - when it changes side (a minute above the band after minutes below it counts 1, not
-      "one more"), and
-    - after every tap move (0), so each further step waits the full delay again: a regulator
-      whose delay before a subsequent tap change equals the initial one (IEC 61970-301 CIM
-      ``TapChanger.initialDelay`` and ``subsequentDelay``, here equal; OpenDSS's
-      ``RegControl`` has ``Delay`` and a shorter ``TapDelay``). With 1-minute steps a shorter
-      subsequent delay than a minute cannot be resolved.
-
-    With ``delay_min = 1`` a sustained excursion is followed by one step every second minute;
-    with ``delay_min = 0`` by one step per minute (``max_steps`` bounds the steps of a move).
-    """
-    new_tap, timer_s, _busy = svr_step_s(
-        v_reg_pu, tap, 60.0 * int(out_of_band_min), 0.0, 60.0, setpoint_pu=setpoint_pu,
-        deadband_pu=deadband_pu, max_steps=max_steps, delay_s=60.0 * delay_min,
-    )  # fmt: skip
-    return new_tap, round(timer_s / 60.0)
 
 
 def svr_step_s(
@@ -254,10 +200,10 @@ def svr_step_s(
 
     and the tap moves (:func:`svr_control`) when :math:`|T'| > \mathrm{delay}`; a move sets
     :math:`T' = 0` and the mechanism time running. The timer restarts when the voltage is back
-    in band, when it changes side and after every move; :func:`svr_step` is the case
-    ``dt_s = 60``, ``delay_s = 60 * delay_min``, no mechanism time. With a sample every
-    ``dt_s`` the regulator acts at the first sample after the delay ran out: the delay is
-    resolved to one step.
+    in band, when it changes side and after every move; at ``dt_s = 60`` with no mechanism
+    time it is the paper-era minute rule with a delay of ``delay_s / 60`` minutes. With a
+    sample every ``dt_s`` the regulator acts at the first sample after the delay ran out: the
+    delay is resolved to one step.
 
     References
     ----------
