@@ -28,7 +28,7 @@ def test_spans_must_be_whole_steps_above_a_minute():
     errs = step_problems({"step_s": 300, "minutes": 62, "start_minute": 1, "warmup_min": 5,
                           "checkpoint_every_min": 7})  # fmt: skip
     assert len(errs) == 3 and all("5 minutes each" in e for e in errs), errs
-    assert "run.minutes: 62" in errs[1] or any("run.minutes: 62" in e for e in errs)
+    assert any("run.minutes: 62" in e for e in errs), errs
     assert step_problems({"step_s": 45})[0].startswith("run.step_s must be")
 
 
@@ -73,28 +73,3 @@ def test_the_controller_acts_at_the_last_step_of_each_period():
     )
     p60 = _plan()
     assert all(p60.acts_at("controller", k) for k in p60.step_range())
-
-
-def test_a_periodic_receiver_drops_what_it_moved_past_instead_of_refusing_it():
-    """The controller moves past the steps it does not take without waiting; a message of
-    those that comes later is dropped (an ordinary receiver refuses it as already used)."""
-    import numpy as np
-
-    from pvcosim.bus import schema
-    from pvcosim.bus.codec import decode, encode
-
-    p = _plan(step_s=10)
-    msg = {"run": "t", "step": 3, "sender": "grid", "bus": np.arange(1, 34)}
-    for name, f in schema.DATA["grid"].items():
-        if name not in msg:
-            msg[name] = {"float": np.ones(33) if f.length else 1.0, "int": 6, "bool": True,
-                         "str": "x"}[f.kind]  # fmt: skip
-    msg.update(tap=0, tap_moves=0, monitored_bus=33, sens_bus=33, lin_err_worst_bus=33)
-    msg = decode(encode(msg))
-    key = "pvcosim/t/data/grid/grid"
-    periodic = schema.InboundCheck(p, "controller", 10, wants=lambda k: p.acts_at("controller", k))
-    assert periodic.messages(key, msg, 11) == []  # step 3 is not one it takes: dropped
-    assert [k for k, _ in periodic.messages(key, {**msg, "step": 5}, 5)] == [5]
-    plain = schema.InboundCheck(p, "controller", 10)
-    with pytest.raises(schema.MessageError, match="step 3 was already used"):
-        plain.messages(key, msg, 11)

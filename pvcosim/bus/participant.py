@@ -304,11 +304,7 @@ class ParticipantLoop:
         self.last_step = plan.last_step
         self.wants_tick = needs_release(plan, model.kind)
         # No producer can be further ahead than the orchestrator releases (see Orchestrator).
-        # A simulator that acts once a period (the controller) takes only those steps.
-        periodic = plan.period_s_of(model.kind) != plan.step_s
-        wants = (lambda k, kind=model.kind: plan.acts_at(kind, k)) if periodic else None
-        self.check = schema.InboundCheck(plan, model.kind, ahead_steps=plan.ahead_steps,
-                                         wants=wants)  # fmt: skip
+        self.check = schema.InboundCheck(plan, model.kind, ahead_steps=plan.ahead_steps)
         # Outputs held to go a block at a time (Plan.batched_kinds): (first step, {topic:
         # [payload of each step since]}).
         self.batched = model.kind in plan.batched_kinds
@@ -343,8 +339,7 @@ class ParticipantLoop:
         that ``k + 1`` uses."""
         from pvcosim import checkpoint
 
-        lagged = {(t, s): inputs[t][s] for t, s, lag in self.lags
-                  if lag == 1 and s in inputs.get(t, {})}  # fmt: skip
+        lagged = {(t, s): inputs[t][s] for t, s, lag in self.lags if lag == 1}
         checkpoint.save_state(self.plan.checkpoint_dir, k, self.model.name, self.model.kind,
                               self.model.checkpoint_state(), lagged)  # fmt: skip
 
@@ -393,11 +388,10 @@ class ParticipantLoop:
         stepped = False
         while self.next_step <= self.released:
             k = self.next_step
-            acts = self.plan.acts_at(self.model.kind, k)
-            if not acts and k > self.check.seen_upto:
-                return stepped  # not released as far as this one knows: wait for the bus
             inputs: dict[str, dict[str, Any]] = {}
-            for t, s, m in inputs_at(self.lags, k, self.plan.first_step) if acts else ():
+            # Every step's inputs, also of a step this one does not act at (the controller
+            # between its periods): it goes through the steps in order like every other.
+            for t, s, m in inputs_at(self.lags, k, self.plan.first_step):
                 if m is None or not self.plan.produces_at(s, m):
                     inputs.setdefault(t, {})[s] = None  # before the run, or not sent at m
                 elif (msg := self.store.get((t, s), {}).get(m)) is not None:
@@ -406,10 +400,10 @@ class ParticipantLoop:
                     return stepped  # an input of k is still missing
             if self.plan.saves_checkpoint(k - 1):
                 self._save_checkpoint(k - 1, inputs)
-            if acts:
+            if self.plan.acts_at(self.model.kind, k):
                 self._step(k, inputs)
             elif self.plan.reports_at(k, time.monotonic() - self.reported_at):
-                self.report(k)  # not this one's step: nothing to do, nothing to wait for
+                self.report(k)  # not a step this one acts at: its inputs are in, nothing to do
             # Keep only what a later step can still ask for (lags are 0 or 1).
             for series in self.store.values():
                 for old in [m for m in series if m < k]:

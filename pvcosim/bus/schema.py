@@ -342,25 +342,15 @@ class InboundCheck:
     ahead_steps : int
         How many steps beyond the receiver's next step a producer can be at most; a message
         further ahead was not released by the orchestrator.
-    wants : callable, optional
-        ``wants(step)``: the steps a receiver that acts once a period (the controller) takes;
-        it moves on past the others without waiting, so a message of steps it does not take
-        may come after it did, and is dropped instead of refused as already used (the other
-        checks still apply).
     """
 
-    def __init__(self, plan, kind: str, ahead_steps: int, wants=None):
+    def __init__(self, plan, kind: str, ahead_steps: int):
         from pvcosim.plan import feeder_of
         from pvcosim.services import registry
 
         self.plan = plan
         self.run_id = plan.run_id
         self.ahead_steps = int(ahead_steps)
-        self.wants = wants
-        #: The latest step any checked data message held (a periodic receiver moves past a
-        #: step it does not take only once something of that step came: no further than the
-        #: orchestrator released).
-        self.seen_upto = plan.first_step - 1
         self.first = plan.first_step
         self.last = plan.last_step
         self.producers: dict[str, set[str]] = {}
@@ -457,22 +447,16 @@ class InboundCheck:
         or a weather block's steps as one :data:`WEATHER` message each (floats)."""
         step = self.data(key, msg, next_step)
         if BATCH in msg:
-            out = [(m["step"], m) for m in unbatch(msg)]
-        elif not key.endswith("/weather/orchestrator"):
-            out = [(step, msg)]
-        else:
-            cols = [(f, msg[f].tolist()) for f in WEATHER_FIELDS]
-            out = []
-            for i in range(msg["steps"]):
-                m = {"run": msg["run"], "step": step + i, "sender": msg["sender"]}
-                for f, values in cols:
-                    m[f] = values[i]
-                out.append((step + i, m))
-        if out:
-            self.seen_upto = max(self.seen_upto, out[-1][0])
-        if self.wants is not None:
-            low = -(2**62) if next_step is None else next_step - 1
-            out = [(k, m) for k, m in out if k >= low and self.wants(k)]
+            return [(m["step"], m) for m in unbatch(msg)]
+        if not key.endswith("/weather/orchestrator"):
+            return [(step, msg)]
+        cols = [(f, msg[f].tolist()) for f in WEATHER_FIELDS]
+        out = []
+        for i in range(msg["steps"]):
+            m = {"run": msg["run"], "step": step + i, "sender": msg["sender"]}
+            for f, values in cols:
+                m[f] = values[i]
+            out.append((step + i, m))
         return out
 
     def _envelope(self, msg: dict, sender: str, next_step: int | None) -> list[str]:
@@ -490,7 +474,7 @@ class InboundCheck:
             pass
         elif not self.first <= m <= self.last:
             problems.append(f"step {m} is outside the run ({self.first}..{self.last})")
-        elif m < next_step - 1 and self.wants is None:
+        elif m < next_step - 1:
             problems.append(f"step {m} was already used (this participant is at {next_step})")
         elif m > next_step + self.ahead_steps:
             problems.append(self._not_released(m, next_step))
