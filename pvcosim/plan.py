@@ -131,7 +131,7 @@ class Plan:
         """Start of ``step`` [s from the scenario's minute 0]."""
         return int(step) * self.step_s
 
-    @property
+    @functools.cached_property
     def controller_period_s(self) -> int:
         """How often the controller acts [s] (``controller.period_s``; 0: every minute, or
         every step where steps are longer)."""
@@ -160,7 +160,7 @@ class Plan:
     def step_text(self, step: int) -> str:
         """``step`` for a message: ``"step 59 (00:59:00)"``, with the day from the scenario's
         first local midnight where it is not the first (``"step 1500 (day 1, 01:00:00)"``)."""
-        day, t = divmod(self.t_s(step), 86_400)
+        day, t = divmod(self.t_s(step), S_PER_DAY)
         clock = f"{t // 3600:02d}:{t // 60 % 60:02d}:{t % 60:02d}"
         return f"step {int(step)} ({clock if day == 0 else f'day {day}, {clock}'})"
 
@@ -391,10 +391,10 @@ def minute_bounds(scenario: dict[str, Any]) -> dict[str, int]:
     }
 
 
-def data_span(first_step: int, minutes: int) -> tuple[int, int]:
-    """Data minutes ``lo .. hi-1`` that the steps ``first_step ..`` (``minutes`` of them) use
+def data_span(first_minute: int, minutes: int) -> tuple[int, int]:
+    """Data minutes ``lo .. hi-1`` that the minutes ``first_minute ..`` (``minutes`` of them) use
     (:func:`data_minute`)."""
-    m = np.arange(first_step, first_step + minutes, dtype=np.int64)
+    m = np.arange(first_minute, first_minute + minutes, dtype=np.int64)
     d = np.where(m >= 0, m, m % MIN_PER_DAY)
     return int(d.min()), int(d.max()) + 1
 

@@ -228,7 +228,7 @@ class HousePool:
 
     def _schedule_at(self, k: int, step_s: int) -> tuple[np.ndarray, np.ndarray]:
         """Active occupants and hot-water draw [L/min, mean over the step] of step ``k`` of
-        ``step_s`` seconds. At 60 s the minute's values; otherwise the day's draws at the step
+        ``step_s`` seconds. At 60 s the minute's values; otherwise the draws at the step
         (:func:`pvcosim.houses.occupancy.dhw_draws_at_step`: a fixture's flow for part of a
         minute below 60 s, the mean of the step's minutes above) and the occupants of the
         minute the step lies in (below 60 s) or their mean over the step's minutes (above).

@@ -129,6 +129,8 @@ class Recorder:
         self.out = out_dir
         self.out.mkdir(parents=True, exist_ok=True)
         self.expected = {(t, s) for t, kind in INPUTS["recorder"] for s in plan.names_of(kind)}
+        #: record.every_s: a row every so many seconds (0: every step)
+        self.every_s = int(plan.scenario.get("record", {}).get("every_s", 0))
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
         self.next_step = plan.first_step
         self.stop_seen: dict[str, Any] | None = None  # a stop that came after an own error
@@ -142,7 +144,7 @@ class Recorder:
         self.record_names: list[str] | None = None
         self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
         self.daily = DailyMetrics(self.out / "days.csv", plan.step_s)
-        self.day: int | None = None  # the day being recorded (step // 1440)
+        self.day: int | None = None  # the day being recorded (t_s // 86400)
         sc = plan.scenario
         self.metrics = Metrics(
             plan.n_houses,
@@ -259,8 +261,7 @@ class Recorder:
             self.day = day
         self.metrics.add(minute, grid, houses, flex)  # every step, written or not
         self.daily.add(grid, houses)
-        every = int(self.plan.scenario.get("record", {}).get("every_s", 0))
-        if every and t_s % every:
+        if self.every_s and t_s % self.every_s:
             return  # record.every_s: not a step whose rows are written
         nb = len(grid["bus"])
         self.writers["bus"].append(
