@@ -65,23 +65,28 @@ class Child:
 
 @dataclass
 class Progress:
-    """The run's progress on stderr: a bar with the simulated date and time, the minutes
-    stepped, the wall time and an estimate of the time left (a line every 10 % when stderr is
-    not a terminal)."""
+    """The run's progress on stderr: a bar with the simulated date and time, the steps
+    taken (minutes at the default 60-s step), the wall time and an estimate of the time left (a
+    line every 10 % when stderr is not a terminal)."""
 
     total: int
     enabled: bool = True
     tty: bool = field(default_factory=lambda: sys.stderr.isatty())
     last_pct: int = -1
-    #: Local date and time of the first stepped minute (None: not shown).
+    #: Local date and time of the first step (None: not shown).
     start: _dt.datetime | None = None
+    #: Length of a step [s] (``run.step_s``).
+    step_s: int = 60
 
     def line(self, done: int, wall_s: float) -> str:
         """The text after the bar: ``2019-01-15 13:20  minute 2000/4320  37.5 s, 43 s left``."""
         parts = []
         if self.start is not None:
-            parts.append((self.start + _dt.timedelta(minutes=done)).strftime("%Y-%m-%d %H:%M"))
-        parts.append(f"minute {done}/{self.total}")
+            t = self.start + _dt.timedelta(seconds=done * self.step_s)
+            parts.append(
+                t.strftime("%Y-%m-%d %H:%M" if self.step_s % 60 == 0 else "%Y-%m-%d %H:%M:%S")
+            )
+        parts.append(f"{'minute' if self.step_s == 60 else 'step'} {done}/{self.total}")
         left = ""
         if 0 < done < self.total:
             left = f", {_duration(wall_s / done * (self.total - done))} left"
@@ -119,14 +124,14 @@ def _duration(seconds: float) -> str:
 
 
 def _progress_start(plan) -> _dt.datetime | None:
-    """Local date and time of the plan's first stepped minute (None if it cannot be told
-    without reading the weather)."""
+    """Local date and time of the plan's first step (None if it cannot be told without
+    reading the weather)."""
     from pvcosim.weather.sources import start_date
 
     day = start_date(dict(plan.scenario["weather"]))
     if day is None:
         return None
-    return _dt.datetime.fromisoformat(day) + _dt.timedelta(minutes=plan.first_step)
+    return _dt.datetime.fromisoformat(day) + _dt.timedelta(seconds=plan.t_s(plan.first_step))
 
 
 @dataclass
@@ -518,7 +523,7 @@ def supervise(
     """
     children: list[Child] = []
     router_child: RouterChild | None = None
-    bar = Progress(plan.steps, enabled=progress, start=_progress_start(plan))
+    bar = Progress(plan.steps, enabled=progress, start=_progress_start(plan), step_s=plan.step_s)
     watch: Watch | None = None
     failure: str | None = None
     access.write_monitor()

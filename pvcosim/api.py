@@ -379,12 +379,16 @@ class Results:
 
     def comfort_metrics(self) -> dict[str, float]:
         """``discomfort_c_h``: time integral of the excess beyond the base band, mean per house
-        [C-h]; ``zone_dev_max_c``: the largest excess of any house at any minute [C]."""
+        [C-h]; ``zone_dev_max_c``: the largest excess of any house at any recorded step [C].
+        Each row stands for the time between two recorded rows (``record.every_s``, else the
+        step)."""
         h = self.house
         excess = self._excess_c(h)
         n = max(1, int(h["house"].nunique()))
+        run = self.scenario["run"]
+        row_s = int(self.scenario.get("record", {}).get("every_s", 0)) or int(run.get("step_s", 60))
         return {
-            "discomfort_c_h": float(excess.sum() / 60.0 / n),
+            "discomfort_c_h": float(excess.sum() / (3600.0 / row_s) / n),
             "zone_dev_max_c": float(excess.max(initial=0.0)),
         }
 

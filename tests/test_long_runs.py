@@ -16,6 +16,9 @@ def test_the_progress_line_shows_the_simulated_date_and_the_time_left():
     # 30 s for 2240 minutes: 2080 left take 27.9 s
     assert line.endswith("30.0 s, 27.9 s left")
     assert Progress(10).line(10, 1.0) == "minute 10/10  1.0 s"  # done: no estimate
+    # 10-s steps: the clock with seconds, the count in steps
+    ten = Progress(360, start=dt.datetime(2019, 1, 13, 12), tty=False, step_s=10)
+    assert ten.line(7, 1.0).startswith("2019-01-13 12:01:10  step 7/360")
     assert _duration(59.94) == "59.9 s" and _duration(725) == "12 min 05 s"
     assert _duration(7380) == "2 h 03 min"
 
