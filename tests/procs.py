@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
+import subprocess
+import time
+from pathlib import Path
 
 
 def free_port() -> int:
@@ -33,6 +37,35 @@ def kill_quietly(pid: int) -> None:
         os.kill(pid, signal.SIGKILL)
     except ProcessLookupError:
         pass
+
+
+def run_killed_after_checkpoint(cmd: list, out: Path, step: int, victim: str) -> tuple[int, str]:
+    """Start ``pvcosim run`` (``cmd``, results in ``out``), SIGKILL the service ``victim`` as
+    soon as the checkpoint of ``step`` is complete (the run is then already past it: the
+    checkpoint is marked complete only once every service is), wait for the run to end;
+    returns its exit code and stderr. Fails if the run ends before the checkpoint."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    pid = None
+    try:
+        from pvcosim.checkpoint import COMPLETE
+
+        done = Path(out) / "checkpoints" / f"step{step}" / COMPLETE
+        deadline = time.monotonic() + 120
+        while not done.exists():
+            assert proc.poll() is None, proc.communicate()[1]
+            assert time.monotonic() < deadline, f"no checkpoint of step {step}"
+            time.sleep(0.01)
+        roster = json.loads((Path(out) / "manifest.json").read_text())["services"]
+        pid = next(s["pid"] for s in roster if s["name"] == victim)
+        os.kill(pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        if pid is not None:
+            kill_quietly(pid)
+    return proc.returncode, err
 
 
 def variant(path, src, *edits: tuple[str, str]):

@@ -5,18 +5,15 @@ another split of the houses into pools."""
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 from pandas.testing import assert_frame_equal
-from procs import free_port, kill_quietly
+from procs import free_port, run_killed_after_checkpoint
 
 from pvcosim import checkpoint
 
@@ -88,28 +85,10 @@ def test_a_run_killed_mid_day_resumes_to_the_same_tables(uninterrupted, tmp_path
     out = tmp_path / "killed"
     router = f"tcp/127.0.0.1:{free_port()}"
     cmd = _cmd("run", WINTER, "--out", out, "--router", router, "--quiet", *SHORT, *EVERY)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    pid = None
-    try:
-        done = out / "checkpoints" / "step479" / checkpoint.COMPLETE
-        deadline = time.monotonic() + 120
-        while not done.exists():
-            assert proc.poll() is None, proc.communicate()[1]
-            assert time.monotonic() < deadline, "no checkpoint of minute 479"
-            time.sleep(0.02)
-        roster = json.loads((out / "manifest.json").read_text())["services"]
-        pid = next(s["pid"] for s in roster if s["name"] == victim)
-        # at once: the run is already on into the next four hours (it passes them in well under
-        # a second; the checkpoint is marked complete only once every service is past it)
-        os.kill(pid, signal.SIGKILL)
-        _, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        if pid is not None:
-            kill_quietly(pid)
-    assert proc.returncode == 1 and victim in err, err
+    # at once after the checkpoint of minute 479: the run is already on into the next four
+    # hours (it passes them in well under a second)
+    returncode, err = run_killed_after_checkpoint(cmd, out, 479, victim)
+    assert returncode == 1 and victim in err, err
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "aborted"
     stopped_at = len(pd.read_parquet(out / "system.parquet"))

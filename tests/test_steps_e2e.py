@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from procs import free_port, run_killed_after_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE3 = ROOT / "deploy" / "scenarios" / "case3.toml"
@@ -35,16 +36,12 @@ def _run(out: Path, router: str, *extra: str) -> dict:
 
 @pytest.fixture(scope="module")
 def at_60(tmp_path_factory):
-    from conftest import free_port
-
     out = tmp_path_factory.mktemp("steps") / "s60"
     return out, _run(out, f"tcp/127.0.0.1:{free_port()}")
 
 
 @pytest.fixture(scope="module")
 def at_10(tmp_path_factory):
-    from conftest import free_port
-
     out = tmp_path_factory.mktemp("steps") / "s10"
     return out, _run(out, f"tcp/127.0.0.1:{free_port()}", "--step-s", "10")
 
@@ -133,12 +130,6 @@ def test_a_sub_minute_run_killed_mid_way_resumes_to_the_same_tables(tmp_path, ro
     """10-s steps, the controller acting once a minute, a checkpoint every hour: SIGKILL of the
     controller after the checkpoint of step 359 (the end of the first hour), then `pvcosim
     resume`: every table and metric equals the uninterrupted run's."""
-    import os
-    import signal
-    import time
-
-    from conftest import free_port
-
     args = [str(CASE3), "--houses", "20", "--minutes", "240", "--warmup", "0", "--step-s", "10",
             "--checkpoint-every", "60", "--quiet"]  # fmt: skip
     py = [sys.executable, "-m", "pvcosim"]
@@ -147,24 +138,9 @@ def test_a_sub_minute_run_killed_mid_way_resumes_to_the_same_tables(tmp_path, ro
                          capture_output=True, text=True, timeout=300)  # fmt: skip
     assert res.returncode == 0, res.stderr
     out = tmp_path / "killed"
-    router = f"tcp/127.0.0.1:{free_port()}"
-    proc = subprocess.Popen([*py, "run", *args, "--out", str(out), "--router", router],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
-    try:
-        done = out / "checkpoints" / "step359" / "COMPLETE.json"
-        deadline = time.monotonic() + 120
-        while not done.exists():
-            assert proc.poll() is None, proc.communicate()[1]
-            assert time.monotonic() < deadline, "no checkpoint of step 359"
-            time.sleep(0.01)
-        roster = json.loads((out / "manifest.json").read_text())["services"]
-        os.kill(next(s["pid"] for s in roster if s["name"] == "controller"), signal.SIGKILL)
-        _, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 1 and "controller" in err, err
+    cmd = [*py, "run", *args, "--out", str(out), "--router", f"tcp/127.0.0.1:{free_port()}"]
+    returncode, err = run_killed_after_checkpoint(cmd, out, 359, "controller")
+    assert returncode == 1 and "controller" in err, err
     res = subprocess.run([*py, "resume", str(out), "--router", f"tcp/127.0.0.1:{free_port()}",
                           "--quiet"], capture_output=True, text=True, timeout=300)  # fmt: skip
     assert res.returncode == 0, res.stderr
