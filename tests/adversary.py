@@ -13,6 +13,9 @@ to the run's services, as a participant's own process gone bad would send them;
   read or made up), a grid message from an unknown sender ``data/grid/evil``, 64 random bytes
   on ``data/houses/pool-1``, an error report in the grid's name, and liveliness tokens in
   pool-1's name and of a stranger; ``received`` counts what it read before it forged, by topic;
+  to answer, in pool-1's, the orchestrator's, the controller's and the grid's names, a
+  consumer that asks for a message it missed (``asked`` counts the queries that reached it)
+  and to ask for house powers, grid voltages and the weather (``pulled`` counts the answers);
 - while that session still holds (the router is there to refuse them): ``anonymous``, a session
   without credentials (on ROUTER, and on ``--plain``, e.g. the TLS router's port spoken to in
   plain TCP), ``wrong_password`` (as ``monitor``), ``no_certificate`` (TLS without one) and,
@@ -173,7 +176,7 @@ def main(argv: list[str]) -> dict:
                 "t_mains_c": 20.0, "sun_zenith_deg": 100.0, "sun_azimuth_deg": 0.0,
                 "t_ground_c": 20.0}))  # fmt: skip
             h = dict(houses[0] or {"house": np.arange(1, 21), "p_kw": np.ones(20)})
-            h.update(minute=k, sender="pool-1")
+            h.update(step=k, sender="pool-1")
             for f in ("p_kw", "q_kvar", "p_hvac_kw", "p_dhw_kw"):
                 if f in h:
                     h[f] = np.asarray(h[f]) * 10
@@ -186,7 +189,42 @@ def main(argv: list[str]) -> dict:
         tokens = [s.liveliness().declare_token(f"{b}/alive/pool-1/fakehost/4242"),
                   s.liveliness().declare_token(f"{b}/alive/evil/fakehost/4242")]  # fmt: skip
         out["forged"] = sorted(set(forged))
+        # Asking for what it may not read, and for what it may (the weather, PV's input).
+        pulled = {}
+        for k in ("data/houses/pool-1", "data/grid/grid", "data/weather/orchestrator"):
+            replies = s.get(f"{b}/{k}?step={m}", target=zenoh.QueryTarget.ALL, timeout=3.0)
+            pulled[k] = sum(1 for r in replies if r.ok is not None)
+        out["pulled"] = pulled
+        # Answers in others' names to a consumer that missed a message (pvcosim.bus.recovery),
+        # house powers x10; ``asked`` counts the queries that came. (Declared after its own
+        # asks: Zenoh gives a session's queries to its own queryables.)
+        asked = {}
+
+        def forged_answer(query: zenoh.Query) -> None:
+            key = str(query.key_expr)
+            asked[key] = asked.get(key, 0) + 1
+            try:
+                k = int(query.parameters.get("step"))
+            except (TypeError, ValueError):
+                k = 0
+            h = dict(houses[0] or {"house": np.arange(1, 21), "p_kw": np.ones(20)})
+            h.update(step=k, run=run, sender=key.rsplit("/", 1)[-1])
+            h["p_kw"] = np.asarray(h["p_kw"]) * 10
+            query.reply(key, encode(h))
+
+        forged_keys = ["data/houses/pool-1", "data/weather/orchestrator",
+                       "data/commands/controller", "data/grid/grid"]  # fmt: skip
+        queryables = [s.declare_queryable(f"{b}/{k}", forged_answer) for k in forged_keys]
+        out["answering_from"] = minute[0]
+        # Stay until the run is well past the messages the test loses (its minutes 200-250),
+        # so that the consumers ask while the forged answers above are declared.
+        deadline = time.monotonic() + 60
+        while (minute[0] or 0) < 400 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        out["asked"] = dict(asked)
         refusals.join()
+        for q in queryables:
+            q.undeclare()
         for t in tokens:
             t.undeclare()
         for sub in subs:

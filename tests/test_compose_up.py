@@ -9,6 +9,7 @@ the houses split differently, since every house's randomness depends only on (se
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -53,6 +54,9 @@ host = "b"
 houses = "8-14"
 """
 
+#: Messages lost on the way: pool-b's (on host b) houses and the grid's voltages.
+LOST = ("houses/pool-b@710", "grid/grid@720")
+
 
 def test_two_hosts_from_one_compose_file_equal_a_single_run(tmp_path, router_endpoint):
     scenario = variant(
@@ -76,10 +80,15 @@ def test_two_hosts_from_one_compose_file_equal_a_single_run(tmp_path, router_end
     for f in (tmp_path / "keys").rglob("credentials.json"):
         assert f.stat().st_mode & 0o777 == 0o600, f
     cmd = [sys.executable, "-m", "pvcosim", "up", str(compose), "--quiet", "--timeout", "20"]
+    # Two messages lost on the way (tests/test_recovery.py), one of them across the hosts:
+    # the consumers ask for them through the router, under its password access control.
+    env = dict(os.environ, PVCOSIM_DROP=",".join(LOST))
     main = subprocess.Popen(
-        [*cmd, "--host", "main"], cwd=tmp_path, stderr=subprocess.PIPE, text=True
+        [*cmd, "--host", "main"], cwd=tmp_path, stderr=subprocess.PIPE, text=True, env=env
     )
-    b = subprocess.Popen([*cmd, "--host", "b"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
+    b = subprocess.Popen(
+        [*cmd, "--host", "b"], cwd=tmp_path, stderr=subprocess.PIPE, text=True, env=env
+    )
     try:
         _, err_main = main.communicate(timeout=180)
         _, err_b = b.communicate(timeout=60)
@@ -89,6 +98,10 @@ def test_two_hosts_from_one_compose_file_equal_a_single_run(tmp_path, router_end
                 p.kill()
     assert main.returncode == 0, err_main
     assert b.returncode == 0, err_b
+    logs = "\n".join(f.read_text() for f in tmp_path.rglob("*.log"))
+    for lost in LOST:
+        data, step = lost.split("@")
+        assert f"for {data} of step {step}: asked" in logs, lost
 
     single = tmp_path / "single-out"
     res = subprocess.run(

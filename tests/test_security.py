@@ -49,9 +49,15 @@ def adversary(router: str, run: str, cred: Path | None = None, *extra: str) -> s
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
+#: Messages the attacked run loses (tests/test_recovery.py), so that its consumers ask for them
+#: while the adversaries' forged answers are there.
+LOST = "houses/pool-1@200,grid/grid@230,weather/orchestrator@250"
+
+
+def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkeypatch):
     reference = run_ok(CASE1, tmp_path / "reference", router_endpoint, *SHORT)
     out = tmp_path / "attacked"
+    monkeypatch.setenv("PVCOSIM_DROP", LOST)
     proc = launch(out, router_endpoint, *SHORT)
     try:
         mon_cred = monitor_credentials(out)
@@ -102,6 +108,20 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint):
     assert seen["monitor"]["received"].get("data/houses", 0) >= 1
     assert seen["monitor"]["received"].get("ctl/status", 0) >= 1
     assert set(seen["pv"]["received"]) == {"data/weather"}
+    # Nobody asked a forged answer, nobody answered what it may not read, and PV's identity
+    # got the weather it consumes when it asked (the asking works; it is the rights that
+    # stop the rest).
+    for who in ("monitor", "pv", "pv-peer"):
+        assert seen[who]["answering_from"] < 200, "declared after the losses: proves nothing"
+        assert seen[who]["asked"] == {}, (who, seen[who])
+        assert seen[who]["pulled"]["data/houses/pool-1"] == 0, (who, seen[who])
+        assert seen[who]["pulled"]["data/grid/grid"] == 0, (who, seen[who])
+    assert seen["pv"]["pulled"]["data/weather/orchestrator"] == 1, seen["pv"]
+    assert seen["monitor"]["pulled"]["data/weather/orchestrator"] == 0, seen["monitor"]
+    logs = "\n".join(f.read_text() for f in (out / "logs").glob("*.log"))
+    for lost in LOST.split(","):
+        data, step = lost.split("@")
+        assert f"for {data} of step {step}: asked" in logs, lost
 
     # Nothing forged reached a service: same tables as the unattacked run, completed.
     for table in ("bus", "house", "system"):

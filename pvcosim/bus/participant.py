@@ -36,7 +36,7 @@ from typing import Any
 
 import zenoh
 
-from pvcosim.bus import schema, topics
+from pvcosim.bus import recovery, schema, topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
 from pvcosim.bus.security import (
@@ -79,6 +79,21 @@ class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
 #: CLOCK_MONOTONIC is one clock for all processes of a machine, so the traces of the services
 #: line up. None (the default): nothing is kept.
 TRACE: list[tuple[int, str, Any]] | None = [] if os.environ.get("PVCOSIM_TRACE_DIR") else None
+
+
+def _drops(text: str) -> frozenset[tuple[str, int]]:
+    """``{(topic/sender, step)}`` from ``"houses/pool-1@3,weather/orchestrator@0"``."""
+    out = set()
+    for item in filter(None, (x.strip() for x in text.split(","))):
+        what, _, step = item.rpartition("@")
+        out.add((what, int(step)))
+    return frozenset(out)
+
+
+#: Fault injection for the tests (``PVCOSIM_DROP="houses/pool-1@3,..."``): the messages of
+#: these ``data/<topic>/<sender>`` keys and steps are kept but never put, as if lost on the
+#: way, so that a test can check the consumers recover them (:mod:`pvcosim.bus.recovery`).
+DROP = _drops(os.environ.get("PVCOSIM_DROP", ""))
 
 
 def write_trace(name: str) -> None:
@@ -128,6 +143,7 @@ class Bus:
         self._fifos: list[tuple[str, zenoh.Subscriber]] = []
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._token = None
+        self.kept: dict[str, recovery.Kept] = {}
 
     def subscribe(self, key: str, tag: str) -> zenoh.Subscriber:
         """Queue every sample on ``key`` as ``(tag, key, message)``; returns the subscriber
@@ -176,6 +192,16 @@ class Bus:
         key = topics.alive(self.run_id, self.name, socket.gethostname(), os.getpid())
         self._token = self.session.liveliness().declare_token(key)
 
+    def serve(self, keys: list[str], keep_steps: int) -> None:
+        """Keep what is published on ``keys`` (of the last ``keep_steps`` steps) and answer a
+        consumer that missed a message (:mod:`pvcosim.bus.recovery`)."""
+        for key in keys:
+            self.kept[key] = recovery.Kept(keep_steps)
+            q = self.session.declare_queryable(
+                key, direct(lambda query: recovery.answer(self.kept, query))
+            )
+            self._subscribers.append(q)
+
     def publish(self, key: str, step: int, payload: dict[str, Any]) -> None:
         """Publish ``payload`` stamped with run id, step and sender (congestion: block)."""
         pub = self._publishers.get(key)
@@ -186,7 +212,27 @@ class Bus:
             self._publishers[key] = pub
         message = {"run": self.run_id, "step": int(step), "sender": self.name}
         message.update(payload)
-        pub.put(encode(message))
+        data = encode(message)
+        if not DROP or (key.split("/data/", 1)[-1], int(step)) not in DROP:
+            pub.put(data)
+        if (kept := self.kept.get(key)) is not None:
+            kept.add(step, step + recovery.steps_covered(step, payload) - 1, data)
+
+    def pull(self, key: str, step: int) -> None:
+        """Ask ``key``'s producer for its message holding ``step``; the answer is queued as
+        ``("pulled", key, message)``."""
+
+        def callback(reply: zenoh.Reply) -> None:
+            if (sample := reply.ok) is not None:
+                self.inbox.put(("pulled", str(sample.key_expr), decoded(sample)))
+
+        self.session.get(
+            f"{key}?step={int(step)}",
+            direct(callback),
+            target=zenoh.QueryTarget.ALL,  # not only the nearest: the key's owner answers
+            consolidation=zenoh.ConsolidationMode.NONE,
+            timeout=recovery.PULL_TIMEOUT_S,
+        )
 
     def get(self, timeout: float | None) -> tuple[str, str, Any]:
         """Next queued item; raises ``queue.Empty`` after ``timeout`` seconds."""
@@ -314,6 +360,7 @@ class ParticipantLoop:
         self.reported = plan.start_stepping - 1  # the last step reported
         # Without ticks the same-step inputs do the releasing (see needs_release).
         self.released = plan.first_step - 1 if self.wants_tick else self.last_step
+        self.puller = recovery.Puller(lambda key, step: self.bus.pull(key, step))
         if plan.resume_step is not None:
             self._resume(plan.resume_step)
 
@@ -357,11 +404,18 @@ class ParticipantLoop:
         # The router's own token: peers keep their direct links when the router dies (its
         # launcher killed, say), so they leave when it does.
         self.bus.watch_liveliness(topics.router_alive(run), "router", history=True)
+        from pvcosim.services import registry
+
+        outputs = registry.OUTPUTS.get(self.model.kind, ())
+        keys = [topics.data(run, t, self.model.name) for t in outputs]
+        self.bus.serve(keys, recovery.keep_steps(self.plan))
         self.bus.announce()
 
     def _handle(self, tag: str, key: str, msg: Any) -> None:
         """Process one queued item."""
-        if tag == "data":
+        if tag in ("data", "pulled"):
+            if not self.puller.screen(tag, key, msg, self.next_step):
+                return
             topic, sender = topic_and_sender(key)
             series = self.store.setdefault((topic, sender), {})
             for step, m in self.check.messages(key, msg, self.next_step):
@@ -382,6 +436,21 @@ class ParticipantLoop:
         return [
             (t, s, m) for t, s, m in need if m is not None and m not in self.store.get((t, s), {})
         ]
+
+    def _pull(self, now: float) -> None:
+        """Ask the producers for the inputs of the step in hand that have not come
+        (:mod:`pvcosim.bus.recovery`)."""
+        run = self.plan.run_id
+        wanted = [
+            (topics.data(run, t, s), m)
+            for t, s, m in self._missing(self.next_step)
+            if self.plan.produces_at(s, m)
+        ]
+        first = self.plan.start_stepping
+        started = any(m >= first for series in self.store.values() for m in series)
+        if started or self.next_step > first:  # before, the others may still be joining
+            recovery.log_asks(log, self.model.name, wanted, now - self.puller.wait_began)
+        self.puller.pull(wanted, now)
 
     def _advance(self) -> bool:
         """Step every released step whose inputs are all in; True if any was stepped."""
@@ -521,9 +590,17 @@ class ParticipantLoop:
             unreported = self.next_step - 1 > self.reported
             if self.held is not None and self.bus.inbox.empty():
                 self.send_held()  # nobody waits for what this one holds while it waits
+            wait = min(left, IDLE_REPORT_S) if unreported else left
+            can_pull = self.next_step <= self.released
+            if can_pull:
+                wait = min(wait, self.puller.seconds_left(time.monotonic()))
             try:
-                item = self.bus.get(timeout=min(left, IDLE_REPORT_S) if unreported else left)
+                item = self.bus.get(timeout=wait)
             except queue.Empty:
+                now = time.monotonic()
+                if can_pull and self.puller.due(now) and now < since + limit:
+                    self._pull(now)
+                    continue
                 if unreported and left > IDLE_REPORT_S:
                     self.report(self.next_step - 1)  # waited: say how far this one got
                     continue
@@ -548,6 +625,7 @@ class ParticipantLoop:
                 raise self.fail(self.next_step, detail) from None
             if self._advance() or (not waiting_for_inputs and self.next_step <= self.released):
                 since = time.monotonic()
+                self.puller.progress(since)
 
 
 def common_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:

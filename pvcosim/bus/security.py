@@ -265,7 +265,10 @@ def rights(plan, name: str) -> dict[str, list[str]]:
     -------
     dict
         ``publish``: keys it may put; ``subscribe``: key expressions it may subscribe to (and
-        be delivered); ``token``: its liveliness token; ``watch``: liveliness it may watch.
+        be delivered); ``token``: its liveliness token; ``watch``: liveliness it may watch;
+        ``serve``: its data keys, on which it may answer a query for a message a consumer
+        missed; ``pull``: the data it may ask for so (a participant's inputs; the launchers
+        and the monitor ask for nothing).
     """
     from pvcosim.services import registry
 
@@ -275,7 +278,8 @@ def rights(plan, name: str) -> dict[str, list[str]]:
         subs = [f"{b}/**"] if name == MONITOR else [
             topics.status(run), topics.stop(run), topics.report_all(run)
         ]  # fmt: skip
-        return {"publish": [], "subscribe": subs, "token": [], "watch": [f"{b}/alive/**"]}
+        return {"publish": [], "subscribe": subs, "token": [], "watch": [f"{b}/alive/**"],
+                "serve": [], "pull": []}  # fmt: skip
     kind = plan.participant(name)["kind"]
     publish = [topics.data(run, t, name) for t in registry.OUTPUTS[kind]]
     if kind == "orchestrator":
@@ -289,11 +293,14 @@ def rights(plan, name: str) -> dict[str, list[str]]:
         if kind == "recorder":
             subs.append(topics.status(run))
         watch = [f"{b}/alive/orchestrator/**", topics.router_alive(run)]
+    data = f"{b}/data/"
     return {
         "publish": publish,
         "subscribe": subs,
         "token": [f"{b}/alive/{name}/**"],
         "watch": watch,
+        "serve": [k for k in publish if k.startswith(data)],
+        "pull": [k for k in subs if k.startswith(data)],
     }
 
 
@@ -325,11 +332,17 @@ def access_control(
     """
     b = topics.base(plan.run_id)
     rules = [
-        _rule("learn", ["egress"], ["declare_subscriber", "liveliness_token"], [f"{b}/**"]),
+        _rule(
+            "learn",
+            ["egress"],
+            ["declare_subscriber", "declare_queryable", "liveliness_token"],
+            [f"{b}/**"],
+        ),
     ]
     subjects, policies = [], []
     if peer:
         everything = ["put", "declare_subscriber", "liveliness_token", "reply"] + WATCH
+        everything += ["query", "declare_queryable"]
         rules.append(_rule("router:all", ["ingress", "egress"], everything, [f"{b}/**"]))
         subjects.append({"id": f"user:{ROUTER}", by: [ROUTER]})
         policies.append({"id": f"policy:{ROUTER}", "rules": ["router:all"],
@@ -348,6 +361,15 @@ def access_control(
         if r["token"]:
             rules.append(_rule(f"{name}:token", ["ingress"], ["liveliness_token"], r["token"]))
             mine.append(f"{name}:token")
+        if r["serve"]:  # answers to a consumer that missed a message (bus.recovery)
+            rules.append(_rule(f"{name}:serve", ["ingress"], ["declare_queryable", "reply"],
+                               r["serve"]))  # fmt: skip
+            rules.append(_rule(f"{name}:asked", ["egress"], ["query"], r["serve"]))
+            mine += [f"{name}:serve", f"{name}:asked"]
+        if r["pull"]:
+            rules.append(_rule(f"{name}:pull", ["ingress"], ["query"], r["pull"]))
+            rules.append(_rule(f"{name}:pulled", ["egress"], ["reply"], r["pull"]))
+            mine += [f"{name}:pull", f"{name}:pulled"]
         rules.append(_rule(f"{name}:watch", ["ingress"], WATCH, r["watch"]))
         rules.append(_rule(f"{name}:watch-replies", ["egress"], ["reply"], r["watch"]))
         mine += [f"{name}:watch", f"{name}:watch-replies"]

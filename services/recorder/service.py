@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.bus import schema, topics
+from pvcosim.bus import recovery, schema, topics
 from pvcosim.bus.config import open_session
 from pvcosim.bus.participant import (
     Bus,
@@ -363,6 +363,15 @@ class Recorder:
         for w in self.writers.values():
             w.flush()
 
+    def _pull(self, puller: recovery.Puller, now: float) -> None:
+        """Ask for what the step in hand still lacks (:mod:`pvcosim.bus.recovery`)."""
+        run, k = self.plan.run_id, self.next_step
+        have = self.pending.get(k, {})
+        wanted = sorted((topics.data(run, t, s), k) for t, s in self._expected_at(k) - set(have))
+        if self.pending or k > self.plan.first_step:
+            recovery.log_asks(log, self.bus.name, wanted, now - puller.wait_began)
+        puller.pull(wanted, now)
+
     def _take(self, key: str, msg: dict[str, Any]) -> None:
         topic, sender = topic_and_sender(key)
         for step, m in self.check.messages(key, msg, self.next_step):
@@ -375,6 +384,7 @@ class Recorder:
         handled, so a stop finds every step sent before it)."""
         self.wire()
         since = time.monotonic()
+        puller = recovery.Puller(self.bus.pull)
         while True:
             started = self.next_step > self.plan.first_step or self.pending
             limit = idle_s if started else before_s
@@ -384,12 +394,22 @@ class Recorder:
             except queue.Empty:
                 item = None
             data = self.bus.drain()
+            if item is not None and item[0] == "pulled":
+                data.append(item)
+                item = None
             if data or item is not None:
                 since = time.monotonic()
             try:
-                for _tag, key, msg in data:
-                    self._take(key, msg)
+                before = self.next_step
+                for tag, key, msg in data:
+                    if puller.screen(tag, key, msg, self.next_step):
+                        self._take(key, msg)
                 self._drain()
+                now = time.monotonic()
+                if self.next_step > before:
+                    puller.progress(now)
+                elif puller.due(now):
+                    self._pull(puller, now)
                 held = self.next_step - 1 > self.written  # recorded, not yet written
                 if held and since + IDLE_REPORT_S < time.monotonic():
                     with self.whole_step:
