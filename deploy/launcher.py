@@ -460,6 +460,7 @@ class Watch:
             # run; silent itself for longer (and before the services' own backstop, 2x
             # the timeout), it is the cause. Before minute 0 it waits for the joins.
             limit = 1.5 * self.timeout_s + (0.0 if self.started else self.plan.join_timeout_s)
+            limit += self.plan.slot_s  # a paced run's orchestrator waits a slot a step
             silent = time.monotonic() - self.heard
             if self.failure is None and silent > limit:
                 self.failure = silent_orchestrator(self.orch, silent, self.plan, self.steps_done)
@@ -710,6 +711,8 @@ def run_scenario(
     external = list(external or [])
     if problems := external_problems(plan, external):
         raise ScenarioError(problems, "--external")
+    # the houses of deploy.devices: their devices join from outside
+    external += [p["name"] for p in plan.participants if p.get("device")]
     out.mkdir(parents=True, exist_ok=True)
     if plan.checkpoint_every:
         ckpt = out / "checkpoints"

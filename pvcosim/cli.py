@@ -28,6 +28,10 @@ def _overrides(args: argparse.Namespace) -> dict:
         overrides["run.warmup_min"] = args.warmup
     if getattr(args, "step_s", None) is not None:
         overrides["run.step_s"] = args.step_s
+    if getattr(args, "realtime", None) is not None:
+        overrides["run.realtime"] = args.realtime
+    if getattr(args, "device", None):
+        overrides["deploy.devices"] = list(args.device)
     return overrides
 
 
@@ -295,6 +299,24 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECONDS",
         help="length of every step (run.step_s; default 60): a divisor of 60 or whole minutes "
         "up to 900 that divide a day",
+    )
+    r.add_argument(
+        "--realtime",
+        type=float,
+        default=None,
+        metavar="FACTOR",
+        help="hold every recorded step to its wall-clock slot (run.realtime): FACTOR simulated "
+        "seconds per second, 1 = the wall clock; the lag of every step goes to realtime.csv and "
+        "the run stops once a step ends run.realtime_tolerance_s (0.5) after its slot",
+    )
+    r.add_argument(
+        "--device",
+        type=int,
+        action="append",
+        metavar="HOUSE",
+        help="house HOUSE's thermostat is a device in the loop (deploy.devices): it joins as "
+        "the one-house pool device-HOUSE, for which the line to join with is printed "
+        "(docs/realtime.md; repeatable)",
     )
     r.add_argument("--run-id", default=None, help="run id (default: the scenario's name)")
     r.add_argument(

@@ -109,6 +109,10 @@ class Plan:
         #: Length of every step [s] (``run.step_s``); step k covers ``[k, k + 1) * step_s``
         #: seconds from the scenario's minute 0. Everything the lockstep counts is steps.
         self.step_s: int = int(run.get("step_s", 60))
+        #: Simulated seconds per wall-clock second (``run.realtime``; 0: as fast as it can).
+        self.realtime: float = float(run.get("realtime", 0.0))
+        #: How far a step may end after its wall-clock slot before the run stops [s].
+        self.realtime_tolerance_s: float = float(run.get("realtime_tolerance_s", 0.5))
         warmup = self.steps_in(int(run.get("warmup_min", 0)))
         #: First step that is recorded (the scenario's ``run.start_minute``).
         self.record_from: int = self.steps_in(int(run["start_minute"]))
@@ -230,10 +234,19 @@ class Plan:
         return self.first_step + self.steps - 1
 
     @property
+    def slot_s(self) -> float:
+        """The wall-clock time of one step in a paced run, ``step_s / realtime`` [s]; 0 when
+        the run is not paced."""
+        return self.step_s / self.realtime if self.realtime > 0 else 0.0
+
+    @property
     def block_steps(self) -> int:
         """Steps of one release block (``schedule.block_min`` minutes, at least one step): the
         orchestrator sends the weather of a block in one message and the simulators report
-        once a block."""
+        once a block. One step in a paced run (:attr:`realtime`): each step is released at its
+        own slot."""
+        if self.realtime > 0:
+            return 1
         return self.steps_at_least_one(int(self.scenario["schedule"].get("block_min", 1)))
 
     def block_end(self, step: int) -> int:
@@ -342,7 +355,7 @@ class Plan:
         """How long a service that joined waits for the run's first message [s]: as long as
         the orchestrator waits for the joins (:attr:`join_timeout_s`) and its ``timeout_s``
         more, at least the ``max(3 timeout_s, 30)`` it waits for anything once the run goes."""
-        return max(3 * timeout_s, 30.0, self.join_timeout_s + timeout_s)
+        return max(3 * timeout_s, 30.0, self.join_timeout_s + timeout_s) + self.slot_s
 
     @property
     def warmup_steps(self) -> int:
@@ -448,10 +461,17 @@ def make_plan(
         )
     if services is None:
         services = [{"name": k, "kind": k, "host": "local"} for k in ALWAYS]
-        for i, ids in enumerate(split_houses(n, scenario["deploy"]["pools"]), start=1):
+        devices = sorted(scenario["deploy"].get("devices", []))
+        rest = np.asarray([h for h in range(1, n + 1) if h not in set(devices)], dtype=int)
+        pools = scenario["deploy"]["pools"] if len(rest) else 0
+        for i, idx in enumerate(split_houses(len(rest), pools), start=1):
+            ids = [int(h) for h in rest[np.asarray(idx, dtype=int) - 1]]
             services.append(
                 {"name": f"pool-{i}", "kind": "building_pool", "host": "local", "houses": ids}
             )
+        for h in devices:  # a device in the loop: a pool of its one house, started by no one
+            services.append({"name": f"device-{h}", "kind": "building_pool", "host": "local",
+                             "houses": [h], "device": True})  # fmt: skip
     errors = check_services(services, n)
     if errors:
         raise PlanError(errors, "services")
@@ -460,6 +480,8 @@ def make_plan(
         p = {"name": svc["name"], "kind": svc["kind"], "host": svc.get("host", "local")}
         if svc["kind"] == "building_pool":
             p["houses"] = [int(h) for h in svc["houses"]]
+            if svc.get("device"):
+                p["device"] = True
         if svc["kind"] == "recorder":
             p["out_dir"] = str(svc.get("out_dir") or out_dir or "out")
         participants.append(p)

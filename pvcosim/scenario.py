@@ -40,6 +40,12 @@ DEFAULTS: dict[str, Any] = {
         # divides a day (pvcosim.timebase.STEP_S_ALLOWED). The FMUs, lock-out timers, draws,
         # weather, PV, power flow and regulator all step at it; the paper's is 60.
         "step_s": 60,
+        # Wall-clock pacing (--realtime): simulated seconds per wall-clock second; 0 runs as
+        # fast as it can. Above 0 the orchestrator releases one step a slot of step_s /
+        # realtime wall-clock seconds, records every step's lag and stops the run once a step
+        # ends more than realtime_tolerance_s after its slot (docs/realtime.md).
+        "realtime": 0.0,
+        "realtime_tolerance_s": 0.5,
     },
     "record": {
         # Write the tables' rows every this many seconds (0: every step); a multiple of the
@@ -187,6 +193,10 @@ DEFAULTS: dict[str, Any] = {
     },
     "deploy": {
         "pools": 1,
+        # Houses whose thermostat is a real device in the loop (or its stand-in,
+        # docs/examples/device_thermostat.py): each joins as its own one-house building pool
+        # `device-<id>`, which `pvcosim run` does not start but waits for (--device ID).
+        "devices": [],
     },
 }
 
@@ -204,6 +214,8 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "run.start_minute": (0, YEAR_MIN, False),
     "run.warmup_min": (0, 7 * 1440, False),
     "run.step_s": (1, 900, False),  # and one of pvcosim.timebase.STEP_S_ALLOWED
+    "run.realtime": (0.0, 10_000.0, False),
+    "run.realtime_tolerance_s": (0.0, 3600.0, True),
     "record.every_s": (0, 86_400, False),
     "controller.period_s": (0, 86_400, False),
     "schedule.lookahead_min": (0, 60, False),
@@ -499,10 +511,23 @@ def validate(s: dict[str, Any]) -> list[str]:
             errors.append(
                 f"houses.extra_house_buses[{i}]: {bus!r} is not a load bus of {feeder.name!r}"
             )
-    if s["deploy"]["pools"] > s["houses"]["count"]:
+    devices = s["deploy"]["devices"]
+    n_houses = s["houses"]["count"]
+    if not isinstance(devices, list) or any(type(h) is not int for h in devices):
+        errors.append(f"deploy.devices: a list of house ids, got {devices!r}")
+        devices = []
+    else:
+        if bad := [h for h in devices if not 1 <= h <= n_houses]:
+            errors.append(f"deploy.devices: house {bad[0]} is not in 1..{n_houses}")
+        if len(set(devices)) < len(devices):
+            errors.append("deploy.devices: a house is named twice")
+    simulated = n_houses - len(set(devices))
+    # (with every house a device there is no pool to start, whatever deploy.pools says)
+    if s["deploy"]["pools"] > simulated and (simulated > 0 or not devices):
         errors.append(
-            f"deploy.pools: {s['deploy']['pools']} pools for {s['houses']['count']} houses "
-            "(at most one pool per house)"
+            f"deploy.pools: {s['deploy']['pools']} pools for {simulated} houses "
+            "(at most one pool per house"
+            + (", those of deploy.devices not counted)" if devices else ")")
         )
     # the minutes the weather must cover from minute 0 (a typical-year day checks its span)
     start, minutes = s["run"]["start_minute"], s["run"]["minutes"]

@@ -96,3 +96,47 @@ def make_keys(folder, compose):
         timeout=60,
     )
     assert res.returncode == 0, res.stderr
+
+
+#: Runs a script with pvcosim made unimportable: any `import pvcosim` in it would fail.
+NO_PVCOSIM = (
+    "import runpy, sys; sys.modules['pvcosim'] = None; sys.argv = sys.argv[1:]; "
+    "runpy.run_path(sys.argv[0], run_name='__main__')"
+)
+
+
+def run_with_external(cmd: list, name: str, script, timeout: float = 600) -> int:
+    """Start ``pvcosim run`` (``cmd``, with ``--external name`` or a device of that name),
+    read the line it prints to join with, start ``script`` with it (pvcosim unimportable)
+    and wait for both to end; fails the test if either fails. Returns the script's pid."""
+    import sys
+
+    import pytest
+
+    launcher = subprocess.Popen(
+        [str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    external = None
+    try:
+        line = ""
+        for line in launcher.stdout:  # the launcher says how to join, then waits for it
+            if line.startswith(f"external {name}: join with "):
+                break
+        else:
+            pytest.fail(f"no join line; launcher: {launcher.stderr.read()}")
+        join = line.split("join with ", 1)[1].split()
+        external = subprocess.Popen(
+            [sys.executable, "-c", NO_PVCOSIM, str(script), *join],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        # read the launcher's output to its end meanwhile, so that it never blocks on a pipe
+        out, err = launcher.communicate(timeout=timeout)
+        assert launcher.returncode == 0, err
+        _, ext_err = external.communicate(timeout=60)
+        assert external.returncode == 0, ext_err
+        return external.pid
+    finally:
+        for p in (launcher, external):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait()

@@ -96,12 +96,15 @@ def test_plan_rejects_bad_compose_services():
     assert "house 3 is in both p1 and p2" in text and "house 11" in text and "5-10" in text
 
 
-def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as_long():
+def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as_long(
+    monkeypatch,
+):
     """A pool of 10,000 houses pre-warms for about 90 s before it joins; the orchestrator waits
     for joins 120 s and 5 us per house and pre-warm-up minute (and a day for the FMU
     instances) of the largest pool, and a service that joined waits as long for the start
     (it gave up after 90 s before, and a one-pool 10,000-house run failed)."""
     import queue
+    import time
 
     from pvcosim.bus.participant import BusError, Participant, ParticipantLoop
 
@@ -112,17 +115,24 @@ def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as
     assert plan(10000, 1).join_timeout_s == pytest.approx(408.0)
     assert plan(10000, 4).join_timeout_s == pytest.approx(120 + 5e-6 * 2500 * 4 * 1440)
 
+    clock = [1000.0]  # the loop's time: each wait of the silent bus below takes its timeout
+    monkeypatch.setattr(time, "monotonic", lambda: clock[0])
+
     class Silent:  # a bus on which nothing ever comes
         def __init__(self):
-            self.inbox, self.waits = queue.Queue(), []
+            self.inbox, self.waits, self.asked = queue.Queue(), [], []
 
         def subscribe(self, *a, **kw):
             pass
 
-        watch_liveliness = announce = subscribe
+        watch_liveliness = announce = serve = subscribe
+
+        def pull(self, key, step):
+            self.asked.append((key.split("/data/")[1], step))
 
         def get(self, timeout):
             self.waits.append(timeout)
+            clock[0] += timeout
             raise queue.Empty
 
     class Grid(Participant):
@@ -133,7 +143,12 @@ def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as
     loop = ParticipantLoop(bus=bus, plan=big, model=Grid(big, "grid"), timeout_s=30.0)
     with pytest.raises(BusError, match="nothing from the orchestrator for 438 s"):
         loop.run()
-    assert bus.waits == [pytest.approx(438.0)]
+    assert sum(bus.waits) == pytest.approx(438.0)
+    # meanwhile it asked for its first inputs (pvcosim.bus.recovery), after 2, 4, 8, 8 ... s
+    first = big.first_step
+    assert set(bus.asked) == {("houses/pool-1", first), ("pv/pv", first)}
+    assert bus.waits[:4] == [pytest.approx(2.0), pytest.approx(4.0), pytest.approx(8.0),
+                             pytest.approx(8.0)]  # fmt: skip
 
 
 def test_defaults_schedule_is_the_papers_order():

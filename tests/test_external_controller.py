@@ -8,11 +8,10 @@ import ast
 import json
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import pandas as pd
-import pytest
+from procs import run_with_external
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "docs" / "examples" / "zenoh_controller.py"
@@ -21,11 +20,6 @@ CASE4 = ROOT / "deploy" / "scenarios" / "case4.toml"
 # droop acts; 33 houses, one at least on every load bus.
 ARGS = ["--houses", "33", "--minutes", "40", "--warmup", "20", "--set", "run.start_minute=1080",
         "--set", "houses.prewarm_days=1", "--set", 'controller.strategy="local_droop"']  # fmt: skip
-# Runs the script with pvcosim made unimportable: any `import pvcosim` in it would fail.
-NO_PVCOSIM = (
-    "import runpy, sys; sys.modules['pvcosim'] = None; sys.argv = sys.argv[1:]; "
-    "runpy.run_path(sys.argv[0], run_name='__main__')"
-)
 
 
 def test_the_example_imports_nothing_of_pvcosim():
@@ -51,39 +45,14 @@ def test_the_standalone_controller_gives_the_built_in_strategys_results(tmp_path
     assert res.returncode == 0, res.stderr
 
     external = tmp_path / "external"
-    launcher = subprocess.Popen(
+    pid = run_with_external(
         _cli("run", CASE4, "--out", external, "--router", router_endpoint, "--quiet",
              "--external", "controller", *ARGS),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        "controller", SCRIPT,
     )  # fmt: skip
-    controller = None
-    try:
-        line = ""
-        for line in launcher.stdout:  # the launcher says how to join, then waits for it
-            if line.startswith("external controller: join with "):
-                break
-        else:
-            pytest.fail(f"no join line; launcher: {launcher.stderr.read()}")
-        join = line.split("join with ", 1)[1].split()
-        controller = subprocess.Popen(
-            [sys.executable, "-c", NO_PVCOSIM, str(SCRIPT), *join],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        )  # fmt: skip
-        rest = []
-        reader = threading.Thread(target=lambda: rest.append(launcher.stdout.read()))
-        reader.start()
-        assert launcher.wait(timeout=600) == 0, launcher.stderr.read()
-        reader.join()
-        assert controller.wait(timeout=60) == 0, controller.stderr.read()
-    finally:
-        for p in (launcher, controller):
-            if p is not None and p.poll() is None:
-                p.kill()
-                p.wait()
-
     services = json.loads((external / "manifest.json").read_text())["services"]
-    pid = next(r["pid"] for r in services if r["name"] == "controller")
-    assert pid == controller.pid, "the controller of the run was not the standalone script"
+    ran = next(r["pid"] for r in services if r["name"] == "controller")
+    assert ran == pid, "the controller of the run was not the standalone script"
     for table in ("bus", "house", "system"):
         a = pd.read_parquet(built_in / f"{table}.parquet")
         b = pd.read_parquet(external / f"{table}.parquet")

@@ -360,7 +360,9 @@ class ParticipantLoop:
         self.reported = plan.start_stepping - 1  # the last step reported
         # Without ticks the same-step inputs do the releasing (see needs_release).
         self.released = plan.first_step - 1 if self.wants_tick else self.last_step
-        self.puller = recovery.Puller(lambda key, step: self.bus.pull(key, step))
+        self.puller = recovery.Puller(
+            lambda key, step: self.bus.pull(key, step), after_s=recovery.PULL_AFTER_S + plan.slot_s
+        )
         if plan.resume_step is not None:
             self._resume(plan.resume_step)
 
@@ -573,9 +575,10 @@ class ParticipantLoop:
     def run(self) -> dict[str, Any]:
         """Step released steps until the orchestrator stops the run; returns the stop message."""
         self.wire()
-        idle_s = max(3 * self.timeout_s, 30.0)
+        # A paced run (run.realtime) waits a slot for each release.
+        idle_s = max(3 * self.timeout_s, 30.0) + self.plan.slot_s
         before_s = self.plan.start_wait_s(self.timeout_s)
-        backstop_s = 2 * self.timeout_s
+        backstop_s = 2 * self.timeout_s + self.plan.slot_s
         since = time.monotonic()  # start of the present wait
         while True:
             # Before the first input of the run arrives, the others may still be joining.

@@ -109,13 +109,17 @@ class Puller:
     ----------
     get : callable
         ``get(key, step)`` sends one ask (:meth:`pvcosim.bus.participant.Bus.pull`).
+    after_s : float
+        The first ask after this long a wait [s] (:data:`PULL_AFTER_S`; more in a paced run,
+        where a release comes once a slot).
     """
 
-    def __init__(self, get):
+    def __init__(self, get, after_s: float = PULL_AFTER_S):
         self.get = get
+        self.after_s = after_s
         self.wait_began = time.monotonic()
-        self.next_at = self.wait_began + PULL_AFTER_S
-        self.every = PULL_AFTER_S
+        self.next_at = self.wait_began + after_s
+        self.every = after_s
         #: The answers taken, by key and first step (to compare a late original with).
         self.taken: OrderedDict[tuple[str, int], dict[str, Any]] = OrderedDict()
         self.asks = 0  # for the log and the tests
@@ -123,8 +127,8 @@ class Puller:
     def progress(self, now: float) -> None:
         """Something arrived or was stepped: the wait starts again."""
         self.wait_began = now
-        self.every = PULL_AFTER_S
-        self.next_at = now + PULL_AFTER_S
+        self.every = self.after_s
+        self.next_at = now + self.after_s
 
     def seconds_left(self, now: float) -> float:
         return max(0.0, self.next_at - now)
@@ -137,7 +141,7 @@ class Puller:
         for key, step in keys_steps:
             self.get(key, step)
             self.asks += 1
-        self.every = min(2 * self.every, PULL_EVERY_S)
+        self.every = min(2 * self.every, max(PULL_EVERY_S, self.after_s))
         self.next_at = now + self.every
 
     def screen(self, tag: str, key: str, msg: Any, next_step: int) -> bool:

@@ -524,7 +524,19 @@ class InboundCheck:
             raise MessageError(f"refused {where}: " + "; ".join(problems))
 
 
+#: A paced run's (``run.realtime``) step status also has ``release_late_s`` (how late the
+#: step was released after its slot began) and ``lag_s`` (when it ended after its slot's
+#: end; negative: within it) [s].
+STATUS_STEP_PACED = {
+    **STATUS_STEP,
+    "release_late_s": Field("float"),
+    "lag_s": Field("float"),
+}
+
+
 def status_schema(msg: Any) -> dict[str, Field]:
     """The schema of a ``ctl/status`` message, by its event."""
     event = msg.get("event") if isinstance(msg, dict) else None
-    return STATUS_START if event == "start" else STATUS_STEP
+    if event == "start":
+        return STATUS_START
+    return STATUS_STEP_PACED if isinstance(msg, dict) and "lag_s" in msg else STATUS_STEP

@@ -260,11 +260,83 @@ class Orchestrator:
             self.timeout_s,
         )
 
+    def _wait_until(self, t: float) -> None:
+        """Process events until ``time.monotonic()`` reaches ``t`` (a paced run's slot)."""
+        while (left := t - time.monotonic()) > 0:
+            try:
+                tag, key, msg = self.bus.get(timeout=left)
+            except queue.Empty:
+                return
+            self._event(tag, key, msg)
+
+    def run_paced(self) -> float:
+        """Run every recorded step at its wall-clock slot (``run.realtime``); returns the wall
+        time of the steps [s].
+
+        The warm-up goes as fast as it can, a step at a time. From the first recorded step
+        (``record_from``) on, step k's slot begins ``(k - record_from) * slot_s`` after
+        that step's, and k is released at that time or, if k - 1 ended later, then. Its lag
+        is the time from the end of its slot to the moment every simulator has reported it
+        (negative: it ended within its slot). A step whose lag passes
+        ``run.realtime_tolerance_s`` stops the run.
+        """
+        plan = self.plan
+        slot, tol = plan.slot_s, plan.realtime_tolerance_s
+        t_start = time.monotonic()
+        paced_from = max(plan.record_from, plan.start_stepping)
+        t0 = t_start
+        for k in range(plan.start_stepping, plan.last_step + 1):
+            if k == paced_from:
+                t0 = time.monotonic()
+            begins = t0 + (k - paced_from) * slot if k >= paced_from else time.monotonic()
+            self._wait_until(begins)
+            released = time.monotonic()
+            self.release(k)
+            self.await_step(k)
+            done = time.monotonic()
+            if plan.saves_checkpoint(k - 1):
+                self.checkpoints_due.append(k - 1)
+            self.mark_checkpoints()
+            if k < paced_from - 1 and (k - plan.start_stepping) % 60:
+                continue  # the warm-up: a status every 60 steps
+            timing = dict(self.timing_s)
+            status = {
+                "event": "step", "last_step": plan.last_step, "wall_s": done - t_start,
+                "wall_s_per_step": done - released, "timing_s": timing,
+                "slowest": max(timing, key=timing.get, default=""),
+            }  # fmt: skip
+            if k >= paced_from:
+                lag = done - (begins + slot)
+                status.update(release_late_s=released - begins, lag_s=lag)
+            self.bus.publish(topics.status(plan.run_id), k, status)
+            if k >= paced_from and lag > tol:
+                raise RunAborted(
+                    f"the run fell behind the wall clock: {plan.step_text(k)} ended "
+                    f"{lag:.3f} s after its slot (run.realtime = {plan.realtime:g}, slots of "
+                    f"{slot:g} s; run.realtime_tolerance_s = {tol:g} s); compute per step: "
+                    f"{self.slowest_text(timing)}"
+                )
+        self._wait(
+            lambda: self.recorded >= plan.last_step,
+            lambda: f"recorder did not confirm the last step {plan.last_step} (at {self.recorded})",
+            self.timeout_s,
+        )
+        self.mark_checkpoints()
+        return time.monotonic() - t_start
+
+    @staticmethod
+    def slowest_text(timing: dict[str, float]) -> str:
+        """The three slowest simulators by compute time per step (``"grid 2.1 ms, ..."``)."""
+        ranked = sorted(timing.items(), key=lambda kv: -kv[1])[:3]
+        return ", ".join(f"{n} {1000 * t:.1f} ms" for n, t in ranked) or "none reported"
+
     def run(self) -> float:
         """Run every step of the plan, block by block; returns the wall time of the steps
         [s]."""
         self.wire()
         self.join()
+        if self.plan.realtime > 0:
+            return self.run_paced()
         t0 = time.monotonic()
         last = self.plan.last_step
         start = self.plan.start_stepping

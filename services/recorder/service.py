@@ -40,6 +40,7 @@ from pvcosim.bus.schema import gather_houses
 from pvcosim.plan import IDLE_REPORT_S, S_PER_DAY, Plan
 from pvcosim.services.recorder.results import (
     DailyMetrics,
+    LagLog,
     Metrics,
     TableWriter,
     cut_tables_after,
@@ -144,6 +145,8 @@ class Recorder:
         self.record_names: list[str] | None = None
         self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
         self.daily = DailyMetrics(self.out / "days.csv", plan.step_s)
+        #: a paced run's lag per step (realtime.csv; results.LagLog)
+        self.lags = LagLog(self.out / "realtime.csv", plan.step_s) if plan.realtime else None
         self.day: int | None = None  # the day being recorded (t_s // 86400)
         sc = plan.scenario
         self.metrics = Metrics(
@@ -162,6 +165,7 @@ class Recorder:
         if plan.resume_step is not None:
             self._resume(plan.resume_step)  # may replace the writers, metrics and the day
             return
+        (self.out / "realtime.csv").unlink(missing_ok=True)  # of an earlier run
         self.manifest: dict[str, Any] = {
             "run_id": plan.run_id,
             "scenario": sc,
@@ -384,7 +388,7 @@ class Recorder:
         handled, so a stop finds every step sent before it)."""
         self.wire()
         since = time.monotonic()
-        puller = recovery.Puller(self.bus.pull)
+        puller = recovery.Puller(self.bus.pull, after_s=recovery.PULL_AFTER_S + self.plan.slot_s)
         while True:
             started = self.next_step > self.plan.first_step or self.pending
             limit = idle_s if started else before_s
@@ -439,9 +443,14 @@ class Recorder:
                 self.manifest["services"] = msg.get("roster")
                 self.manifest["weather_source"] = msg.get("weather_source")
                 write_manifest(self.out, self.manifest)
-                if self.status_sub is not None:
-                    self.status_sub.undeclare()
+                if self.status_sub is not None and self.lags is None:
+                    self.status_sub.undeclare()  # the step statuses matter only when paced
                     self.status_sub = None
+            elif tag == "status" and self.lags is not None and "lag_s" in msg:
+                try:
+                    self.lags.add(msg["step"], msg["release_late_s"], msg["lag_s"])
+                except OSError as exc:
+                    log.error("%s: cannot write realtime.csv: %s", self.bus.name, exc)
             elif tag == "stop":
                 return msg
             elif tag in ("orch", "router") and msg == "leave":
@@ -512,10 +521,20 @@ class Recorder:
         if stop and stop.get("roster"):
             self.manifest["services"] = stop["roster"]
         self.manifest["rows"] = rows
+        if self.lags is not None:
+            self.lags.close()
+            self.manifest["realtime"] = {
+                "factor": self.plan.realtime,
+                "slot_s": self.plan.slot_s,
+                "tolerance_s": self.plan.realtime_tolerance_s,
+                **(self.lags.summary() or {"steps": 0}),
+            }
         self.manifest["finished_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         try:
             write_manifest(self.out, self.manifest)
             metrics = self.metrics.as_dict(stop.get("wall_s") if stop else None)
+            if self.lags is not None and (paced := self.lags.summary()) is not None:
+                metrics["realtime_lag_max_s"] = paced["lag_max_s"]
             write_json(self.out / "metrics.json", metrics)
         except OSError as exc:
             log.error("%s: cannot write manifest.json or metrics.json: %s", self.bus.name, exc)
@@ -533,7 +552,7 @@ def main(argv: list[str] | None = None) -> int:
     with open_session(conf) as session:
         rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
         try:
-            stop = rec.run(idle_s=max(3 * args.timeout, 30.0),
+            stop = rec.run(idle_s=max(3 * args.timeout, 30.0) + plan.slot_s,
                            before_s=plan.start_wait_s(args.timeout))  # fmt: skip
         except BusError as exc:
             log.error("%s", exc)
