@@ -459,6 +459,12 @@ def make_plan(
             [f"run id {run_id!r}: letters, digits, '-' and '_' only, at most 64 characters"],
             "run",
         )
+    if services is not None and scenario["deploy"].get("devices"):
+        raise PlanError(
+            ["deploy.devices is for `pvcosim run`: with a compose file, give each device a "
+             "building_pool service of one house and start it yourself"],
+            "services",
+        )  # fmt: skip
     if services is None:
         services = [{"name": k, "kind": k, "host": "local"} for k in ALWAYS]
         devices = sorted(scenario["deploy"].get("devices", []))

@@ -21,7 +21,7 @@ from pandas.testing import assert_frame_equal
 from procs import run_with_external
 from test_e2e import ROOT, cli, run_ok
 
-from pvcosim.plan import make_plan
+from pvcosim.plan import PlanError, make_plan
 from pvcosim.scenario import ScenarioError, from_dict
 from pvcosim.services.recorder.results import LagLog
 
@@ -66,6 +66,15 @@ def test_a_device_is_a_pool_of_its_own_house_and_the_pools_share_the_rest():
     assert pools["device-1"]["device"] and "device" not in pools["pool-1"]
     only = from_dict({"houses": {"count": 1}, "deploy": {"devices": [1]}})
     assert [p["name"] for p in make_plan(only, "t").participants if "houses" in p] == ["device-1"]
+
+
+def test_devices_are_refused_with_a_compose_files_services():
+    s = from_dict({"houses": {"count": 2}, "deploy": {"devices": [1]}})
+    services = [{"name": k, "kind": k} for k in ("orchestrator", "recorder", "grid", "pv",
+                                                  "controller")]  # fmt: skip
+    services.append({"name": "pool-a", "kind": "building_pool", "houses": [1, 2]})
+    with pytest.raises(PlanError, match="deploy.devices is for `pvcosim run`"):
+        make_plan(s, "t", services=services)
 
 
 def test_the_lag_log_writes_each_row_as_it_comes(tmp_path):
