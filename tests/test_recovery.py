@@ -77,7 +77,7 @@ def test_the_asks_back_off_and_start_again_after_progress():
         gaps.append(p.next_at - now)
         now = p.next_at
     assert gaps == [4.0, 8.0, 8.0, 8.0, 8.0, 8.0]  # doubling up to PULL_EVERY_S
-    assert asked == [(KEY, 5)] * 6 and p.asks == 6
+    assert asked == [(KEY, 5)] * 6
     p.progress(now)
     assert p.seconds_left(now) == recovery.PULL_AFTER_S
 

@@ -439,18 +439,16 @@ class ParticipantLoop:
             (t, s, m) for t, s, m in need if m is not None and m not in self.store.get((t, s), {})
         ]
 
-    def _pull(self, now: float) -> None:
+    def _pull(self, now: float, started: bool) -> None:
         """Ask the producers for the inputs of the step in hand that have not come
-        (:mod:`pvcosim.bus.recovery`)."""
+        (:mod:`pvcosim.bus.recovery`); logged once the run has ``started``."""
         run = self.plan.run_id
         wanted = [
             (topics.data(run, t, s), m)
             for t, s, m in self._missing(self.next_step)
             if self.plan.produces_at(s, m)
         ]
-        first = self.plan.start_stepping
-        started = any(m >= first for series in self.store.values() for m in series)
-        if started or self.next_step > first:  # before, the others may still be joining
+        if started:  # before, the others may still be joining
             recovery.log_asks(log, self.model.name, wanted, now - self.puller.wait_began)
         self.puller.pull(wanted, now)
 
@@ -602,7 +600,7 @@ class ParticipantLoop:
             except queue.Empty:
                 now = time.monotonic()
                 if can_pull and self.puller.due(now) and now < since + limit:
-                    self._pull(now)
+                    self._pull(now, started)
                     continue
                 if unreported and left > IDLE_REPORT_S:
                     self.report(self.next_step - 1)  # waited: say how far this one got

@@ -122,7 +122,6 @@ class Puller:
         self.every = after_s
         #: The answers taken, by key and first step (to compare a late original with).
         self.taken: OrderedDict[tuple[str, int], dict[str, Any]] = OrderedDict()
-        self.asks = 0  # for the log and the tests
 
     def progress(self, now: float) -> None:
         """Something arrived or was stepped: the wait starts again."""
@@ -140,7 +139,6 @@ class Puller:
         """Ask for every ``(key, step)``; the next ask after twice the interval."""
         for key, step in keys_steps:
             self.get(key, step)
-            self.asks += 1
         self.every = min(2 * self.every, max(PULL_EVERY_S, self.after_s))
         self.next_at = now + self.every
 

@@ -316,12 +316,7 @@ class Orchestrator:
                     f"{slot:g} s; run.realtime_tolerance_s = {tol:g} s); compute per step: "
                     f"{self.slowest_text(timing)}"
                 )
-        self._wait(
-            lambda: self.recorded >= plan.last_step,
-            lambda: f"recorder did not confirm the last step {plan.last_step} (at {self.recorded})",
-            self.timeout_s,
-        )
-        self.mark_checkpoints()
+        self.finish()
         return time.monotonic() - t_start
 
     @staticmethod
@@ -366,13 +361,19 @@ class Orchestrator:
             )
             t_prev = now
             k = end + 1
+        self.finish()
+        return time.monotonic() - t0
+
+    def finish(self) -> None:
+        """After the last step: wait for the recorder to confirm it, mark what checkpoints
+        are left complete."""
+        last = self.plan.last_step
         self._wait(
             lambda: self.recorded >= last,
             lambda: f"recorder did not confirm the last step {last} (at {self.recorded})",
             self.timeout_s,
         )
         self.mark_checkpoints()
-        return time.monotonic() - t0
 
     def mark_checkpoints(self) -> None:
         """Mark complete every due checkpoint whose files are all written: each service writes

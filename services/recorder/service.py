@@ -521,19 +521,20 @@ class Recorder:
         if stop and stop.get("roster"):
             self.manifest["services"] = stop["roster"]
         self.manifest["rows"] = rows
+        paced = None if self.lags is None else self.lags.summary()
         if self.lags is not None:
             self.lags.close()
             self.manifest["realtime"] = {
                 "factor": self.plan.realtime,
                 "slot_s": self.plan.slot_s,
                 "tolerance_s": self.plan.realtime_tolerance_s,
-                **(self.lags.summary() or {"steps": 0}),
+                **(paced or {"steps": 0}),
             }
         self.manifest["finished_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         try:
             write_manifest(self.out, self.manifest)
             metrics = self.metrics.as_dict(stop.get("wall_s") if stop else None)
-            if self.lags is not None and (paced := self.lags.summary()) is not None:
+            if paced is not None:
                 metrics["realtime_lag_max_s"] = paced["lag_max_s"]
             write_json(self.out / "metrics.json", metrics)
         except OSError as exc:
