@@ -150,11 +150,14 @@ def main() -> None:
                     continue
                 best = min(got, key=lambda r: r["lockstep_wall_s"])
                 best["all_lockstep_wall_s"] = [r["lockstep_wall_s"] for r in got]
+                best["all_command_s"] = [round(r["command_s"], 2) for r in got]
                 into.append(best)
                 print(
                     f"{label:8s} houses {h:6d}  pools {k}  day {best['lockstep_wall_s']:7.2f} s "
                     f"(median {statistics.median(best['all_lockstep_wall_s']):.2f})  "
-                    f"command {best['command_s']:7.2f} s  {best['ms_per_minute']:6.2f} ms/minute",
+                    f"command {best['command_s']:7.2f} s (median "
+                    f"{statistics.median(best['all_command_s']):.2f})  "
+                    f"{best['ms_per_minute']:6.2f} ms/minute",
                     flush=True,
                 )
     body = {"rows": rows, "sets": list(sets), "env": env}

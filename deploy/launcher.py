@@ -349,11 +349,30 @@ def spawn(
     return start_process(spec["name"], spec["kind"], cmd, log_path)
 
 
+#: Zenoh's runtime in every service (not the router, whose transmission keeps a thread of its
+#: own: with ``tx`` handed over too, a router deadlocked on 80 kB messages,
+#: ../shared/notes/stack.md): one worker thread, and the receiving, the accepting and the
+#: network tasks run on it instead of waking threads of their own. A Case 3 day of 100 houses
+#: took 5.64 s instead of 6.30 (medians of 5 alternating runs, docs/performance.md). An
+#: environment that sets ``ZENOH_RUNTIME`` itself keeps its own.
+SERVICE_ZENOH_RUNTIME = (
+    "(app: (worker_threads: 1), rx: (handover: app), acc: (handover: app), net: (handover: app))"
+)
+
+
+def service_env() -> dict[str, str]:
+    """The environment of a service: this one, with :data:`SERVICE_ZENOH_RUNTIME`."""
+    env = dict(os.environ)
+    env.setdefault("ZENOH_RUNTIME", SERVICE_ZENOH_RUNTIME)
+    return env
+
+
 def start_process(name: str, kind: str, cmd: list[str], log_path: Path) -> Child:
     """Start ``cmd`` in a session of its own, its output into ``log_path``."""
     with open(log_path, "wb") as log_file:
         proc = subprocess.Popen(
             cmd,
+            env=service_env(),
             stdout=log_file,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,

@@ -50,3 +50,30 @@ def test_a_session_opens_on_loopback_and_talks(router_endpoint):
             else:
                 raise AssertionError("no sample through the loopback router")
             sub.undeclare()
+
+
+def test_services_start_with_the_one_thread_runtime(tmp_path, monkeypatch):
+    """The launcher starts a service with SERVICE_ZENOH_RUNTIME; an environment's own
+    ZENOH_RUNTIME is kept (docs/performance.md, "Zenoh's runtime handed over")."""
+    import sys
+
+    from deploy.launcher import SERVICE_ZENOH_RUNTIME, start_process
+
+    show = [sys.executable, "-c", "import os; print(os.environ.get('ZENOH_RUNTIME'))"]
+    for preset, expected in ((None, SERVICE_ZENOH_RUNTIME), ("()", "()")):
+        if preset is None:
+            monkeypatch.delenv("ZENOH_RUNTIME", raising=False)
+        else:
+            monkeypatch.setenv("ZENOH_RUNTIME", preset)
+        log = tmp_path / f"{preset}.log"
+        child = start_process("probe", "probe", show, log)
+        assert child.proc.wait(timeout=30) == 0
+        assert log.read_text().strip() == expected
+    # and the runtime parses: a session opens with it
+    monkeypatch.setenv("ZENOH_RUNTIME", SERVICE_ZENOH_RUNTIME)
+    probe = [sys.executable, "-c", "import zenoh, json; c = zenoh.Config(); "
+             "c.insert_json5('mode', json.dumps('peer')); "
+             "c.insert_json5('scouting/multicast/enabled', 'false'); "
+             "zenoh.open(c).close(); print('open')"]  # fmt: skip
+    child = start_process("probe", "probe", probe, tmp_path / "open.log")
+    assert child.proc.wait(timeout=30) == 0, (tmp_path / "open.log").read_text()
