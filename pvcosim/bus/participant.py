@@ -264,6 +264,14 @@ class Participant:
     def step(self, k: int, inputs: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
         raise NotImplementedError
 
+    def prepare(self, k: int, inputs: dict[str, dict[str, Any]]) -> None:
+        """Optional: start on step ``k`` with the inputs that are in while the rest are on
+        their way (``inputs`` as for :meth:`step`, less the missing ones). Called, at a step
+        this one acts at, each time an input of ``k`` arrives and some are still missing;
+        :meth:`step` follows with all of them. What it does must not change what ``step``
+        returns: it only moves work off the wait (the controller makes the houses' part of
+        its observation while the grid solves). Default: nothing."""
+
     def close(self) -> None:
         """Release resources; called however the run ends."""
 
@@ -354,6 +362,8 @@ class ParticipantLoop:
         # Outputs held to go a block at a time (Plan.batched_kinds): (first step, {topic:
         # [payload of each step since]}).
         self.batched = model.kind in plan.batched_kinds
+        # Only a model with a prepare() of its own is handed its early inputs.
+        self.prepares = type(model).prepare is not Participant.prepare
         self.held: tuple[int, dict[str, list[dict[str, Any]]]] | None = None
         self.compute_s = 0.0  # since the last report
         self.reported_at = time.monotonic()
@@ -458,6 +468,7 @@ class ParticipantLoop:
         while self.next_step <= self.released:
             k = self.next_step
             inputs: dict[str, dict[str, Any]] = {}
+            complete = True
             # Every step's inputs, also of a step this one does not act at (the controller
             # between its periods): it goes through the steps in order like every other.
             for t, s, m in inputs_at(self.lags, k, self.plan.first_step):
@@ -466,7 +477,11 @@ class ParticipantLoop:
                 elif (msg := self.store.get((t, s), {}).get(m)) is not None:
                     inputs.setdefault(t, {})[s] = msg
                 else:
-                    return stepped  # an input of k is still missing
+                    complete = False  # an input of k is still missing
+            if not complete:
+                if self.prepares and self.plan.acts_at(self.model.kind, k):
+                    self._prepare(k, inputs)
+                return stepped
             if self.plan.saves_checkpoint(k - 1):
                 self._save_checkpoint(k - 1, inputs)
             if self.plan.acts_at(self.model.kind, k):
@@ -506,6 +521,18 @@ class ParticipantLoop:
         )
         self._await_stop(min(self.timeout_s, 10.0))
         return BusError(detail)
+
+    def _prepare(self, step: int, inputs: dict[str, dict[str, Any]]) -> None:
+        """:meth:`Participant.prepare` of ``step``, its time counted as compute time and a
+        failure reported as a step's."""
+        t0 = time.perf_counter()
+        try:
+            self.model.prepare(step, inputs)
+        except Exception as exc:
+            detail = f"{self.model.name}: prepare failed at {self.plan.step_text(step)}: {exc}"
+            log.error("%s\n%s", detail, traceback.format_exc())
+            raise self.fail(step, detail) from exc
+        self.compute_s += time.perf_counter() - t0
 
     def _step(self, step: int, inputs: dict[str, dict[str, Any]]) -> None:
         run = self.plan.run_id

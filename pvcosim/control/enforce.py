@@ -47,6 +47,11 @@ class StrategyFailure(StepError):  # noqa: N818 - reads as "the strategy's failu
     """A strategy raised, or returned commands that are not well formed."""
 
 
+#: What the house states alone give of an observation (:meth:`StrategyRunner.houses_view`):
+#: the houses, their HVAC units and their water heaters.
+HousesView = tuple[HouseState, vc.Units, vc.Units]
+
+
 def strategy_of(scenario: dict[str, Any]) -> str:
     """The strategy a scenario runs: ``controller.strategy``, where ``"auto"`` (the default)
     is ``"priority"`` with ``controller.mode = "voltage_support"`` and ``"none"`` otherwise."""
@@ -349,10 +354,10 @@ class StrategyRunner:
         w = self.weather()
         return {f: np.asarray(getattr(w, f), float)[idx] for f in WEATHER_FIELDS}
 
-    def observe(
-        self, minute: int, h: dict[str, np.ndarray], grid: dict | None, weather: dict | None
-    ) -> Observation:
-        """The observation of minute ``minute`` from the gathered messages."""
+    def houses_view(self, h: dict[str, np.ndarray]) -> HousesView:
+        """The part of an observation that the house states alone give: the houses and
+        their HVAC and water-heater unit groups. The controller computes it as soon as the
+        pools' messages are in, while the grid still solves (``ControllerService.prepare``)."""
         houses = HouseState.from_arrays(h)
         st = self.setup
         hvac = vc.Units.from_state(
@@ -363,6 +368,19 @@ class StrategyRunner:
             houses.dhw_on, houses.dhw_lockout_s, houses.t_tank_c, houses.dhw_setpoint_c,
             st.dhw_deadband_c, np.full(len(houses.house), HEATING), houses.p_dhw_nom_kw,
         )  # fmt: skip
+        return houses, hvac, dhw
+
+    def observe(
+        self,
+        minute: int,
+        h: dict[str, np.ndarray] | None,
+        grid: dict | None,
+        weather: dict | None,
+        view: HousesView | None = None,
+    ) -> Observation:
+        """The observation of minute ``minute`` from the gathered messages (``view``: the
+        :meth:`houses_view` of ``h``, if already made; ``h`` is then not read)."""
+        houses, hvac, dhw = self.houses_view(h) if view is None else view
         gs = None
         if grid is not None:
             b = self.bus_index_of_house[houses.house - 1]
@@ -381,7 +399,7 @@ class StrategyRunner:
                 p_pv_kw=np.asarray(grid["p_pv_kw"], float),
                 p_load_kw=np.asarray(grid["p_load_kw"], float),
             )
-        t = st.time_of(minute)
+        t = self.setup.time_of(minute)
         return Observation(
             minute=minute,
             time=t,
@@ -394,16 +412,22 @@ class StrategyRunner:
         )
 
     def step(
-        self, minute: int, h: dict[str, np.ndarray], grid: dict | None, weather: dict | None
+        self,
+        minute: int,
+        h: dict[str, np.ndarray] | None,
+        grid: dict | None,
+        weather: dict | None,
+        view: HousesView | None = None,
     ) -> dict[str, dict]:
-        """The ``flex`` and ``commands`` payloads of minute ``minute``.
+        """The ``flex`` and ``commands`` payloads of minute ``minute`` (``view``: see
+        :meth:`observe`).
 
         Raises
         ------
         StrategyFailure
             The strategy raised, or its commands are malformed (every problem named).
         """
-        obs = self.observe(minute, h, grid, weather)
+        obs = self.observe(minute, h, grid, weather, view)
         where = f"strategy {self.name!r} at minute {minute}"
         try:
             cmd = self.strategy.step(obs)

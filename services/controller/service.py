@@ -29,17 +29,31 @@ class ControllerService(Participant):
         self.runner = StrategyRunner(self.plan)
         pools_take = inputs_of(self.plan.scenario, "building_pool")
         self.sends_commands = ("commands", "controller") in pools_take
+        self.pools = self.plan.names_of("building_pool")
+        self.view = None  # (step, StrategyRunner.houses_view of its houses) once made
+
+    def prepare(self, k, inputs):
+        # The pools' messages reach the controller as they reach the grid: what they alone
+        # give is made while the grid solves, off the minute's critical path.
+        houses = inputs.get("houses", {})
+        ready = len(houses) == len(self.pools) and all(m is not None for m in houses.values())
+        if ready and (self.view is None or self.view[0] != k):
+            self.view = (k, self.runner.houses_view(gather_houses(houses)))
 
     def step(self, k, inputs):
         # the minute that ends with step k: the strategy's clock (at 60-s steps, k itself)
         minute = self.plan.t_s(k + 1) // 60 - 1
+        view, self.view = self.view, None
         if any(m is None for m in inputs["houses"].values()):
             # A lagged input (fully parallel schedule) at the first minute: nothing to sort.
             out = self.runner.idle()
         else:
             grid = next(iter(inputs["grid"].values()))
             weather = inputs["weather"]["orchestrator"]
-            out = self.runner.step(minute, gather_houses(inputs["houses"]), grid, weather)
+            if view is not None and view[0] == k:
+                out = self.runner.step(minute, None, grid, weather, view[1])
+            else:
+                out = self.runner.step(minute, gather_houses(inputs["houses"]), grid, weather)
         if not self.sends_commands:
             del out["commands"]
         return out
