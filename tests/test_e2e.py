@@ -807,8 +807,10 @@ def test_how_far_minutes_are_released_ahead_changes_no_result(tmp_path, router_e
             ("minutes = 1440", "minutes = 1440\nstart_minute = 1080"),  # evening: support on
         )
         out = tmp_path / f"ahead{ahead}"
+        # a warm-up of an hour, not the default day: the recorded minutes start from its
+        # state, so a step of it taken on the wrong inputs would show in them too
         run_ok(scenario, out, router_endpoint, "--houses", "30", "--pools", "2", "--minutes", "40",
-               timeout=180)  # fmt: skip
+               "--warmup", "60", timeout=180)  # fmt: skip
         tables[ahead] = {
             t: pd.read_parquet(out / f"{t}.parquet") for t in ("bus", "house", "system")
         }
