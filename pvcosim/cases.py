@@ -20,6 +20,7 @@ import datetime as _dt
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -327,6 +328,33 @@ def _routers(router: str, jobs: int) -> list[str]:
     return [f"{proto}/{host}:{int(port) + i}" for i in range(jobs)]
 
 
+def _listenable(endpoint: str) -> bool:
+    """Whether ``endpoint``'s TCP port can be listened on now."""
+    _, _, rest = endpoint.partition("/")
+    host, _, port = rest.rpartition(":")
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, int(port)))
+        except OSError:
+            return False
+    return True
+
+
+def _another_port(endpoint: str) -> str:
+    """``endpoint`` on a port the system finds free."""
+    proto, _, rest = endpoint.partition("/")
+    host = rest.rpartition(":")[0]
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return f"{proto}/{host}:{s.getsockname()[1]}"
+
+
+#: A run whose router could not listen is started again on another port, this many times:
+#: the services' own direct links listen on ports of the system's choosing, so a run in
+#: flight may hold the next run's port (the message of :mod:`pvcosim.deploy.launcher`).
+PORT_RETRIES = 2
+
+
 def execute(
     runs: list[RunSpec],
     *,
@@ -354,6 +382,7 @@ def execute(
     if on_result is not None:
         on_result(results)
     free = _routers(router, max(1, jobs))
+    retries: dict[Path, int] = {}
     active: dict[subprocess.Popen, tuple[RunSpec, str, float]] = {}
     done = len(runs) - len(todo)
     try:
@@ -361,6 +390,10 @@ def execute(
             while todo and free:
                 spec = todo.pop(0)
                 port = free.pop(0)
+                if not _listenable(port):  # taken since (another run's direct links)
+                    new = _another_port(port)
+                    log(f"{spec.label}: {port} is in use, this run's router listens on {new}")
+                    port = new
                 spec.out.mkdir(parents=True, exist_ok=True)
                 with open(spec.out / "run.stderr", "wb") as err_file:
                     proc = subprocess.Popen(
@@ -375,6 +408,13 @@ def execute(
             for proc in [p for p in active if p.poll() is not None]:
                 spec, port, t0 = active.pop(proc)
                 free.append(port)
+                err = "" if proc.returncode == 0 else \
+                    (spec.out / "run.stderr").read_text(errors="replace").strip()  # fmt: skip
+                if "cannot listen on" in err and retries.get(spec.out, 0) < PORT_RETRIES:
+                    retries[spec.out] = retries.get(spec.out, 0) + 1
+                    log(f"{spec.label}: its router could not listen on {port}; again")
+                    todo.insert(0, spec)
+                    continue
                 done += 1
                 what = f"[{done}/{len(runs)}] {spec.label}"
                 if proc.returncode == 0:
@@ -382,7 +422,6 @@ def execute(
                     q = results[spec.out]["quantities"]
                     log(f"{what}: {_short(q)} ({time.monotonic() - t0:.0f} s)")
                 else:
-                    err = (spec.out / "run.stderr").read_text(errors="replace").strip()
                     results[spec.out] = {**_ids(spec), "error": err[-2000:]}
                     log(f"{what}: FAILED: {err.splitlines()[-1] if err else proc.returncode}")
                 if on_result is not None:

@@ -12,6 +12,7 @@ import json
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -688,8 +689,15 @@ def test_pvcosim_cases_runs_an_ensemble_and_resumes_it(tmp_path, router_endpoint
     args = ["cases", "--out", str(tmp_path), "--houses", "12", "--minutes", "20", "--warmup", "30",
             "--seeds", "2", "--jobs", "2", "--set", "run.start_minute=1080",
             "--router", router_endpoint]  # fmt: skip
-    res = cli(*args, timeout=900)
-    assert res.returncode == 0, res.stderr
+    # The second job's router port (the given one + 1) is taken, as a run in flight's direct
+    # links may take it: that job's runs listen on another port, said so, and complete.
+    host, port = router_endpoint.rpartition("/")[2].rsplit(":", 1)
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as taken:
+        taken.bind((host, int(port) + 1))
+        taken.listen()
+        res = cli(*args, timeout=900)
+    assert res.returncode == 0, res.stderr + res.stdout[-3000:]
+    assert f"{host}:{int(port) + 1} is in use, this run's router listens on" in res.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["seeds"] == [2019, 2020] and len(summary["runs"]) == 10
     for r in summary["runs"]:
@@ -881,7 +889,7 @@ def test_pvcosim_sensitivity_varies_one_choice_and_reuses_the_defaults(tmp_path,
             "--set", "run.start_minute=1080", "--set", "run.warmup_min=30",
             "--only", "comfort guard", "--jobs", "2", "--router", router_endpoint]  # fmt: skip
     res = cli(*args, timeout=900)
-    assert res.returncode == 0, res.stderr
+    assert res.returncode == 0, res.stderr + res.stdout[-3000:]
     data = json.loads((tmp_path / "sensitivity.json").read_text())
     assert [(r["choice"], r["value"]) for r in data["rows"]] == [
         ("defaults", ""),
