@@ -616,7 +616,7 @@ def test_another_published_feeder_runs_end_to_end(tmp_path, router_endpoint):
         ("minutes = 1440", "minutes = 10\nstart_minute = 720"),
     )
     out = tmp_path / "f69"
-    run_ok(scenario, out, router_endpoint, timeout=180)
+    run_ok(scenario, out, router_endpoint, "--warmup", "10", timeout=180)
     bus = pd.read_parquet(out / "bus.parquet")
     house = pd.read_parquet(out / "house.parquet")
     feeder = ieee69()
@@ -788,7 +788,8 @@ def test_a_feeder_file_with_a_thousand_buses_runs_end_to_end(tmp_path, router_en
     """deploy/scenarios/community10000.toml's feeder file (1,000 buses), shortened."""
     scenario = ROOT / "deploy" / "scenarios" / "community10000.toml"
     out = tmp_path / "big"
-    run_ok(scenario, out, router_endpoint, "--houses", "300", "--minutes", "5", "--pools", "2")
+    run_ok(scenario, out, router_endpoint, "--houses", "300", "--minutes", "5", "--pools", "2",
+           "--warmup", "10")  # fmt: skip
     bus = pd.read_parquet(out / "bus.parquet")
     assert bus.bus.nunique() == 1000 and len(bus) == 5000
     metrics = json.loads((out / "metrics.json").read_text())

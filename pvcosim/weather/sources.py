@@ -1325,10 +1325,25 @@ def load_weather(spec: dict, seed: int, minutes: int) -> Weather:
     ------
     ValueError
         Listing every problem of the table, or if a file is too short.
+
+    Notes
+    -----
+    Built once and kept: a later call with the same table, seed, minutes, file contents and
+    code reads what the first one built (:mod:`pvcosim.weather.cache`).
     """
     problems = validate_weather_spec(spec, minutes)
     if problems:
         raise ValueError("invalid [weather] table:\n  " + "\n  ".join(problems))
+    from pvcosim.weather import cache
+
+    source = spec["source"]
+    files = [] if source == "synthetic" else \
+        [_tmy_path(spec) if source in _TMY_SOURCES else _resolve(spec)]  # fmt: skip
+    return cache.cached(lambda: _build_weather(spec, seed, minutes), spec, seed, minutes, files)
+
+
+def _build_weather(spec: dict, seed: int, minutes: int) -> Weather:
+    """:func:`load_weather` of a checked ``spec``, built (no cache)."""
     if spec["source"] == "synthetic":
         date = spec.get("date", "2019-07-15")
         if isinstance(date, _dt.date):
