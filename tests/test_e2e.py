@@ -24,7 +24,7 @@ import pandas as pd
 import pytest
 import zenoh
 from pandas.testing import assert_frame_equal
-from procs import kill_quietly, pid_alive, variant
+from procs import free_port, kill_quietly, pid_alive, variant
 
 from pvcosim.bus.codec import decode
 from pvcosim.bus.schema import unbatch
@@ -686,18 +686,24 @@ def test_pvcosim_cases_runs_an_ensemble_and_resumes_it(tmp_path, router_endpoint
     two runs at once, summary.json with every run's metrics, comparison.md with median
     [min-max] cells beside the paper and the paper's effects counted over the seeds; a second
     call finds every run done and runs nothing (the full ensemble is docs/cases/comparison.md)."""
-    args = ["cases", "--out", str(tmp_path), "--houses", "12", "--minutes", "20", "--warmup", "30",
-            "--seeds", "2", "--jobs", "2", "--set", "run.start_minute=1080",
-            "--router", router_endpoint]  # fmt: skip
     # The second job's router port (the given one + 1) is taken, as a run in flight's direct
     # links may take it: that job's runs listen on another port, said so, and complete.
-    host, port = router_endpoint.rpartition("/")[2].rsplit(":", 1)
+    host = router_endpoint.rpartition("/")[2].rsplit(":", 1)[0]
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as taken:
-        taken.bind((host, int(port) + 1))
+        while True:  # a free port whose next one is free too: take the next one
+            port = free_port()
+            try:
+                taken.bind((host, port + 1))
+                break
+            except OSError:
+                continue
         taken.listen()
+        args = ["cases", "--out", str(tmp_path), "--houses", "12", "--minutes", "20",
+                "--warmup", "30", "--seeds", "2", "--jobs", "2", "--set", "run.start_minute=1080",
+                "--router", f"tcp/{host}:{port}"]  # fmt: skip
         res = cli(*args, timeout=900)
     assert res.returncode == 0, res.stderr + res.stdout[-3000:]
-    assert f"{host}:{int(port) + 1} is in use, this run's router listens on" in res.stdout
+    assert f"{host}:{port + 1} is in use, this run's router listens on" in res.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["seeds"] == [2019, 2020] and len(summary["runs"]) == 10
     for r in summary["runs"]:
