@@ -107,3 +107,34 @@ def test_a_kept_weather_is_read_without_pvlib(kept):
     assert [r.returncode for r in runs] == [0, 0], runs[0].stderr + runs[1].stderr
     assert runs[0].stdout.strip() == "['pandas', 'pvlib']"
     assert runs[1].stdout.strip() == "[]"
+
+
+def test_the_key_covers_every_pvcosim_module_the_weather_code_imports():
+    """An entry is of the code that built it: every pvcosim module imported anywhere in
+    pvcosim/weather/ (and, in turn, by those) is hashed into the key."""
+    import ast
+
+    from pvcosim.weather import cache
+
+    covered = {p.resolve() for p in cache.code_files()}
+    todo, seen = [p for p in covered], set()
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            for name in names:
+                if not name.startswith("pvcosim."):
+                    continue
+                rel = Path(*name.split(".")[1:])
+                for cand in (ROOT / "pvcosim" / rel.with_suffix(".py"),
+                             ROOT / "pvcosim" / rel / "__init__.py"):  # fmt: skip
+                    if cand.exists() and cand.name != "__init__.py":
+                        assert cand.resolve() in covered, f"{path.name} imports {name}"
+                        todo.append(cand.resolve())

@@ -44,10 +44,20 @@ def folder() -> Path | None:
     return Path(base) / "pvcosim"
 
 
+#: The modules outside this package that the weather code imports (tests/test_weather_cache.py
+#: checks that none is missing).
+OTHER_MODULES = ("rand.py", "timebase.py")
+
+
+def code_files() -> list[Path]:
+    """The files of the code that builds a weather: this package's and :data:`OTHER_MODULES`."""
+    return sorted(_HERE.glob("*.py")) + [_HERE.parent / name for name in OTHER_MODULES]
+
+
 def _code_hash() -> str:
     """The weather code's own hash: an entry is of the code that built it."""
     h = hashlib.sha256()
-    for path in sorted(_HERE.glob("*.py")):
+    for path in code_files():
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()
