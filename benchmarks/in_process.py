@@ -14,6 +14,7 @@ coupling overhead = lockstep ``wall_s`` of ``pvcosim run`` / in-process time - 1
 building pool process (``VmHWM``) is sampled from ``/proc`` while ``pvcosim run`` works.
 
     python benchmarks/in_process.py [--houses 100 1000] [--minutes 1440] [--check-minutes 300]
+        [--pairs 5] [--scenario deploy/scenarios/case3.toml] [--step-s 60]
 
 Writes ``benchmarks/results/in_process.json`` (``in_process_<scenario>.json`` for another
 ``--scenario``); ``benchmarks/coupling_report.py`` merges it into ``coupling.json``.
@@ -289,6 +290,9 @@ def main() -> None:
     ap.add_argument("--minutes", type=int, default=1440)
     ap.add_argument("--check-minutes", type=int, default=300)
     ap.add_argument("--repeat", type=int, default=1, help="in-process repetitions (best kept)")
+    ap.add_argument("--pairs", type=int, default=1,
+                    help="in-process and pvcosim runs taken in turn this many times; the pair "
+                    "of the median coupling is reported, every pair's figures kept")  # fmt: skip
     ap.add_argument("--tol", type=float, default=1e-12)
     ap.add_argument("--no-pvcosim", action="store_true", help="in-process only")
     ap.add_argument("--scenario", type=Path, default=SCENARIO)
@@ -299,13 +303,24 @@ def main() -> None:
     args.scenario = args.scenario.resolve()
     rows = []
     for h in args.houses:
-        runs = [
-            in_process(
-                h, args.minutes, args.check_minutes, scenario=args.scenario, step_s=args.step_s
-            )  # fmt: skip
-            for _ in range(args.repeat)
-        ]
-        ip = min(runs, key=lambda r: r["wall_s"])
+        pairs = []  # (in-process, pvcosim) runs taken one right after the other
+        for _ in range(args.pairs):
+            runs = [
+                in_process(
+                    h, args.minutes, args.check_minutes, scenario=args.scenario, step_s=args.step_s
+                )  # fmt: skip
+                for _ in range(args.repeat)
+            ]
+            ip = min(runs, key=lambda r: r["wall_s"])
+            pv = None
+            if not args.no_pvcosim:
+                pv = pvcosim_run(h, args.minutes, scenario=args.scenario, step_s=args.step_s)
+            pairs.append((ip, pv))
+        if args.no_pvcosim:
+            ip, pv = pairs[0]
+        else:  # the pair of the median coupling: drift of the machine hits both of a pair
+            pairs.sort(key=lambda p: p[1]["ms_per_step"] - p[0]["ms_per_step"])
+            ip, pv = pairs[len(pairs) // 2]
         codec = (
             None
             if args.no_codec
@@ -323,7 +338,15 @@ def main() -> None:
             flush=True,
         )
         if not args.no_pvcosim:
-            pv = pvcosim_run(h, args.minutes, scenario=args.scenario, step_s=args.step_s)
+            if len(pairs) > 1:
+                row["pairs"] = [
+                    {"in_process_s": a["wall_s"], "pvcosim_lockstep_s": b["lockstep_wall_s"],
+                     "coupling_ms_per_step": b["ms_per_step"] - a["ms_per_step"]}
+                    for a, b in pairs
+                ]  # fmt: skip
+                print(f"houses {h:5d}  {len(pairs)} pairs, coupling [ms a step]: "
+                      + ", ".join(f"{p['coupling_ms_per_step']:.2f}" for p in row["pairs"]),
+                      flush=True)  # fmt: skip
             cmp = compare(ip, pv, args.check_minutes * 60 // args.step_s)
             ok = cmp["max_abs_dv_pu"] <= args.tol and cmp["max_abs_dp_kw"] <= args.tol
             row["pvcosim"] = public(pv)
