@@ -106,6 +106,7 @@ def main(argv: list[str]) -> dict:
     b = f"pvcosim/{run}"
     received: dict[str, int] = {}
     minute = [None]
+    first = [None]  # the first minute it saw
     houses = [None]
 
     def on(sample: zenoh.Sample) -> None:
@@ -119,6 +120,7 @@ def main(argv: list[str]) -> dict:
         if isinstance(msg, dict) and isinstance(msg.get("step"), int):
             if key.endswith("ctl/status") or "/data/weather/" in key:
                 minute[0] = max(minute[0] or msg["step"], msg["step"])
+                first[0] = msg["step"] if first[0] is None else first[0]
             if key.endswith("data/houses/pool-1"):
                 houses[0] = msg
 
@@ -145,10 +147,16 @@ def main(argv: list[str]) -> dict:
         refusals = threading.Thread(target=refused_while_connected)
         refusals.start()
         deadline = time.monotonic() + 60
+
         # Under way: the weather (all a PV identity reads) goes out in blocks, up to two blocks
         # and the lookahead (21 minutes by default) before the minutes stepped, so minute 45
-        # means the simulators are past minute 20 and the house states have flowed.
-        while (minute[0] is None or minute[0] < 45) and time.monotonic() < deadline:
+        # means the simulators are past minute 20 and the house states have flowed. And 25
+        # minutes at least after the first it saw (it may join a run well under way): two
+        # blocks' ends, so what goes out once a block (ctl/status) has gone out since.
+        def enough() -> bool:
+            return minute[0] is not None and minute[0] >= max(45, first[0] + 25)
+
+        while not enough() and time.monotonic() < deadline:
             time.sleep(0.02)
         m = minute[0] if minute[0] is not None else 0
         out["minute"] = m
