@@ -147,11 +147,14 @@ def test_the_device_needs_only_zenoh_msgpack_and_the_standard_library():
 
 def test_a_stand_in_device_joins_as_a_house_and_steps_in_time(tmp_path, router_endpoint):
     out = tmp_path / "device"
+    shm = set(Path("/dev/shm").glob("*.zenoh"))
     pid = run_with_external(
         [sys.executable, "-m", "pvcosim", "run", CASE3, "--out", out, "--router",
          router_endpoint, "--quiet", *ARGS, "--realtime", FACTOR, "--device", "1"],
         "device-1", DEVICE, timeout=300,
     )  # fmt: skip
+    # no shared-memory segment left behind (the device keeps Zenoh's shared memory off)
+    assert set(Path("/dev/shm").glob("*.zenoh")) <= shm
     services = json.loads((out / "manifest.json").read_text())["services"]
     assert next(r["pid"] for r in services if r["name"] == "device-1") == pid
     rows = paced_rows(out)

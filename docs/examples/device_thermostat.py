@@ -147,6 +147,9 @@ def session_config(router: str, cred: dict) -> zenoh.Config:
         ("connect/endpoints", [router]),
         ("scouting/multicast/enabled", False),
         ("scouting/gossip/enabled", False),
+        # Zenoh 1.10 turns shared memory on by default: a segment in /dev/shm that a killed
+        # process leaves behind, and no isolation between emulated hosts. pvcosim keeps it off.
+        ("transport/shared_memory/enabled", False),
     ]
     if cred.get("password"):  # a compose file's run: user and password
         settings += [("transport/auth/usrpwd/user", cred["user"]),
