@@ -319,10 +319,16 @@ def _command(spec: RunSpec, router: str, timeout_s: float) -> list[str]:
     return cmd
 
 
+def _split(endpoint: str) -> tuple[str, str, str]:
+    """``(protocol, host, port)`` of an endpoint like ``tcp/127.0.0.1:7447``."""
+    proto, _, rest = endpoint.partition("/")
+    host, _, port = rest.rpartition(":")
+    return proto, host, port
+
+
 def _routers(router: str, jobs: int) -> list[str]:
     """One router endpoint per concurrent run: the given port, then the next ones."""
-    proto, _, rest = router.partition("/")
-    host, _, port = rest.rpartition(":")
+    proto, host, port = _split(router)
     if not port.isdigit():
         raise ValueError(f"--router {router!r}: expected e.g. tcp/127.0.0.1:7447")
     return [f"{proto}/{host}:{int(port) + i}" for i in range(jobs)]
@@ -330,8 +336,7 @@ def _routers(router: str, jobs: int) -> list[str]:
 
 def _listenable(endpoint: str) -> bool:
     """Whether ``endpoint``'s TCP port can be listened on now."""
-    _, _, rest = endpoint.partition("/")
-    host, _, port = rest.rpartition(":")
+    _, host, port = _split(endpoint)
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         try:
             s.bind((host, int(port)))
@@ -342,8 +347,7 @@ def _listenable(endpoint: str) -> bool:
 
 def _another_port(endpoint: str) -> str:
     """``endpoint`` on a port the system finds free."""
-    proto, _, rest = endpoint.partition("/")
-    host = rest.rpartition(":")[0]
+    proto, host, _ = _split(endpoint)
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind((host, 0))
         return f"{proto}/{host}:{s.getsockname()[1]}"

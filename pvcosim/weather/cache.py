@@ -17,6 +17,7 @@ entry that cannot be read, only means the weather is built as without a cache.
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import hashlib
 import json
 import logging
@@ -54,6 +55,7 @@ def code_files() -> list[Path]:
     return sorted(_HERE.glob("*.py")) + [_HERE.parent / name for name in OTHER_MODULES]
 
 
+@functools.cache  # the code and the libraries do not change while a process runs
 def _code_hash() -> str:
     """The weather code's own hash: an entry is of the code that built it."""
     h = hashlib.sha256()
@@ -63,7 +65,8 @@ def _code_hash() -> str:
     return h.hexdigest()
 
 
-def _versions() -> dict[str, str]:
+@functools.cache
+def _versions() -> tuple[tuple[str, str], ...]:
     from importlib.metadata import PackageNotFoundError, version
 
     out = {"numpy": np.__version__}
@@ -72,7 +75,7 @@ def _versions() -> dict[str, str]:
             out[name] = version(name)
         except PackageNotFoundError:
             out[name] = "-"
-    return out
+    return tuple(sorted(out.items()))
 
 
 def key(spec: dict[str, Any], seed: int, minutes: int, files: list[Path]) -> str:
@@ -89,7 +92,7 @@ def key(spec: dict[str, Any], seed: int, minutes: int, files: list[Path]) -> str
     """
     h = hashlib.sha256()
     head = {"layout": LAYOUT, "spec": spec, "seed": int(seed), "minutes": int(minutes),
-            "code": _code_hash(), "versions": _versions()}  # fmt: skip
+            "code": _code_hash(), "versions": dict(_versions())}  # fmt: skip
     h.update(json.dumps(head, sort_keys=True, default=str).encode())
     for path in files:
         h.update(str(path).encode())
@@ -98,8 +101,8 @@ def key(spec: dict[str, Any], seed: int, minutes: int, files: list[Path]) -> str
 
 
 def _tz_text(tz: Any) -> str | None:
-    """The time zone as text: a zone name, or ``utc+HH:MM`` of a fixed offset; None if
-    neither (the entry is then not kept)."""
+    """The time zone as text: a zone name, or ``offset:<seconds east of UTC>`` of a fixed
+    offset; None if neither (the entry is then not kept)."""
     if isinstance(tz, str):
         return tz
     if isinstance(tz, _dt.timezone):
