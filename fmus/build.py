@@ -86,8 +86,13 @@ def _compile(sources: list[pathlib.Path], out: pathlib.Path, what: str) -> pathl
     ]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    except FileNotFoundError as exc:
-        raise FmuBuildError(f"C compiler not found: {' '.join(cmd)}: {exc}") from exc
+    except FileNotFoundError:
+        where = "the CC environment variable" if "CC" in os.environ else "the default"
+        raise FmuBuildError(
+            f"no C compiler {cc!r} ({where}): pvcosim compiles the house FMU from fmus/ at "
+            "first use; install one (Debian/Ubuntu: apt-get install gcc) or set CC to a C "
+            "compiler"
+        ) from None
     if proc.returncode != 0:
         raise FmuBuildError(
             f"compiling {what} failed (exit {proc.returncode})\n"

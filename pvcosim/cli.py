@@ -89,6 +89,8 @@ def _print_metrics(out) -> int:
 def _compare(args: argparse.Namespace) -> int:
     from pvcosim.api import compare, load
 
+    for d in args.results:
+        results_folder(d, "compare")
     try:
         runs = [load(d) for d in args.results]
     except FileNotFoundError as exc:
@@ -143,10 +145,32 @@ def _build(_args: argparse.Namespace) -> int:
     return 0
 
 
+class UsageError(ValueError):
+    """A command given something it cannot use: one line, exit status 2."""
+
+
+def results_folder(path: str, command: str) -> str:
+    """``path`` if it is a pvcosim results folder (the ``--out`` of a run), else UsageError
+    naming what is missing; nothing is created."""
+    from pathlib import Path
+
+    d = Path(path)
+    if not d.is_dir():
+        raise UsageError(f"{command}: {path}: no such folder (give the --out folder of a run)")
+    if not (d / "manifest.json").is_file():
+        raise UsageError(
+            f"{command}: {path} is not the results folder of a run (no manifest.json in it)"
+        )
+    if not (d / "bus.parquet").exists() and not (d / "parts").exists():
+        raise UsageError(f"{command}: {path}: the run recorded nothing (no bus.parquet)")
+    return path
+
+
 def _report(args: argparse.Namespace) -> int:
     from pvcosim.recover import needs_recovery, recover
     from pvcosim.report import make_report
 
+    results_folder(args.results, "report")
     if needs_recovery(args.results):  # a recorder that never finished: say so first
         m = recover(args.results)
         print(f"{args.results}: {m['status']}: {m.get('abort_reason')}", file=sys.stderr)
@@ -210,6 +234,7 @@ def _monitor(args: argparse.Namespace) -> int:
     ident = read_identity(args.credentials)
     if args.connect:
         ident = replace(ident, router=args.connect)
+    print(f"pvcosim monitor: run {ident.run_id} at {ident.router} (Ctrl-C leaves)", file=sys.stderr)
     monitor(ident, args.keyexpr, minutes=args.minutes, seconds=args.seconds, every_s=args.every)
     return 0
 
@@ -446,9 +471,9 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument(
         "--every",
         type=float,
-        default=0.1,
-        help="refresh period [s] (default 0.1): the newest "
-        "complete minute is shown at each refresh",
+        default=1.0,
+        metavar="SECONDS",
+        help="refresh period [s]: the newest complete minute is shown at each refresh",
     )
     mo.set_defaults(func=_monitor)
 
@@ -509,6 +534,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from pvcosim.bus.security import CredentialsError
     from pvcosim.deploy.launcher import LaunchError
+    from pvcosim.fmus.build import FmuBuildError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
     from pvcosim.recover import RecoverError
@@ -520,12 +546,15 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, PlanError) as exc:
         print(f"pvcosim: {exc}", file=sys.stderr)
         return 2
-    except (CredentialsError, MonitorError, RecoverError) as exc:
+    except (CredentialsError, MonitorError, RecoverError, UsageError) as exc:
         print(f"pvcosim: {exc}", file=sys.stderr)
         return 2
     except LaunchError as exc:
         print(f"pvcosim: run failed: {exc}", file=sys.stderr)
         return 1
+    except FmuBuildError as exc:
+        print(f"pvcosim: cannot build the house FMU: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -4,21 +4,23 @@ A Zenoh client on the run's router under the run's read-only ``monitor`` identit
 credentials file: ``monitor.json`` in the results folder of a ``pvcosim run`` while it runs,
 ``KEYS/monitor/credentials.json`` of ``pvcosim certs`` for a compose file). The router lets
 that identity subscribe to the run's keys and publish nothing, so attaching or detaching never
-changes a run. It shows one line per block of simulated minutes (the orchestrator's status
-comes once a block, ``schedule.block_min``) for the block's last minute, with the feeder's
-lowest and highest voltage, the monitored bus, the SVR tap, the available and procured HVAC
-flexibility and the participant that held up the lockstep the longest, refreshed ten times a
-second. By default it subscribes only to what that line needs (the run's grid, flexibility,
-status and stop topics), so the router does not forward it the house arrays, and the samples
-wait in Zenoh's ring buffers between refreshes, so the monitor does no Python work per message.
-A key expression
-(``pvcosim/case1/data/houses/**``) adds a line per message on it: its scalars, and each
-array's mean and range.
+changes a run. It shows a heading, then a line of at most 80 columns for the newest minute
+the orchestrator's status closed (its status comes once a block, ``schedule.block_min``) at
+each refresh (once a second by default): the local time of day, the step, the feeder's lowest
+and highest voltage, the monitored bus, the SVR tap, the available and procured HVAC
+flexibility and the participant that held up the lockstep the longest. By default it
+subscribes only to what that line needs (the run's grid, flexibility, status and stop topics),
+so the router does not forward it the house arrays, and the samples wait in Zenoh's ring
+buffers between refreshes, so the monitor does no Python work per message. A key expression
+(``pvcosim/case1/data/houses/**``) adds a few lines per message on it: its key and step, its
+scalars, and each array as its count and min/median/max (integer arrays such as ids by their
+range).
 """
 
 from __future__ import annotations
 
 import sys
+import textwrap
 import time
 from typing import Any, TextIO
 
@@ -31,29 +33,60 @@ from pvcosim.bus.config import open_session
 from pvcosim.bus.schema import unbatch
 from pvcosim.bus.security import Identity, client_config
 
+#: The minute line's columns: (heading, width). With the one-space gaps the line is 80
+#: characters at most, so it fits an 80-column terminal.
+COLUMNS = (
+    ("time", 10), ("step", 8), ("v min", 6), ("v max", 6), ("v bus", 6), ("tap", 3),
+    ("flex kW", 9), ("used kW", 9), ("slowest [ms]", 15),
+)  # fmt: skip
+
+
+def _kw(x: float) -> str:
+    """A power for a narrow column: ``840``, ``9999``, ``52k`` (10 MW and more: ``10M``)."""
+    if abs(x) >= 9_999_500:
+        return f"{x / 1e6:.0f}M"
+    if abs(x) >= 9_999.5:
+        return f"{x / 1e3:.0f}k"
+    return f"{x:.0f}"
+
+
+def _ms(x: float) -> str:
+    """Milliseconds in 6 characters at most."""
+    return f"{x:.2f}" if x < 99.995 else f"{x:.1f}" if x < 999.95 else f"{x:.0f}"[:6]
+
+
+def header(run: str, bus: int | None = None) -> str:
+    """The two heading lines above the minute lines (``bus``: the monitored bus, if known)."""
+    where = f"; v bus: bus {bus}" if bus is not None else ""
+    title = f"run {run}: voltages in p.u.{where}; HVAC flexibility up/down"
+    names = " ".join(f"{name:>{width}}" for name, width in COLUMNS)
+    return f"{title[:80]}\n{names}"
+
 
 def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> str:
-    """One monitor line from the messages of one minute (any of them may be missing)."""
-    out = [f"{run} minute {minute:5d}"]
+    """One monitor line (at most 80 characters, the columns of :data:`COLUMNS`) from the
+    messages of one minute; a missing message leaves its columns blank."""
+    cells = {name: "" for name, _ in COLUMNS}
+    s = parts.get("status") or {}
+    clock = str(s.get("clock", ""))
+    cells["time"] = clock if len(clock) <= 10 else clock[:-3]  # "d365 06:40:30": no seconds
+    cells["step"] = str(minute)
     g = parts.get("grid")
     if g is not None:
         v = np.asarray(g["v_pu"])
-        out.append(f"v {v[1:].min():.4f}-{v[1:].max():.4f} p.u.")
-        out.append(f"bus{g['monitored_bus']} {g['v_control_pu']:.4f}")
+        cells["v min"], cells["v max"] = f"{v[1:].min():.4f}", f"{v[1:].max():.4f}"
+        cells["v bus"] = f"{g['v_control_pu']:.4f}"
         if g.get("tap") is not None:
-            out.append(f"tap {g['tap']:+d}")
+            cells["tap"] = f"{g['tap']:+d}"
     f = parts.get("flex")
     if f is not None:
-        out.append(
-            f"HVAC flex +{f['flex_hvac_up_kw']:.0f}/-{f['flex_hvac_down_kw']:.0f} kW"
-            f" used +{f['used_hvac_up_kw']:.0f}/-{f['used_hvac_down_kw']:.0f}"
-        )
-    s = parts.get("status")
-    if s is not None and s.get("event") == "step":
-        timing = s.get("timing_s", {})
-        slow = s.get("slowest", "")
-        out.append(f"slowest {slow} {1000 * timing.get(slow, 0.0):.2f} ms")
-    return "  ".join(out)
+        cells["flex kW"] = f"{_kw(f['flex_hvac_up_kw'])}/{_kw(f['flex_hvac_down_kw'])}"
+        cells["used kW"] = f"{_kw(f['used_hvac_up_kw'])}/{_kw(f['used_hvac_down_kw'])}"
+    if s.get("event") == "step":
+        slow = str(s.get("slowest", ""))
+        ms = 1000 * s.get("timing_s", {}).get(slow, 0.0)
+        cells["slowest [ms]"] = f"{slow[:8]} {_ms(ms):>6}"
+    return " ".join(f"{cells[name][:width]:>{width}}" for name, width in COLUMNS).rstrip()
 
 
 def minute_keys(run: str) -> dict[str, str]:
@@ -70,21 +103,41 @@ class MonitorError(ValueError):
 
 
 RING = 4096  # samples kept per subscription between two refreshes (older ones are dropped)
+HEADER_EVERY = 40  # minute lines between two headers
 KEEP = 64  # undecoded samples of each minute topic kept to find the shown minute's
 
 
-def format_message(key: str, msg: dict[str, Any]) -> str:
-    """One line for any bus message: scalars as they are, arrays as mean [min..max] (n)."""
-    out = [f"{key} step {msg.get('step', '?')}"]
-    for name, value in msg.items():
-        if name in ("run", "step", "sender"):
-            continue
-        if isinstance(value, np.ndarray) and value.size and value.dtype.kind in "biuf":
-            v = value.astype(float)
-            out.append(f"{name} {v.mean():.4g} [{v.min():.4g}..{v.max():.4g}] ({v.size})")
-        elif isinstance(value, bool | int | float | str) or value is None:
-            out.append(f"{name} {value}")
-    return "  ".join(out)
+def _summary(name: str, value: Any) -> str | None:
+    """``name value`` for a scalar, ``name n=100 min/median/max`` for an array of numbers
+    (ids, counts and flags by their range: a mean of house ids means nothing)."""
+    if isinstance(value, np.ndarray) and value.size and value.dtype.kind in "biuf":
+        if value.dtype.kind == "b":
+            return f"{name} {int(value.sum())}/{value.size} true"
+        if value.dtype.kind == "f":
+            lo, mid, hi = np.nanmin(value), np.nanmedian(value), np.nanmax(value)
+            return f"{name} n={value.size} {lo:.4g}/{mid:.4g}/{hi:.4g}"
+        return f"{name} n={value.size} {value.min()}..{value.max()}"
+    if isinstance(value, float):
+        return f"{name} {value:.4g}"
+    if isinstance(value, bool | int | str) or value is None:
+        return f"{name} {value}"
+    return None
+
+
+def format_message(key: str, msg: dict[str, Any], width: int = 80) -> str:
+    """Lines of at most ``width`` characters for any bus message: its key (less the
+    ``pvcosim/<run>/data/`` part) and step, then its fields, arrays as their count and
+    min/median/max."""
+    short = key.split("/data/", 1)[-1]
+    fields = [
+        text
+        for name, value in msg.items()
+        if name not in ("run", "step", "sender") and (text := _summary(name, value)) is not None
+    ]
+    body = textwrap.wrap(
+        "; ".join(fields), width=width, initial_indent="  ", subsequent_indent="  "
+    )
+    return "\n".join([f"{short} step {msg.get('step', '?')}"[:width], *body])
 
 
 def monitor(
@@ -93,8 +146,9 @@ def monitor(
     *,
     minutes: int | None = None,
     seconds: float | None = None,
-    every_s: float = 0.1,
+    every_s: float = 1.0,
     stream: TextIO = sys.stdout,
+    connect_timeout_s: float = 10.0,
 ) -> int:
     """Print the newest complete minute every ``every_s`` seconds until ``minutes`` lines,
     ``seconds`` elapsed, the run's stop or Ctrl-C; returns the number of minute lines printed.
@@ -120,7 +174,14 @@ def monitor(
     keys = minute_keys(run)
     raw: dict[str, list] = {what: [] for what in keys}
     deadline = None if seconds is None else time.monotonic() + seconds
-    with open_session(client_config(ident, connect_timeout_s=10)) as session:
+    try:
+        session = open_session(client_config(ident, connect_timeout_s=connect_timeout_s))
+    except zenoh.ZError:
+        raise MonitorError(
+            f"monitor: no router of run {run!r} at {ident.router} within {connect_timeout_s:g} s "
+            "(has the run ended, or is it on another endpoint? --connect ENDPOINT)"
+        ) from None
+    with session:
         subs = {w: session.declare_subscriber(k, RingChannel(RING)) for w, k in keys.items()}
         stop = session.declare_subscriber(f"pvcosim/{run}/ctl/stop", RingChannel(16))
         extra = None
@@ -142,6 +203,9 @@ def monitor(
                 shown = _newest_minute(raw)
                 if shown is not None:
                     run, k, parts = shown
+                    if printed % HEADER_EVERY == 0:
+                        bus = parts.get("grid", {}).get("monitored_bus")
+                        stream.write(header(run, bus) + "\n")
                     stream.write(format_minute(run, k, parts) + "\n")
                     printed += 1
                     raw["status"] = []

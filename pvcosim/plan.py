@@ -168,6 +168,15 @@ class Plan:
         clock = f"{t // 3600:02d}:{t // 60 % 60:02d}:{t % 60:02d}"
         return f"step {int(step)} ({clock if day == 0 else f'day {day}, {clock}'})"
 
+    def clock_text(self, step: int) -> str:
+        """The local time of day at the start of ``step``: ``"06:40"`` (``"06:40:30"`` at
+        sub-minute steps), ``"d2 06:40"`` on the scenario's second day (day 1 is the first)."""
+        day, t = divmod(self.t_s(step), S_PER_DAY)
+        clock = f"{t // 3600:02d}:{t // 60 % 60:02d}"
+        if self.step_s % 60:
+            clock += f":{t % 60:02d}"
+        return clock if day <= 0 else f"d{day + 1} {clock}"
+
     @property
     def n_houses(self) -> int:
         return len(self.house_bus)

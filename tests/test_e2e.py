@@ -30,6 +30,9 @@ from pvcosim.bus.codec import decode
 from pvcosim.bus.schema import unbatch
 from pvcosim.bus.security import client_config, read_identity
 
+#: A minute line of `pvcosim monitor`: the time of day first ("06:40", "d2 06:40").
+MINUTE_LINE = re.compile(r"^ *(d\d+ )?\d\d:\d\d(:\d\d)? +-?\d+ ")
+
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
 
@@ -752,17 +755,17 @@ def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, r
             cred = str(monitor_credentials(out))
             mon = subprocess.Popen(
                 [sys.executable, "-m", "pvcosim", "monitor", "--credentials", cred,
-                 "--seconds", "60"],
+                 "--seconds", "60", "--every", "0.1"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
             leaver = subprocess.Popen(  # detaches mid-run, after 5 minutes
                 [sys.executable, "-m", "pvcosim", "monitor", "--credentials", cred,
-                 "--minutes", "5"],
+                 "--minutes", "5", "--every", "0.1"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
             houses = subprocess.Popen(  # a key expression: a line per house-state message
                 [sys.executable, "-m", "pvcosim", "monitor", "--credentials", cred,
-                 "--seconds", "60", "pvcosim/case1/data/houses/*"],
+                 "--seconds", "60", "--every", "0.1", "pvcosim/case1/data/houses/*"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             )  # fmt: skip
         _, err = proc.communicate(timeout=300)
@@ -770,17 +773,21 @@ def test_a_monitor_attached_mid_run_sees_minutes_and_changes_nothing(tmp_path, r
         if mon is not None:
             mon_out, mon_err = mon.communicate(timeout=90)
             assert mon.returncode == 0, mon_err
-            lines = [ln for ln in mon_out.splitlines() if " minute " in ln]
-            assert len(lines) > 10 and "slowest" in lines[-1] and "HVAC flex" in lines[-1]
+            lines = [ln for ln in mon_out.splitlines() if MINUTE_LINE.match(ln)]
+            assert len(lines) > 10 and "slowest [ms]" in mon_out, mon_out
+            assert all(len(ln) <= 80 for ln in mon_out.splitlines()), mon_out
+            # the last line has every column: voltages, the flexibility and the slowest one
+            assert re.search(r"\d\.\d{4} +\d+/\d+ +\d+/\d+ +\S+ +\d+\.\d\d$", lines[-1])
             assert "stopped: completed" in mon_out
             l_out, l_err = leaver.communicate(timeout=90)
             assert leaver.returncode == 0, l_err
-            assert len([ln for ln in l_out.splitlines() if " minute " in ln]) == 5
+            assert len([ln for ln in l_out.splitlines() if MINUTE_LINE.match(ln)]) == 5, l_out
             assert "stopped" not in l_out  # it left while the run went on
             h_out, h_err = houses.communicate(timeout=90)
             assert houses.returncode == 0, h_err
-            h_lines = [ln for ln in h_out.splitlines() if "/data/houses/" in ln]
-            assert len(h_lines) > 10 and "t_zone_c" in h_lines[-1] and "(20)" in h_lines[-1]
+            h_lines = [ln for ln in h_out.splitlines() if ln.startswith("houses/")]
+            assert len(h_lines) > 10 and "t_zone_c n=20 " in h_out
+            assert all(len(ln) <= 80 for ln in h_out.splitlines())
         outs[name] = out
     for table in ("bus", "house", "system"):
         assert_frame_equal(

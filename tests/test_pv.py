@@ -118,3 +118,19 @@ def test_the_printed_eq5_as_an_option():
     assert float(p_printed) == pytest.approx(100 * (1 - 0.0044 * 21.75))
     with pytest.raises(ValueError, match="cell_temperature"):
         pv_power_kw(1000.0, 38.0, 100.0, cell_temperature="hot")
+
+
+def test_noct_form_equals_pvlib_ross():
+    # pvlib.temperature.ross(poa_global, temp_air, noct) is the same NOCT correlation
+    # (Ross 1976): Tc = Ta + G * (NOCT - 20) / 800. pvcosim keeps its own two-line form
+    # because `import pvlib` costs ~2-3 s of CPU in every process that computes PV (the weather
+    # cache exists so that the services import neither pvlib nor pandas); this pins the two
+    # together over random states. Tolerance: floating-point rounding of the same expression.
+    from pvlib.temperature import ross
+
+    rng = np.random.default_rng(20261224)
+    t_air_c = rng.uniform(-30.0, 50.0, 500)
+    g_w_m2 = rng.uniform(0.0, 1200.0, 500)
+    for noct_c in (40.0, 45.0, 48.0):
+        ours = cell_temperature_noct(t_air_c, g_w_m2, t_noct_c=noct_c)
+        np.testing.assert_allclose(ours, ross(g_w_m2, t_air_c, noct=noct_c), rtol=1e-13)

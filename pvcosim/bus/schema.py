@@ -176,6 +176,9 @@ STATUS_STEP = {
     "wall_s_per_step": Field("float"),
     "timing_s": Field("counts"),
     "slowest": Field("str"),
+    # the step's local time of day, "06:40" ("06:40:30" at sub-minute steps; "d2 06:40" from
+    # the second day on): Plan.clock_text
+    "clock": Field("str"),
 }
 STATUS_START = {
     "event": Field("str", values=("start",)),

@@ -79,6 +79,11 @@ def cell_temperature_noct(
     Duffie & Beckman [3]_ include, is neglected here as in the paper; it lowers the rise by
     about 15 % for a 13 %-efficient module.
 
+    The same correlation is ``pvlib.temperature.ross(ghi_w_m2, t_air_c, noct=t_noct_c)``
+    (``tests/test_pv.py`` checks the two agree over random states). It is written out here
+    because importing pvlib costs 2-3 s of CPU in each process that computes PV, which the
+    services avoid (the weather cache, ``docs/weather_pv.md``).
+
     References
     ----------
     .. [1] The paper pvcosim rebuilds (docs/paper.md), section 2.3, eq (5), and its refs [31], [32]

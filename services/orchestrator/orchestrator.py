@@ -304,6 +304,7 @@ class Orchestrator:
                 "event": "step", "last_step": plan.last_step, "wall_s": done - t_start,
                 "wall_s_per_step": done - released, "timing_s": timing,
                 "slowest": max(timing, key=timing.get, default=""),
+                "clock": plan.clock_text(k),
             }  # fmt: skip
             if k >= paced_from:
                 lag = done - (begins + slot)
@@ -357,6 +358,7 @@ class Orchestrator:
                     "wall_s_per_step": (now - t_prev) / (end - k + 1),
                     "timing_s": timing,
                     "slowest": slowest,
+                    "clock": self.plan.clock_text(end),
                 },
             )
             t_prev = now
