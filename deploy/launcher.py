@@ -48,6 +48,59 @@ class LaunchError(RuntimeError):
     """The run failed; the message names the service and the minute."""
 
 
+class Interrupted(LaunchError):
+    """The user stopped the run (Ctrl-C, SIGTERM, SIGHUP); ``signum`` is the signal's number
+    (the command exits with 128 + signum, as a shell does)."""
+
+    def __init__(self, message: str, signum: int):
+        super().__init__(message)
+        self.signum = signum
+
+
+#: What a run writes into its results folder (the recorder's tables and the launcher's
+#: files); a new run into the same folder removes these of the earlier one, nothing else.
+RUN_OUTPUTS = (
+    "bus.parquet", "house.parquet", "system.parquet", "days.csv", "metrics.json",
+    "manifest.json", "realtime.csv", "plan.json", "monitor.json", "figures", "logs", "parts",
+    "checkpoints",
+)  # fmt: skip
+
+
+def clear_earlier_run(out: Path) -> str | None:
+    """Remove an earlier run's results from ``out`` (:data:`RUN_OUTPUTS`; other files stay)
+    so that a new run's tables and figures never mix with it; returns what was replaced
+    (None: nothing there).
+
+    Raises
+    ------
+    ScenarioError
+        A run is still writing into ``out`` on this host.
+    """
+    from pvcosim.recover import recorder_alive
+
+    if not any((out / name).exists() for name in RUN_OUTPUTS):
+        return None
+    try:
+        manifest = read_manifest(out)
+    except (OSError, ValueError):
+        manifest = {}
+    if manifest.get("status") == "running" and recorder_alive(manifest):
+        pid = (manifest.get("recorder") or {}).get("pid")
+        raise ScenarioError(
+            [f"{out}: a run is still writing there (its recorder, pid {pid}); give another --out"],
+            "pvcosim run",
+        )
+    for name in RUN_OUTPUTS:
+        path = out / name
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        elif path.exists() or path.is_symlink():
+            path.unlink()
+    what = manifest.get("run_id", "?")
+    when = manifest.get("started_utc")
+    return f"run {what}" + (f" of {when}" if when else "") + f", {manifest.get('status', '?')}"
+
+
 @dataclass
 class Child:
     name: str
@@ -66,8 +119,10 @@ class Child:
 @dataclass
 class Progress:
     """The run's progress on stderr: a bar with the simulated date and time, the steps
-    taken (minutes at the default 60-s step), the wall time and an estimate of the time left (a
-    line every 10 % when stderr is not a terminal)."""
+    taken (minutes at the default 60-s step), the wall time, the rate and an estimate of the
+    time left (a line every 10 % when stderr is not a terminal). Written here rather than with
+    tqdm: the line leads with the simulated clock, and a log (not a terminal) gets ten whole
+    lines instead of a stream of carriage returns."""
 
     total: int
     enabled: bool = True
@@ -87,10 +142,12 @@ class Progress:
                 t.strftime("%Y-%m-%d %H:%M" if self.step_s % 60 == 0 else "%Y-%m-%d %H:%M:%S")
             )
         parts.append(f"{'minute' if self.step_s == 60 else 'step'} {done}/{self.total}")
-        left = ""
+        left = rate = ""
         if 0 < done < self.total:
             left = f", {_duration(wall_s / done * (self.total - done))} left"
-        parts.append(f"{_duration(wall_s)}{left}")
+        if done > 0 and wall_s > 0:
+            rate = f" ({done / wall_s:,.0f} {'min' if self.step_s == 60 else 'steps'}/s)"
+        parts.append(f"{_duration(wall_s)}{rate}{left}")
         return "  ".join(parts)
 
     def update(self, done: int, wall_s: float) -> None:
@@ -546,6 +603,7 @@ def supervise(
     bar = Progress(plan.steps, enabled=progress, start=_progress_start(plan), step_s=plan.step_s)
     watch: Watch | None = None
     failure: str | None = None
+    interrupted: signal.Signals | None = None
     access.write_monitor()
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -583,6 +641,7 @@ def supervise(
                         spawn(plan_path, spec, access.router, log_dir, log_level, timeout_s, cred)
                     )
                 watch = Watch(plan, bus, status, children, timeout_s)
+                bar.update(0, 0.0)  # at once: the houses' pre-warm-up comes first
                 try:
                     watch.run(bar, router_child)
                 finally:
@@ -593,7 +652,10 @@ def supervise(
                     pass
                 status.undeclare()
     except KeyboardInterrupt as exc:
-        failure = f"interrupted ({exc.args[0] if exc.args else 'SIGINT'})"
+        name = exc.args[0] if exc.args else "SIGINT"
+        interrupted = getattr(signal, name, signal.SIGINT)
+        seen = where(plan, watch.steps_done) if watch is not None else "before the first step"
+        failure = f"interrupted by {'Ctrl-C' if name == 'SIGINT' else name}, {seen}"
     finally:
         bar.close()
         stop_children(children)
@@ -606,21 +668,40 @@ def supervise(
     if failure is not None:
         if refused:
             failure += "\nthe router refused: " + "; ".join(refused)
+        if interrupted is not None:
+            raise Interrupted(failure, int(interrupted))
         raise LaunchError(failure)
     assert watch is not None and watch.stop_msg is not None
     return watch.stop_msg, refused
 
 
-def settle_results(out: Path, failure: str) -> None:
+def settle_results(out: Path, failure: str, plan: Plan | None = None,
+                   interrupted: bool = False) -> None:  # fmt: skip
     """After a failed run: keep what a dead recorder left and make its manifest say so (a
-    recorder that finished has already written both; a full disk may refuse even this)."""
+    recorder that finished has already written both; a full disk may refuse even this).
+
+    A run stopped before its recorder wrote a manifest gets one (``aborted``, with the
+    reason); one the user ``interrupted`` is marked so, whatever the recorder, stopped by the
+    launcher, wrote as its reason."""
     from pvcosim.recover import RecoverError, needs_recovery, recover
 
-    if not needs_recovery(out):
-        return
+    reason = failure.splitlines()[0]
     try:
-        recover(out, reason=failure.splitlines()[0])
-    except (RecoverError, OSError) as exc:
+        if needs_recovery(out):
+            recover(out, reason=reason)
+        if not (out / "manifest.json").exists() and plan is not None:
+            sc = plan.scenario
+            write_manifest(out, {
+                "run_id": plan.run_id, "scenario": sc, "seed": sc["run"]["seed"],
+                "participants": plan.participants, "status": "aborted", "abort_reason": reason,
+                "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            })  # fmt: skip
+        elif interrupted:
+            data = read_manifest(out)
+            if data.get("status") != "completed":
+                data.update(status="aborted", abort_reason=reason)
+                write_manifest(out, data)
+    except (RecoverError, OSError, ValueError) as exc:
         sys.stderr.write(f"pvcosim: the results in {out} could not be settled: {exc}\n")
 
 
@@ -716,12 +797,15 @@ def run_scenario(
     timeout_s: float = 30.0,
     progress: bool = True,
     external: list[str] | None = None,
+    web: str | None = None,
 ) -> Path:
     """``pvcosim run``: every service on this machine; returns the results folder.
 
     ``external`` names participants the launcher does not start: it makes their credentials
     and prints how to join (``external NAME: join with --plan ... --credentials ...``), and the
     run waits for them to join like any service (another program, language or machine).
+    ``web`` (``[HOST:]PORT``) serves the run's live dashboard there while it runs
+    (:func:`pvcosim.web.start_dashboard`, a process of its own under the monitor's identity).
     """
     _s, plan, out = check_run(
         scenario_path, overrides, run_id=run_id, router=router, out_dir=out_dir,
@@ -733,24 +817,45 @@ def run_scenario(
     # the houses of deploy.devices: their devices join from outside
     external += [p["name"] for p in plan.participants if p.get("device")]
     out.mkdir(parents=True, exist_ok=True)
+    if (earlier := clear_earlier_run(out)) is not None:
+        sys.stderr.write(f"pvcosim: {out}: replacing the results of an earlier {earlier}\n")
     if plan.checkpoint_every:
-        ckpt = out / "checkpoints"
-        shutil.rmtree(ckpt, ignore_errors=True)  # a new run: no state of an earlier one
-        plan.data["checkpoint_dir"] = str(ckpt)
-    return _launch(plan, out, router, log_level, timeout_s, progress, external)
+        plan.data["checkpoint_dir"] = str(out / "checkpoints")
+    return _launch(plan, out, router, log_level, timeout_s, progress, external, web)
 
 
 def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, progress: bool,
-            external: list[str]) -> Path:  # fmt: skip
-    """Write the plan into ``out``, start every service of it here and watch them to the end."""
+            external: list[str], web: str | None = None) -> Path:  # fmt: skip
+    """Write the plan into ``out``, start every service of it here and watch them to the end
+    (and, with ``web``, the run's dashboard, stopped when the run ends)."""
     from pvcosim.fmus.build import build_house_fmu, build_stepper
 
     plan_path = out / "plan.json"
-    plan.save(plan_path)
-    # Compile once here, so a compiler problem shows before any service starts.
-    build_house_fmu()
-    build_stepper()
-    access = BusAccess.for_run(plan, router, out / "monitor.json", external)
+    access = dashboard = None
+    try:
+        plan.save(plan_path)
+        if progress:  # the first words at once: the services' start and pre-warm-up take seconds
+            sc = plan.scenario
+            sys.stderr.write(
+                f"run {plan.run_id}: {plan.n_houses} houses, {sc['run']['minutes']} minutes "
+                f"recorded after {sc['run']['warmup_min']} of warm-up (seed "
+                f"{sc['run']['seed']}); {len(plan.participants)} services; results in {out}\n"
+            )
+        # Compile once here, so a compiler problem shows before any service starts.
+        build_house_fmu()
+        build_stepper()
+        access = BusAccess.for_run(plan, router, out / "monitor.json", external)
+        dashboard = _start_dashboard(out, web) if web is not None else None
+    except (KeyboardInterrupt, LaunchError) as exc:
+        if dashboard is not None:
+            dashboard.stop()
+        if access is not None:
+            access.close()
+        if isinstance(exc, LaunchError):
+            raise
+        reason = "interrupted by Ctrl-C before the services started"
+        settle_results(out, reason, plan, interrupted=True)
+        raise Interrupted(reason, int(signal.SIGINT)) from None
     try:
         _stop, refused = supervise(
             plan,
@@ -765,10 +870,26 @@ def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, prog
             progress=progress,
         )
     except LaunchError as exc:
-        settle_results(out, str(exc))
+        settle_results(out, str(exc), plan, interrupted=isinstance(exc, Interrupted))
         raise
+    finally:
+        if dashboard is not None:
+            dashboard.stop()
     record_refusals(out, refused)
     return out
+
+
+def _start_dashboard(out: Path, web: str):
+    """The run's dashboard (``pvcosim run --web``): it waits for ``monitor.json`` and
+    follows the run under that read-only identity; its log is ``logs/web.log``."""
+    from pvcosim.web import WebError, start_dashboard
+
+    try:
+        dashboard = start_dashboard(out / "monitor.json", web, out / "logs" / "web.log")
+    except (WebError, ValueError) as exc:
+        raise LaunchError(str(exc)) from None
+    sys.stderr.write(f"  dashboard: {dashboard.url}\n")
+    return dashboard
 
 
 def resume_run(
@@ -868,15 +989,39 @@ def up(
     progress: bool = True,
     work_dir: str | Path | None = None,
 ) -> dict[str, Any]:
-    """``pvcosim up``: start this host's share of a compose file and watch it to the end."""
+    """``pvcosim up``: start this host's share of a compose file and watch it to the end.
+
+    Returns the orchestrator's stop message with ``out_dir``: the results folder where this
+    host holds the recorder, else None. This host's plan and logs go to
+    ``OUT/hosts/HOST/`` (``work_dir`` to put them elsewhere), ``OUT`` the compose file's
+    ``out``."""
     comp, plan = check_compose(compose_path, host=host, router=router, timeout_s=timeout_s)
     specs = [p for p in plan.participants if p["host"] == host]
     router = router or comp.get("router", DEFAULT_ROUTER)
     keys = (Path(compose_path).parent / comp["security"]).resolve()
     is_router = host == comp["router_host"]
     access = BusAccess.for_host(plan, host, keys, router, is_router)
-    work = Path(work_dir or Path("out") / plan.run_id / f"host-{host}").resolve()
+    out = Path(plan.participant(plan.names_of("recorder")[0])["out_dir"])
+    records = any(p["kind"] == "recorder" for p in specs)
+    if records:
+        out.mkdir(parents=True, exist_ok=True)
+        if (earlier := clear_earlier_run(out)) is not None:
+            sys.stderr.write(f"pvcosim: {out}: replacing the results of an earlier {earlier}\n")
+    # this host's plan and logs: beside the results (on a host without the recorder, the same
+    # folder holds only these)
+    work = Path(work_dir or out / "hosts" / host).resolve()
     work.mkdir(parents=True, exist_ok=True)
+    names = ", ".join(p["name"] for p in specs)
+    joins = (
+        f"opens the router on {router}" if is_router
+        else f"joins the router on {router} (opened by host {comp['router_host']}; waiting up to "
+        f"{timeout_s:g} s for it)"
+    )  # fmt: skip
+    sys.stderr.write(
+        f"host {host}: {names}; {joins}\n  "
+        + (f"results in {out}, " if records else "results on the recorder's host, ")
+        + f"this host's logs in {work / 'logs'}\n"
+    )
     plan_path = work / "plan.json"
     plan.save(plan_path)
     if any(p["kind"] == "building_pool" for p in specs):
@@ -895,12 +1040,11 @@ def up(
         timeout_s=timeout_s,
         progress=progress,
     )
-    if any(p["kind"] == "recorder" for p in specs):
-        out = Path(plan.participant(plan.names_of("recorder")[0])["out_dir"])
+    if records:
         record_refusals(out, refused)
     elif refused:
         record_refusals(work, refused)
-    return stop
+    return {**stop, "out_dir": str(out) if records else None}
 
 
 def is_loopback(endpoint: str) -> bool:

@@ -5,8 +5,29 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 
 from pvcosim.bus.config import DEFAULT_ROUTER
+
+DESCRIPTION = """\
+pvcosim: a distributed co-simulation of a PV-rich residential community. House FMUs (heat
+pump, water heater, occupancy, thermal mass), PV, a radial feeder's power flow with a step
+voltage regulator and a voltage controller run as separate processes that exchange
+step-stamped values over Eclipse Zenoh, in lockstep, on one machine or several."""
+
+#: When this process started the command (the time a user waits, printed after a run).
+STARTED = time.monotonic()
+
+EPILOG = """\
+examples:
+  pvcosim run deploy/scenarios/case1.toml --out out/case1   the paper's Case 1, a day
+  pvcosim monitor --credentials out/case1/monitor.json      watch it while it runs
+  pvcosim report out/case1                                  its figures
+  pvcosim cases --out out/cases                             the paper's five cases
+  pvcosim COMMAND --help                                    a command's options
+
+docs/ in the source tree: scenario.md (every scenario key), results.md (every column), deploy.md
+(several hosts), security.md (the bus's access control)."""
 
 
 def _overrides(args: argparse.Namespace) -> dict:
@@ -26,6 +47,8 @@ def _overrides(args: argparse.Namespace) -> dict:
         overrides["deploy.pools"] = args.pools
     if getattr(args, "warmup", None) is not None:
         overrides["run.warmup_min"] = args.warmup
+    if getattr(args, "seed", None) is not None:
+        overrides["run.seed"] = args.seed
     if getattr(args, "step_s", None) is not None:
         overrides["run.step_s"] = args.step_s
     if getattr(args, "realtime", None) is not None:
@@ -67,22 +90,39 @@ def _run(args: argparse.Namespace) -> int:
     return _print_metrics(out)
 
 
+def metrics_lines(metrics: dict, command_s: float | None = None) -> list[str]:
+    """The run's headline metrics as the command prints them: rounded, with units (every
+    value in full is in ``metrics.json``)."""
+
+    def num(key: str, fmt: str, unit: str = "") -> str:
+        v = metrics.get(key)
+        return "n/a" if v is None else f"{v:{fmt}}{unit}"
+
+    bus = metrics.get("monitored_bus")
+    taps = metrics.get("svr_tap_operations")
+    rows = [
+        ("houses", num("n_houses", "d")),
+        ("minutes recorded", num("minutes", "d")),
+        ("lowest voltage", num("min_voltage_pu", ".4f", " p.u.")
+         + (f" (bus {metrics['min_voltage_bus']})" if metrics.get("min_voltage_bus") else "")),
+        ("highest voltage", num("max_voltage_pu", ".4f", " p.u.")),
+        (f"ANSI excursion{f' at bus {bus}' if bus else ''}",
+         num("voltage_excursion_pu_min", ".3f", " p.u.-min")),
+        ("SVR tap operations", "no SVR" if taps is None else f"{taps}"),
+        ("HVAC cycles per unit", num("hvac_cycles_per_unit", ".1f")),
+        ("comfort excursion", num("zone_temp_excursion_max_c", ".2f", " °C") + " (largest)"),
+        ("lockstep wall time", num("wall_s", ".1f", " s") + " (warm-up included)"),
+    ]  # fmt: skip
+    if command_s is not None:
+        rows.append(("this command", f"{command_s:.1f} s (set-up, start-up and results too)"))
+    return [f"  {name:26s} {value}" for name, value in rows]
+
+
 def _print_metrics(out) -> int:
     metrics = json.loads((out / "metrics.json").read_text())
-    print(f"results in {out}")
-    for key in (
-        "n_houses",
-        "minutes",
-        "min_voltage_pu",
-        "min_voltage_bus",
-        "max_voltage_pu",
-        "voltage_excursion_pu_min",
-        "svr_tap_operations",
-        "hvac_cycles_per_unit",
-        "zone_temp_excursion_max_c",
-        "wall_s",
-    ):
-        print(f"  {key:28s} {metrics.get(key)}")
+    print(f"results in {out} (every metric in full: metrics.json)")
+    for line in metrics_lines(metrics, time.monotonic() - STARTED):
+        print(line)
     return 0
 
 
@@ -133,7 +173,12 @@ def _up(args: argparse.Namespace) -> int:
         timeout_s=args.timeout,
         progress=not args.quiet,
     )
+    from pathlib import Path
+
     print(f"host {args.host}: run {stop.get('reason')}")
+    out = Path(stop.get("out_dir") or "")
+    if stop.get("out_dir") and (out / "metrics.json").exists():
+        return _print_metrics(out)  # this host holds the recorder: the run's results
     return 0
 
 
@@ -252,11 +297,18 @@ def _recover(args: argparse.Namespace) -> int:
 
 
 def _certs(args: argparse.Namespace) -> int:
+    import os
+    from pathlib import Path
+
     from pvcosim.deploy.keys import make_keys
 
     for d in make_keys(args.compose, args.folder, days=args.days):
-        print(f"{d}: copy to host {d.name} only")
-    print(f'add to {args.compose}: security = "{args.folder}" (relative to the compose file)')
+        if d.name == "monitor":
+            print(f"{d}: for `pvcosim monitor --credentials {d / 'credentials.json'}`")
+        else:
+            print(f"{d}: copy to host {d.name} only")
+    rel = os.path.relpath(Path(args.folder).resolve(), Path(args.compose).resolve().parent)
+    print(f'the compose file needs: security = "{rel}" (relative to the compose file)')
     return 0
 
 
@@ -283,25 +335,101 @@ def _validate(args: argparse.Namespace) -> int:
     return 0
 
 
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help texts with their defaults: ``(default: X)`` after every option that has one and
+    does not say it already; descriptions and epilogs as written."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "default" not in text
+            and default not in (None, False, argparse.SUPPRESS)
+            and action.option_strings
+        ):
+            text += " (default: %(default)s)"
+        return text
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("pvcosim")
+    except PackageNotFoundError:  # a source tree that was not installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pvcosim", description=__doc__)
-    sub = p.add_subparsers(dest="command", required=True)
+    p = argparse.ArgumentParser(
+        prog="pvcosim", description=DESCRIPTION, epilog=EPILOG, formatter_class=HelpFormatter
+    )
+    p.add_argument("--version", action="version", version=f"pvcosim {_version()}")
+    subparsers = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    class _Sub:
+        """``add_parser`` with pvcosim's formatter and the help as the description too."""
+
+        @staticmethod
+        def add_parser(name: str, help: str) -> argparse.ArgumentParser:  # noqa: A002
+            return subparsers.add_parser(
+                name, help=help, description=help[0].upper() + help[1:] + ".",
+                formatter_class=HelpFormatter,
+            )  # fmt: skip
+
+    sub = _Sub()
 
     def common(sp: argparse.ArgumentParser, router_default: str | None = DEFAULT_ROUTER) -> None:
-        sp.add_argument("--router", default=router_default, help="Zenoh router endpoint")
-        sp.add_argument("--log-level", default="INFO", help="log level of the services")
-        sp.add_argument("--timeout", type=float, default=30.0, help="peer timeout [s]")
+        sp.add_argument(
+            "--router",
+            default=router_default,
+            metavar="ENDPOINT",
+            help="Zenoh endpoint of the run's router" + ("" if router_default else
+                 " (default: the compose file's router_host)"),
+        )  # fmt: skip
+        sp.add_argument(
+            "--log-level",
+            default="INFO",
+            choices=("DEBUG", "INFO", "WARNING", "ERROR"),
+            type=str.upper,
+            help="log level of the services (their logs: RESULTS/logs/)",
+        )
+        sp.add_argument(
+            "--timeout",
+            type=float,
+            default=30.0,
+            metavar="SECONDS",
+            help="how long a silent service may hold up the run before it stops naming it",
+        )
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
 
     r = sub.add_parser("run", help="run a scenario with every service on this machine")
-    r.add_argument("scenario")
+    r.add_argument("scenario", help="the scenario file (TOML), e.g. deploy/scenarios/case1.toml")
+    r.add_argument(
+        "--seed", type=int, default=None, help="the scenario's seed (run.seed): every random draw"
+    )
     r.add_argument("--out", default=None, help="results folder (default out/<run id>)")
-    r.add_argument("--houses", type=int, default=None, help="number of houses")
-    r.add_argument("--minutes", type=int, default=None, help="number of minutes to simulate")
+    r.add_argument(
+        "--houses",
+        type=int,
+        default=None,
+        help="number of houses (houses.count; default: the scenario's)",
+    )
+    r.add_argument(
+        "--minutes",
+        type=int,
+        default=None,
+        help="minutes to simulate (run.minutes; default: the scenario's)",
+    )
     r.add_argument(
         "--days", type=int, default=None, help="number of whole days to simulate (run.days)"
     )
-    r.add_argument("--pools", type=int, default=None, help="number of building pools")
+    r.add_argument(
+        "--pools",
+        type=int,
+        default=None,
+        help="building pool processes (deploy.pools; default: the scenario's)",
+    )
     r.add_argument(
         "--checkpoint-every",
         type=int,
@@ -376,8 +504,18 @@ def build_parser() -> argparse.ArgumentParser:
         "writes the comparison (docs/cases/strategies.md)",
     )
     st.add_argument("--out", default="out/strategies", help="results folder")
-    st.add_argument("--houses", type=int, default=None)
-    st.add_argument("--minutes", type=int, default=None)
+    st.add_argument(
+        "--houses",
+        type=int,
+        default=None,
+        help="number of houses of every run (houses.count; default: the scenario's)",
+    )
+    st.add_argument(
+        "--minutes",
+        type=int,
+        default=None,
+        help="minutes of every run (run.minutes; default: the scenario's)",
+    )
     st.add_argument("--seeds", default=None, help="as for cases (default 3 seeds)")
     st.add_argument("--days", default=None, help="weather days, as for cases")
     st.add_argument("--jobs", type=int, default=None, help="as for cases")
@@ -389,13 +527,13 @@ def build_parser() -> argparse.ArgumentParser:
     st.set_defaults(func=_strategies)
 
     u = sub.add_parser("up", help="start one host's services of a compose file")
-    u.add_argument("compose")
-    u.add_argument("--host", required=True)
+    u.add_argument("compose", help="the compose file (TOML), e.g. deploy/compose/two_hosts.toml")
+    u.add_argument("--host", required=True, help="which of the compose file's hosts this is")
     common(u, router_default=None)
     u.set_defaults(func=_up)
 
     b = sub.add_parser("build-fmus", help="compile the house FMU and the C stepping loop (cached)")
-    b.add_argument("--force", action="store_true")
+    b.add_argument("--force", action="store_true", help="compile again even if cached")
     b.set_defaults(func=_build)
 
     c = sub.add_parser(
@@ -403,8 +541,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the paper's five cases (over seeds and weather days) and compare with the paper",
     )
     c.add_argument("--out", default="out/cases", help="results folder (default out/cases)")
-    c.add_argument("--houses", type=int, default=None)
-    c.add_argument("--minutes", type=int, default=None)
+    c.add_argument(
+        "--houses",
+        type=int,
+        default=None,
+        help="number of houses of every run (houses.count; default: the scenario's)",
+    )
+    c.add_argument(
+        "--minutes",
+        type=int,
+        default=None,
+        help="minutes of every run (run.minutes; default: the scenario's)",
+    )
     c.add_argument("--warmup", type=int, default=None, metavar="MINUTES", help="run.warmup_min")
     c.add_argument("--cases", default=None, help="comma-separated subset, e.g. case1,case2")
     c.add_argument(
@@ -438,8 +586,18 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--seeds", default=None, help="as for cases")
     se.add_argument("--days", default=None, help="as for cases")
     se.add_argument("--jobs", type=int, default=None, help="as for cases")
-    se.add_argument("--houses", type=int, default=None)
-    se.add_argument("--minutes", type=int, default=None)
+    se.add_argument(
+        "--houses",
+        type=int,
+        default=None,
+        help="number of houses of every run (houses.count; default: the scenario's)",
+    )
+    se.add_argument(
+        "--minutes",
+        type=int,
+        default=None,
+        help="minutes of every run (run.minutes; default: the scenario's)",
+    )
     se.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for run, every run")
     se.add_argument(
         "--only",
@@ -488,7 +646,7 @@ def build_parser() -> argparse.ArgumentParser:
     rc = sub.add_parser(
         "recover", help="merge what a stopped recorder left and mark its manifest aborted"
     )
-    rc.add_argument("results")
+    rc.add_argument("results", help="the results folder of the stopped run")
     rc.add_argument(
         "--force", action="store_true", help="the recorder ran on another host and has stopped"
     )
@@ -505,7 +663,7 @@ def build_parser() -> argparse.ArgumentParser:
     rs.set_defaults(func=_resume)
 
     rp = sub.add_parser("report", help="draw the paper's figures from a results folder")
-    rp.add_argument("results")
+    rp.add_argument("results", help="the results folder of a run (its --out)")
     rp.add_argument("--figures", default=None, help="output folder (default RESULTS/figures)")
     rp.set_defaults(func=_report)
 
@@ -516,24 +674,34 @@ def build_parser() -> argparse.ArgumentParser:
     )
     v.add_argument("file", help="a scenario or a compose file")
     v.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for run")
-    v.add_argument("--houses", type=int, default=None)
-    v.add_argument("--minutes", type=int, default=None)
-    v.add_argument("--days", type=int, default=None)
-    v.add_argument("--checkpoint-every", type=int, default=None, metavar="MINUTES")
-    v.add_argument("--pools", type=int, default=None)
-    v.add_argument("--warmup", type=int, default=None, metavar="MINUTES")
+    for flag, kind, metavar in (
+        ("--houses", int, "N"), ("--minutes", int, "M"), ("--days", int, "D"),
+        ("--checkpoint-every", int, "MINUTES"), ("--pools", int, "K"),
+        ("--warmup", int, "MINUTES"), ("--seed", int, "SEED"), ("--step-s", int, "SECONDS"),
+    ):  # fmt: skip
+        v.add_argument(flag, type=kind, default=None, metavar=metavar, help="as for run")
     v.add_argument("--out", default=None, help="results folder, as for run")
-    v.add_argument("--run-id", default=None)
-    v.add_argument("--router", default=DEFAULT_ROUTER)
-    v.add_argument("--timeout", type=float, default=30.0)
+    v.add_argument("--run-id", default=None, help="as for run")
+    v.add_argument("--router", default=DEFAULT_ROUTER, metavar="ENDPOINT", help="as for run")
+    v.add_argument("--timeout", type=float, default=30.0, metavar="SECONDS", help="as for run")
     v.add_argument("--host", default=None, help="compose file: check as `up --host HOST` would")
     v.set_defaults(func=_validate)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``pvcosim``: the exit status is 0 (done), 1 (a run failed), 2 (bad input: one line
+    naming what and where) or 128 + the signal's number (interrupted, e.g. 130 for Ctrl-C)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # before or after a run's own handling (imports, set-up)
+        print("pvcosim: interrupted by Ctrl-C", file=sys.stderr)
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     from pvcosim.bus.security import CredentialsError
-    from pvcosim.deploy.launcher import LaunchError
+    from pvcosim.deploy.launcher import Interrupted, LaunchError
     from pvcosim.fmus.build import FmuBuildError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
@@ -549,6 +717,9 @@ def main(argv: list[str] | None = None) -> int:
     except (CredentialsError, MonitorError, RecoverError, UsageError) as exc:
         print(f"pvcosim: {exc}", file=sys.stderr)
         return 2
+    except Interrupted as exc:
+        print(f"pvcosim: {exc}", file=sys.stderr)
+        return 128 + exc.signum
     except LaunchError as exc:
         print(f"pvcosim: run failed: {exc}", file=sys.stderr)
         return 1
