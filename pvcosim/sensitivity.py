@@ -238,7 +238,7 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
             lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
                          + " | ".join(cells) + " |")  # fmt: skip
     lines += ["", "Measures: taps Case 3 / Case 2; excursion Case 4 / Case 1 and Case 5 / Case 1;",
-              "HVAC cycles Case 3 / Case 2; the largest zone excursion of Cases 2-3 [C].", "",
+              "HVAC cycles Case 3 / Case 2; the largest zone excursion of Cases 2-3 [°C].", "",
               "Notes on the alternatives:", ""]  # fmt: skip
     for row in data["rows"][1:]:
         if row["note"]:

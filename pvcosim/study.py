@@ -43,7 +43,7 @@ COLUMNS = (
     ("cycles_per_unit", "HVAC cycles per unit"),
     ("hvac_kwh_per_house", "HVAC kWh per house"),
     ("discomfort_c_h", "discomfort [C-h per house]"),
-    ("zone_dev_max_c", "worst zone excess [C]"),
+    ("zone_dev_max_c", "worst zone excess [°C]"),
     ("commands_refused", "commands refused"),
 )
 
