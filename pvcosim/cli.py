@@ -613,7 +613,7 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="?",
         default=None,
         help="also print every message on this key expression, e.g. "
-        "'pvcosim/case1/data/houses/**' (default: the minute lines only)",
+        "'pvcosim/case1/data/houses/*' (default: the minute lines only)",
     )
     mo.add_argument(
         "--credentials",

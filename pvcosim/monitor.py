@@ -12,7 +12,7 @@ flexibility and the participant that held up the lockstep the longest. By defaul
 subscribes only to what that line needs (the run's grid, flexibility, status and stop topics),
 so the router does not forward it the house arrays, and the samples wait in Zenoh's ring
 buffers between refreshes, so the monitor does no Python work per message. A key expression
-(``pvcosim/case1/data/houses/**``) adds a few lines per message on it: its key and step, its
+(``pvcosim/case1/data/houses/*``) adds a few lines per message on it: its key and step, its
 scalars, and each array as its count and min/median/max (integer arrays such as ids by their
 range).
 """
