@@ -413,7 +413,7 @@ class Results:
         b = self.bus
         v = b.loc[b["bus"] == bus, "v_pu"]
         ax.plot(v.index, v.to_numpy(), label=style.pop("label", self.label), **style)
-        ax.set_ylabel(f"bus {bus} voltage [p.u.]")
+        ax.set_ylabel(f"bus {bus} voltage (p.u.)")
         return ax
 
     def plot_taps(self, ax=None, **style):
@@ -435,15 +435,15 @@ class Results:
         ax = self._ax(ax)
         p = self.house["p_hvac_kw"].groupby(level="time").sum()
         ax.plot(p.index, p.to_numpy(), label=style.pop("label", self.label), **style)
-        ax.set_ylabel("HVAC power [kW]")
+        ax.set_ylabel("HVAC power (kW)")
         return ax
 
     def plot_comfort(self, ax=None, **style):
-        """Mean excess of the zone temperatures beyond the base band over time [C]."""
+        """Mean excess of the zone temperatures beyond the base band over time [°C]."""
         ax = self._ax(ax)
         c = self.comfort()
         ax.plot(c.index, c["excess_c"].to_numpy(), label=style.pop("label", self.label), **style)
-        ax.set_ylabel("mean excess beyond\nbase band [C]")
+        ax.set_ylabel("mean excess beyond\nbase band (°C)")
         return ax
 
     def plot_pv_load(self, ax=None, **style):
@@ -454,7 +454,7 @@ class Results:
         label = style.pop("label", self.label)
         ax.plot(f.index, f["p_load_kw"].to_numpy(), label=f"{label}: building load", **style)
         ax.plot(f.index, f["p_pv_kw"].to_numpy(), label=f"{label}: PV", **style)
-        ax.set_ylabel("MW")
+        ax.set_ylabel("power (MW)")
         return ax
 
     def plot_flexibility(self, ax=None, unit: str = "hvac", **style):
@@ -469,7 +469,7 @@ class Results:
         ax.fill_between(x, np.maximum(pv - down, 0), pv, color="tab:blue", alpha=0.3,
                         label="ramp-down flexibility")  # fmt: skip
         ax.plot(x, pv, color="k", lw=0.8, label=style.pop("label", f"{unit.upper()} power"))
-        ax.set_ylabel(f"{unit.upper()} power [kW]")
+        ax.set_ylabel(f"{unit.upper()} power (kW)")
         return ax
 
     def plot_zone_temperatures(self, ax=None, **style):
@@ -484,16 +484,21 @@ class Results:
         ax.plot(q.index, q[0.5].to_numpy(), label=f"{label}: median", **style)
         base = float(self.scenario["houses"]["hvac_setpoint_c"])
         half = 0.5 * float(self.scenario["houses"]["deadband_c"])
-        for edge in (base - half, base + half):
-            ax.axhline(edge, color="k", lw=0.8, ls="--")
-        ax.set_ylabel("zone temperature [C]")
+        ax.axhline(base - half, color="k", lw=0.8, ls="--",
+                   label=f"base band {base - half:g}-{base + half:g} °C")  # fmt: skip
+        ax.axhline(base + half, color="k", lw=0.8, ls="--")
+        ax.set_ylabel("zone temperature (°C)")
         return ax
 
-    def report(self, out: str | Path | None = None) -> list[Path]:
-        """The report's figures (``pvcosim report``) into ``out`` (default ``<dir>/figures``)."""
+    def report(
+        self, out: str | Path | None = None, formats: tuple[str, ...] = ("png",)
+    ) -> list[Path]:
+        """The report's figures (``pvcosim report``) into ``out`` (default ``<dir>/figures``),
+        in each of ``formats`` (``"png"`` at 200 dpi, ``"svg"``, ``"pdf"``); returns the
+        files."""
         from pvcosim.report import make_report
 
-        return make_report(self.dir, out)
+        return make_report(self.dir, out, formats)
 
 
 def _as_results(runs: Iterable[Results | str | Path]) -> list[Results]:
@@ -569,40 +574,75 @@ def comparison_markdown(table: pd.DataFrame, runs: list[Results]) -> str:
 
 
 def _time_axis(ax, start: pd.Timestamp) -> None:
-    """Hours and minutes of local time on the x axis, the zone named in the label."""
+    """Local time on the x axis of a helper's axes (any span: hours, the date as the offset
+    text), the date and zone in the label; :func:`pvcosim.report.time_axis` sets the limits
+    and ticks of a finished figure."""
     import matplotlib.dates as mdates
 
-    ax.xaxis.set_major_formatter(mdates.DateFormatter("%H:%M", tz=start.tzinfo))
-    off = start.strftime("%z")
-    ax.set_xlabel(f"local time on {start:%Y-%m-%d} (UTC{off[:3]}:{off[3:]})")
+    from pvcosim.report import utc_offset
+
+    loc = mdates.AutoDateLocator(tz=start.tzinfo, maxticks=10)
+    ax.xaxis.set_major_locator(loc)
+    ax.xaxis.set_major_formatter(mdates.ConciseDateFormatter(loc, tz=start.tzinfo))
+    ax.set_xlabel(f"local time from {start.day} {start:%B %Y} ({utc_offset(start)})")
 
 
-def compare_figures(runs: list[Results], names: list[str], out: Path) -> list[Path]:
-    """Overlay figures of the runs: control-bus voltage, taps, HVAC power, comfort."""
-    from pvcosim.report import pyplot, save_figure
+def compare_figures(
+    runs: list[Results], names: list[str], out: Path, formats: tuple[str, ...] = ("png",)
+) -> list[Path]:
+    """Overlay figures of the runs: control-bus voltage, taps, HVAC power, comfort.
+
+    Parameters
+    ----------
+    runs : list of Results
+    names : list of str
+        The legend label of each run.
+    out : Path
+        Where to write ``compare_voltage``, ``compare_taps``, ``compare_hvac`` and
+        ``compare_comfort``.
+    formats : tuple of str
+        Of :data:`pvcosim.report.FORMATS`: ``png`` (200 dpi), ``svg``, ``pdf``.
+
+    Returns
+    -------
+    list of Path
+        Every file written.
+    """
+    from pvcosim.report import aborted_note, legend_below, pyplot, save_figure, time_axis
 
     plt = pyplot()
     paths = []
+    start = runs[0].start_time
+    end = max(r.system.index.max() for r in runs) + pd.Timedelta(
+        seconds=int(runs[0].scenario["run"].get("step_s", 60))
+    )
+    notes = [(name, aborted_note(r.dir)) for r, name in zip(runs, names, strict=True)]
+    note = "\n".join(f"{name}: {n}" for name, n in notes if n) or None
     for fname, method in (
         ("compare_voltage.png", "plot_voltage"),
         ("compare_taps.png", "plot_taps"),
         ("compare_hvac.png", "plot_hvac_power"),
         ("compare_comfort.png", "plot_comfort"),
     ):
-        fig, ax = plt.subplots(figsize=(9, 3.6))
+        fig, ax = plt.subplots(figsize=(7.0, 3.4))
         drawn = 0
-        for r, name in zip(runs, names, strict=True):
+        for i, (r, name) in enumerate(zip(runs, names, strict=True)):
             if method == "plot_taps" and r.system["tap"].isna().all():
                 continue  # no regulator in this run (plot_taps would only say so)
-            getattr(r, method)(ax, label=name, lw=1.0)
+            getattr(r, method)(ax, label=name, lw=1.0, color=f"C{i % 7}")
             drawn += 1
+        if method == "plot_voltage":
+            from pvcosim.report import ansi_lines
+
+            ansi_lines(ax)
         if not drawn:
             ax.text(0.5, 0.5, "no step voltage regulator in these runs", ha="center",
                     va="center", transform=ax.transAxes)  # fmt: skip
             ax.set_ylabel("SVR tap")
-        _time_axis(ax, runs[0].start_time)
-        ax.grid(alpha=0.3)
+        days = (end - start) / pd.Timedelta(days=1)
+        span = (start, start + pd.Timedelta(days=1)) if 20 / 24 < days <= 1 else (start, end)
+        time_axis(ax, *span)
         if drawn:
-            ax.legend(fontsize=7, loc="best")
-        paths.append(save_figure(fig, out / fname))
+            legend_below(fig, [ax], ncol=2)
+        paths += save_figure(fig, out / fname, formats, note)
     return paths

@@ -34,6 +34,9 @@ import pandas as pd
 CASES = ("case1", "case2", "case3", "case4", "case5")
 
 # The paper's reported figures (sections 4.1-4.4 and 5).
+#: The paper's set-up (houses, minutes): its values compare only with runs of it.
+PAPER_SETUP = (100, 1440)
+
 PAPER: dict[str, dict[str, Any]] = {
     "case1": {"min_v33_pu": 0.93, "excursion_pu_min": 1.4799, "load_peak_share": "~0.75"},
     "case2": {"taps": 15, "cycles_total": 4373, "cycles_per_unit": 44, "zone_exc_c": "< 0.3"},
@@ -48,8 +51,8 @@ QUANTITIES = (
     ("cycles_total", "HVAC cycles, all houses"),
     ("cycles_per_unit", "HVAC cycles per unit"),
     ("hvac_kwh_per_house", "HVAC electricity per house [kWh]"),
-    ("zone_exc_c", "largest zone excursion outside the deadband [C]"),
-    ("above_base_c", "largest zone temperature above 23.25 C (the base band) [C]"),
+    ("zone_exc_c", "largest zone excursion outside the deadband [°C]"),
+    ("above_base_c", "largest zone temperature above 23.25 °C (the base band) [°C]"),
     ("min_v33_pu", "lowest bus-33 voltage [p.u.]"),
     ("excursion_pu_min", "ANSI excursion at bus 33 [p.u.-min]"),
     ("excursion_sustained_pu_min", "of which sustained: excursion of the hourly mean [p.u.-min]"),
@@ -230,6 +233,9 @@ def case_summary(d: Path) -> dict[str, Any]:
         taps = tap_moves_taken_apart(system, ctl["setpoint_pu"], ctl["deadband_pu"])
     return {
         **taps,
+        # the set-up, to tell whether the paper's figures (100 houses, a day) compare
+        "n_houses": int(m["n_houses"]),
+        "minutes": int(m["minutes"]),
         "above_base_c": max(0.0, float(t_zone.max() - upper)),
         "taps": m["svr_tap_operations"],
         "cycles_total": m["hvac_cycles_total"],
@@ -460,6 +466,7 @@ def run_ensemble(
     jobs: int | None = None,
     overrides: dict[str, Any] | None = None,
     figures: bool = True,
+    formats: tuple[str, ...] = ("png",),
     log=print,
 ) -> Path:
     """Run every case for every seed and day; writes summary.json and comparison.md.
@@ -485,7 +492,7 @@ def run_ensemble(
     path = out / "comparison.md"
     path.write_text(comparison_markdown(summary, command=study_command(sys.argv[1:])))
     if figures:
-        draw_figures(out, summary)
+        draw_figures(out, summary, formats)
         # the generic side-by-side view of pvcosim compare, on the first day and seed
         from pvcosim.api import compare
 
@@ -661,7 +668,7 @@ def _effects() -> list[tuple[str, tuple[str, ...], Any]]:
                 max(q["case2"]["zone_exc_c"], q["case3"]["zone_exc_c"]) <= 0.3,
                 max(q["case2"]["zone_exc_c"], q["case3"]["zone_exc_c"]),
             ),
-            "largest zone excursion of Cases 2-3 [C]",
+            "largest zone excursion of Cases 2-3 [°C]",
         ),
         (
             "Case 4 raises the lowest bus-33 voltage above Case 1's (paper 0.93 -> 0.94 p.u.)",
@@ -777,15 +784,31 @@ def comparison_markdown(summary: dict[str, Any], command: str | None = None) -> 
     failed = [r for r in summary["runs"] if "error" in r]
     pairs = _by_pair(summary)
     days = [d["label"] for d in summary["days"]]
+    setups = sorted({(r["quantities"].get("n_houses"), r["quantities"].get("minutes"))
+                     for r in ok})  # fmt: skip
+    # The paper's figures are of 100 houses over a whole day: beside anything else they mislead.
+    as_paper = all(s == PAPER_SETUP for s in setups)
+    if as_paper:
+        how = ["Each cell: median [min-max] over the runs, the paper's value in brackets; "
+               "cases per",
+               "Table 1 of the paper. Figures of the first day and seed in "
+               "`figures/`."]  # fmt: skip
+    else:
+        seen = ", ".join(f"{n} houses over {m} minutes" for n, m in setups)
+        how = [f"Each cell: median [min-max] over the runs ({seen}); cases per Table 1 of the",
+               "paper. **The paper's values are not shown: they are of 100 houses over a day**",
+               f"({PAPER_SETUP[1]} minutes), and counts, energies and excursions of another "
+               "set-up do not compare with them;",
+               "the effects below are tested on these runs, not on the paper's set-up. Figures "
+               "of the first day and seed in `figures/`."]  # fmt: skip
     lines = [
-        "# The paper's five cases, reproduced",
+        "# The paper's five cases, reproduced" if as_paper else "# The paper's five cases",
         "",
         f"Made by `pvcosim {command}`." if command else "Made by `pvcosim cases`.",
         f"{len(ok)} runs: cases {', '.join(cases)} x seeds "
         f"{', '.join(map(str, summary['seeds']))} x weather days {', '.join(days)} "
         f"({len(pairs)} (day, seed) pairs).",
-        "Each cell: median [min-max] over the runs, the paper's value in brackets; cases per",
-        "Table 1 of the paper. Figures of the first day and seed in `figures/`.",
+        *how,
         "",
         "| quantity | " + " | ".join(cases) + " |",
         "| --- |" + " --- |" * len(cases),
@@ -795,7 +818,7 @@ def comparison_markdown(summary: dict[str, Any], command: str | None = None) -> 
         for case in cases:
             vals = [r["quantities"].get(key) for r in ok if r["case"] == case]
             cell = _spread(vals)
-            paper = PAPER.get(case, {}).get(key)
+            paper = PAPER.get(case, {}).get(key) if as_paper else None
             cells.append(cell + (f" ({paper})" if paper is not None else ""))
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     lines += ["", "## The paper's effects, run by run", ""]
@@ -838,8 +861,25 @@ def comparison_markdown(summary: dict[str, Any], command: str | None = None) -> 
 
 
 # --------------------------------------------------------------------------- figures
-def draw_figures(out: Path, summary: dict[str, Any]) -> list[Path]:
-    """The paper's figures of the first day and seed, and the ensemble's spread."""
+def draw_figures(
+    out: Path, summary: dict[str, Any], formats: tuple[str, ...] = ("png",)
+) -> list[Path]:
+    """The paper's figures of the first day and seed, and the ensemble's spread.
+
+    Parameters
+    ----------
+    out : Path
+        The study's folder (its ``summary.json``'s ``dir`` are relative to it).
+    summary : dict
+        The study's summary (``summary.json``).
+    formats : iterable of str
+        Of :data:`pvcosim.report.FORMATS`: ``png`` (200 dpi), ``svg``, ``pdf``.
+
+    Returns
+    -------
+    list of Path
+        Every file written.
+    """
     from pvcosim.report import make_report
 
     ok = [r for r in summary["runs"] if "quantities" in r]
@@ -849,26 +889,44 @@ def draw_figures(out: Path, summary: dict[str, Any]) -> list[Path]:
     base = {r["case"]: out / r["dir"] for r in ok if (r["day"], r["seed"]) == first}
     paths = []
     for d in base.values():
-        paths += make_report(d)
-    paths += compare_figures(base, out / "figures")
+        paths += make_report(d, formats=formats)
+    paths += compare_figures(base, out / "figures", formats)
     if len(ok) > len(base):
-        paths.append(ensemble_figure(summary, out / "figures" / "ensemble.png"))
+        paths += ensemble_figure(summary, out / "figures" / "ensemble.png", formats)
     return paths
 
 
-def ensemble_figure(summary: dict[str, Any], path: Path) -> Path:
-    """Every run's headline quantities by case, one marker per run, coloured by day."""
-    from pvcosim.report import pyplot, save_figure
+def ensemble_figure(
+    summary: dict[str, Any], path: Path, formats: tuple[str, ...] = ("png",)
+) -> list[Path]:
+    """Every run's headline quantities by case, one marker per run, coloured by day.
+
+    Parameters
+    ----------
+    summary : dict
+        The study's summary (``summary.json``).
+    path : Path
+        The file to write (its suffix replaced by each format's).
+    formats : iterable of str
+        Of :data:`pvcosim.report.FORMATS`.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    from pvcosim.report import legend_below, pyplot, save_figure
 
     plt = pyplot()
     ok = [r for r in summary["runs"] if "quantities" in r]
     days = [d["label"] for d in summary["days"]]
     cases = summary["cases"]
-    panels = [("excursion_pu_min", "excursion, bus 33 [p.u.-min]", ("case1", "case4", "case5")),
+    panels = [("excursion_pu_min", "ANSI excursion at bus 33 (p.u.·min)",
+               ("case1", "case4", "case5")),
               ("taps", "SVR tap operations", ("case2", "case3")),
               ("cycles_per_unit", "HVAC cycles per unit", cases),
-              ("zone_exc_c", "largest zone excursion [C]", cases)]  # fmt: skip
-    fig, axes = plt.subplots(1, len(panels), figsize=(14, 3.8))
+              ("zone_exc_c", "largest zone excursion (°C)", cases)]  # fmt: skip
+    fig, axes = plt.subplots(1, len(panels), figsize=(10.0, 3.4))
     for ax, (key, label, which) in zip(axes, panels, strict=True):
         which = [c for c in which if c in cases]
         for j, day in enumerate(days):
@@ -876,60 +934,153 @@ def ensemble_figure(summary: dict[str, Any], path: Path) -> Path:
                 vals = [r["quantities"][key] for r in ok if r["case"] == case and r["day"] == day]
                 vals = [v for v in vals if v is not None]
                 x = i + (j - (len(days) - 1) / 2) * 0.18 + np.linspace(-0.04, 0.04, len(vals))
-                ax.plot(x, vals, "o", ms=4, color=f"C{j}", label=day if i == 0 else None)
-        ax.set_xticks(range(len(which)), which)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
-    fig.suptitle(f"{len(summary['seeds'])} seeds x {len(days)} days: one marker per run")
-    return save_figure(fig, path)
+                ax.plot(x, vals, "o", ms=3.5, color=f"C{j}", alpha=0.85,
+                        label=f"weather day {day}" if i == 0 else None)  # fmt: skip
+        ax.set_xticks(range(len(which)), [f"Case {c[-1]}" for c in which])
+        ax.set_xlim(-0.6, len(which) - 0.4)
+        ax.set_xlabel("case")
+        ax.set_title(label, fontsize=9)
+        ax.grid(False, axis="x")
+    legend_below(fig, axes[:1], ncol=len(days))
+    fig.suptitle(f"{len(summary['seeds'])} seeds × {len(days)} weather days: one marker per run")
+    return save_figure(fig, path, formats)
 
 
-def compare_figures(dirs: dict[str, Path], figs: Path) -> list[Path]:
-    """Cross-case figures of one (day, seed): Figs. 10, 11, 14, 16/19."""
-    from pvcosim.report import pyplot, save_figure
+def compare_figures(
+    dirs: dict[str, Path], figs: Path, formats: tuple[str, ...] = ("png",)
+) -> list[Path]:
+    """Cross-case figures of one (day, seed): Figs. 10, 11, 14, 16/19.
+
+    Parameters
+    ----------
+    dirs : dict of str to Path
+        Each case's results folder (``{"case1": ..., ...}``).
+    figs : Path
+        Where to write.
+    formats : iterable of str
+        Of :data:`pvcosim.report.FORMATS`.
+
+    Returns
+    -------
+    list of Path
+        Every file written.
+    """
+    from pvcosim.report import (
+        CASE_COLORS,
+        ansi_lines,
+        band_label,
+        legend_below,
+        pyplot,
+        save_figure,
+        svr_band,
+        time_axis,
+    )
 
     plt = pyplot()
     figs.mkdir(parents=True, exist_ok=True)
     paths = []
     have = {c: d for c, d in dirs.items() if (d / "bus.parquet").exists()}
-    if {"case2", "case3"} <= set(have):
-        fig, ax = plt.subplots(figsize=(9, 4))
-        for c in ("case2", "case3"):
+    pair = [c for c in ("case2", "case3") if c in have]
+    if len(pair) == 2:
+        start, span = _case_times(have, pair)
+        note = _aborted_cases(have, pair)
+        fig, ax = plt.subplots(figsize=(7.0, 3.4))
+        band = svr_band(_scenario(have["case3"]))
+        if band is not None:
+            b, lo, hi = band
+            ax.axhspan(lo, hi, color="#009E73", alpha=0.18, lw=0, label=band_label(band))
+        for c in pair:
             v = _bus_v(have[c], 6)
-            ax.plot(v.index, v, lw=0.8, label=c)
-        ax.axhspan(1 - 0.0125, 1 + 0.0125, color="grey", alpha=0.15, label="SVR band")
-        ax.set_ylabel("bus 6 voltage [p.u.]")
+            ax.plot(_at(start, v.index), v, lw=0.8, color=CASE_COLORS[c], label=_case_label(c))
+        ax.set_ylabel("bus 6 voltage (p.u.)")
         ax.set_title("Bus 6 voltage with and without load support (cf. paper Fig. 10)")
-        ax.legend()
-        paths.append(save_figure(fig, figs / "fig10_bus6_case2_case3.png"))
-        fig, ax = plt.subplots(figsize=(9, 3.5))
-        for c in ("case2", "case3"):
-            s = pd.read_parquet(have[c] / "system.parquet")
-            ax.step(s.minute, s.tap, where="post", label=c)
-        ax.set_ylabel("tap position")
+        time_axis(ax, *span)
+        legend_below(fig, [ax])
+        paths += save_figure(fig, figs / "fig10_bus6_case2_case3.png", formats, note)
+
+        fig, ax = plt.subplots(figsize=(7.0, 3.0))
+        for c in pair:
+            sy = pd.read_parquet(have[c] / "system.parquet", columns=["minute", "tap"])
+            ax.step(_at(start, sy.minute), sy.tap, where="post", color=CASE_COLORS[c],
+                    label=_case_label(c))  # fmt: skip
+        from matplotlib.ticker import MaxNLocator
+
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_ylabel("SVR tap position")
         ax.set_title("SVR tap positions (cf. paper Fig. 11)")
-        ax.legend()
-        paths.append(save_figure(fig, figs / "fig11_taps_case2_case3.png"))
-        fig, ax = plt.subplots(figsize=(9, 3.5))
-        for c in ("case2", "case3"):
+        time_axis(ax, *span)
+        legend_below(fig, [ax])
+        paths += save_figure(fig, figs / "fig11_taps_case2_case3.png", formats, note)
+
+        fig, ax = plt.subplots(figsize=(7.0, 3.0))
+        for c in pair:
             h = pd.read_parquet(have[c] / "house.parquet", columns=["minute", "house", "hvac_on"])
-            on = h.pivot(index="house", columns="minute", values="hvac_on").to_numpy().astype(bool)
+            wide = h.pivot(index="house", columns="minute", values="hvac_on")
+            on = wide.to_numpy().astype(bool)
             starts = on & ~np.concatenate([np.zeros((on.shape[0], 1), bool), on[:, :-1]], 1)
-            ax.plot(np.cumsum(starts.sum(axis=0)), label=c)
-        ax.set_ylabel("cumulative HVAC cycles")
+            ax.plot(_at(start, wide.columns), np.cumsum(starts.sum(axis=0)), color=CASE_COLORS[c],
+                    label=_case_label(c))  # fmt: skip
+        ax.set_ylim(bottom=0)
+        ax.set_ylabel("cumulative HVAC cycles\n(all houses)")
         ax.set_title("Total cumulative HVAC cycles (cf. paper Fig. 14)")
-        ax.legend()
-        paths.append(save_figure(fig, figs / "fig14_cycles_case2_case3.png"))
+        time_axis(ax, *span)
+        legend_below(fig, [ax])
+        paths += save_figure(fig, figs / "fig14_cycles_case2_case3.png", formats, note)
     trio = [c for c in ("case1", "case4", "case5") if c in have]
     if trio:
-        fig, ax = plt.subplots(figsize=(9, 4))
+        start, span = _case_times(have, trio)
+        fig, ax = plt.subplots(figsize=(7.0, 3.4))
         for c in trio:
             v = _bus_v(have[c], 33)
-            ax.plot(v.index, v, lw=0.8, label=c)
-        ax.axhline(0.95, color="k", ls="--", lw=0.8)
-        ax.set_ylabel("bus 33 voltage [p.u.]")
+            ax.plot(_at(start, v.index), v, lw=0.8, color=CASE_COLORS[c], label=_case_label(c))
+        ansi_lines(ax)
+        ax.set_ylabel("bus 33 voltage (p.u.)")
         ax.set_title("Bus 33 voltage (cf. paper Figs. 16 and 19)")
-        ax.legend()
-        paths.append(save_figure(fig, figs / "fig16_bus33_cases.png"))
+        time_axis(ax, *span)
+        legend_below(fig, [ax], ncol=4)
+        note = _aborted_cases(have, trio)
+        paths += save_figure(fig, figs / "fig16_bus33_cases.png", formats, note)
     return paths
+
+
+#: What each case is (paper Table 1), for the legends of the cross-case figures.
+_CASE_NAMES = {
+    "case1": "no SVR, no load control",
+    "case2": "SVR only",
+    "case3": "SVR and building voltage support at bus 6",
+    "case4": "building voltage support at bus 33, no SVR",
+    "case5": "as Case 4, with setpoint reset",
+}
+
+
+def _case_label(case: str) -> str:
+    name = _CASE_NAMES.get(case)
+    return f"Case {case[-1]}" + (f" ({name})" if name else "")
+
+
+def _scenario(d: Path) -> dict[str, Any]:
+    return json.loads((d / "manifest.json").read_text())["scenario"]
+
+
+def _at(start: pd.Timestamp, minutes) -> pd.DatetimeIndex:
+    from pvcosim.report import times
+
+    return times(start, minutes)
+
+
+def _case_times(have: dict[str, Path], cases: list[str]):
+    """(minute 0's local time, (first, last) of the x axis) of the cases' runs (one day)."""
+    from pvcosim.report import day_span, run_start
+
+    start = run_start(have[cases[0]])
+    s = pd.read_parquet(have[cases[0]] / "system.parquet", columns=["minute"])
+    step_s = int(_scenario(have[cases[0]])["run"].get("step_s", 60))
+    return start, day_span(start, pd.Index(s["minute"]), step_s)
+
+
+def _aborted_cases(have: dict[str, Path], cases: list[str]) -> str | None:
+    """The "aborted at minute k" of every aborted run among ``cases``, one line each."""
+    from pvcosim.report import aborted_note
+
+    notes = [f"Case {c[-1]}: {n}" for c in cases if (n := aborted_note(have[c]))]
+    return "\n".join(notes) or None

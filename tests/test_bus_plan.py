@@ -258,7 +258,8 @@ def test_effects_are_counted_per_day_and_seed_pair():
 
     def q(**kw):
         base = {"taps": None, "cycles_total": 100, "zone_exc_c": 0.1, "excursion_pu_min": 1.0,
-                "min_v33_pu": 0.93, "against_band": 0}  # fmt: skip
+                "min_v33_pu": 0.93, "against_band": 0, "n_houses": 100,
+                "minutes": 1440}  # fmt: skip
         return {**base, **kw}
 
     runs = []
@@ -289,6 +290,13 @@ def test_effects_are_counted_per_day_and_seed_pair():
     assert "| SVR tap operations | - | 10 [0-10] (15) | 4 [0-6] (4) | - | - |" in text
     assert "## Failed runs" in text and "case4, seed 3, d2: boom" in text
     assert "| Case 3 needs at most half of Case 2's tap operations | 1 of 2 | 0 of 0 |" in text
+    # Runs of another set-up (20 houses, 4 hours) are not set beside the paper's day
+    for r in runs:
+        r.get("quantities", {}).update(n_houses=20, minutes=240)
+    text = comparison_markdown(summary, "cases --houses 20 --minutes 240")
+    assert "| SVR tap operations | - | 10 [0-10] | 4 [0-6] | - | - |" in text
+    assert "The paper's values are not shown" in text and "20 houses over 240 minutes" in text
+    assert "(15)" not in text and "(4373)" not in text
 
 
 def test_tap_moves_are_taken_apart_by_what_the_controller_had_the_minute_before():
