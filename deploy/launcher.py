@@ -408,7 +408,7 @@ def spawn(
 
 #: Zenoh's runtime in every service (not the router, whose transmission keeps a thread of its
 #: own: with ``tx`` handed over too, a router deadlocked on 80 kB messages,
-#: ../shared/notes/stack.md): one worker thread, and the receiving, the accepting and the
+#: docs/stack_notes.md): one worker thread, and the receiving, the accepting and the
 #: network tasks run on it instead of waking threads of their own. A Case 3 day of 100 houses
 #: took 5.64 s instead of 6.30 (medians of 5 alternating runs, docs/performance.md). An
 #: environment that sets ``ZENOH_RUNTIME`` itself keeps its own.

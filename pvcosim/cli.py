@@ -22,12 +22,14 @@ EPILOG = """\
 examples:
   pvcosim run deploy/scenarios/case1.toml --out out/case1   the paper's Case 1, a day
   pvcosim monitor --credentials out/case1/monitor.json      watch it while it runs
-  pvcosim report out/case1                                  its figures
+  pvcosim monitor --web 5006 --credentials out/case1/monitor.json
+                                                  the same in the browser, http://127.0.0.1:5006/
+  pvcosim report out/case1 --format png,pdf                 its figures
   pvcosim cases --out out/cases                             the paper's five cases
   pvcosim COMMAND --help                                    a command's options
 
 docs/ in the source tree: scenario.md (every scenario key), results.md (every column), deploy.md
-(several hosts), security.md (the bus's access control)."""
+(several hosts), security.md (the bus's access control), dashboard.md (the web dashboard)."""
 
 
 def _overrides(args: argparse.Namespace) -> dict:
@@ -72,9 +74,23 @@ def _resume(args: argparse.Namespace) -> int:
     return _print_metrics(out)
 
 
+def _web_address(text: str | None) -> str | None:
+    """``--web``'s ``[HOST:]PORT`` checked before anything starts (UsageError otherwise)."""
+    if text is None:
+        return None
+    from pvcosim.web import WebError, parse_address
+
+    try:
+        parse_address(text)
+    except WebError as exc:
+        raise UsageError(str(exc)) from None
+    return text
+
+
 def _run(args: argparse.Namespace) -> int:
     from pvcosim.deploy.launcher import run_scenario
 
+    web = _web_address(args.web)
     overrides = _overrides(args)
     out = run_scenario(
         args.scenario,
@@ -86,6 +102,7 @@ def _run(args: argparse.Namespace) -> int:
         timeout_s=args.timeout,
         progress=not args.quiet,
         external=args.external,
+        web=web,
     )
     return _print_metrics(out)
 
@@ -190,6 +207,10 @@ def _build(_args: argparse.Namespace) -> int:
     return 0
 
 
+#: ``--format`` of report and cases.
+FORMAT_HELP = "figure formats, comma-separated: png (200 dpi), svg, pdf (vector), e.g. png,svg,pdf"
+
+
 class UsageError(ValueError):
     """A command given something it cannot use: one line, exit status 2."""
 
@@ -216,12 +237,26 @@ def _report(args: argparse.Namespace) -> int:
     from pvcosim.report import make_report
 
     results_folder(args.results, "report")
+    formats = _formats(args.format)
     if needs_recovery(args.results):  # a recorder that never finished: say so first
         m = recover(args.results)
         print(f"{args.results}: {m['status']}: {m.get('abort_reason')}", file=sys.stderr)
-    for path in make_report(args.results, args.figures):
+    for path in make_report(args.results, args.figures, formats, log=_note):
         print(path)
     return 0
+
+
+def _note(text: str) -> None:
+    print(f"pvcosim: {text}", file=sys.stderr)
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    from pvcosim.report import parse_formats
+
+    try:
+        return parse_formats(text)
+    except ValueError as exc:
+        raise UsageError(f"--format: {exc}") from None
 
 
 def _cases(args: argparse.Namespace) -> int:
@@ -229,6 +264,7 @@ def _cases(args: argparse.Namespace) -> int:
     from pvcosim.scenario import DEFAULTS, ScenarioError
 
     cases = tuple(args.cases.split(",")) if args.cases else CASES
+    formats = _formats(args.format)
     unknown = [c for c in cases if c not in CASES]
     try:
         if unknown:
@@ -241,7 +277,7 @@ def _cases(args: argparse.Namespace) -> int:
         raise ScenarioError([str(exc)], "pvcosim cases") from None
     path = run_ensemble(
         args.out, router=args.router, timeout_s=args.timeout, cases=cases, seeds=seeds,
-        days=days, jobs=args.jobs, overrides=_overrides(args),
+        days=days, jobs=args.jobs, overrides=_overrides(args), formats=formats,
         log=(lambda *_: None) if args.quiet else print,
     )  # fmt: skip
     text = path.read_text()
@@ -276,11 +312,52 @@ def _monitor(args: argparse.Namespace) -> int:
     from pvcosim.bus.security import read_identity
     from pvcosim.monitor import monitor
 
+    if args.web is not None:
+        return _monitor_web(args)
+    if args.credentials is None:
+        raise UsageError(
+            "monitor: give --credentials RESULTS/monitor.json (--results FOLDER only with --web)"
+        )
     ident = read_identity(args.credentials)
     if args.connect:
         ident = replace(ident, router=args.connect)
     print(f"pvcosim monitor: run {ident.run_id} at {ident.router} (Ctrl-C leaves)", file=sys.stderr)
     monitor(ident, args.keyexpr, minutes=args.minutes, seconds=args.seconds, every_s=args.every)
+    return 0
+
+
+def _monitor_web(args: argparse.Namespace) -> int:
+    """``monitor --web``: the live dashboard of a run (or of a finished run's folder)."""
+    from pathlib import Path
+
+    from pvcosim.web import parse_address, serve
+
+    _web_address(args.web)
+    host, port = parse_address(args.web)
+    if (args.credentials is None) == (args.results is None):
+        raise UsageError("monitor --web: give one of --credentials (a live run) or --results")
+    if args.results is not None and not Path(args.results).is_dir():
+        raise UsageError(f"monitor --web: --results {args.results}: no such folder")
+    if args.credentials is not None:
+        from pvcosim.bus.security import read_identity
+
+        read_identity(args.credentials)  # a clear error for a bad file, before serving
+
+    def ready(url: str) -> None:
+        what = args.results or f"the run of {args.credentials}"
+        print(f"pvcosim monitor: dashboard of {what} at {url} (Ctrl-C stops)", file=sys.stderr)
+
+    try:
+        serve(
+            args.credentials or args.results,
+            host,
+            port,
+            connect=args.connect,
+            seconds=args.seconds,
+            ready=ready,
+        )
+    except ValueError as exc:  # WebError: a folder that is not a run's, an address in use
+        raise UsageError(f"monitor --web: {exc}") from None
     return 0
 
 
@@ -473,6 +550,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--run-id", default=None, help="run id (default: the scenario's name)")
     r.add_argument(
+        "--web",
+        default=None,
+        metavar="[HOST:]PORT",
+        help="serve the run's live dashboard there while it runs, e.g. 5006 (docs/dashboard.md)",
+    )
+    r.add_argument(
         "--set",
         action="append",
         metavar="KEY=VALUE",
@@ -575,6 +658,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--router's port, then the next ones",
     )
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for run, every run")
+    c.add_argument("--format", default="png", help=FORMAT_HELP)
     common(c)
     c.set_defaults(func=_cases)
 
@@ -617,9 +701,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     mo.add_argument(
         "--credentials",
-        required=True,
+        default=None,
         help="the run's monitor credentials: RESULTS/monitor.json of a running `pvcosim run`, "
         "or KEYS/monitor/credentials.json of `pvcosim certs`",
+    )
+    mo.add_argument(
+        "--web",
+        default=None,
+        metavar="[HOST:]PORT",
+        help="serve a live dashboard of the run in the browser instead of the lines, e.g. 5006 "
+        "(http://127.0.0.1:5006/) or 0.0.0.0:5006 for other machines (docs/dashboard.md)",
+    )
+    mo.add_argument(
+        "--results",
+        default=None,
+        metavar="FOLDER",
+        help="with --web: the dashboard of a finished run's results folder instead of a live run",
     )
     mo.add_argument(
         "--connect", default=None, help="router endpoint (default: the one in the credentials)"
@@ -665,6 +762,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="draw the paper's figures from a results folder")
     rp.add_argument("results", help="the results folder of a run (its --out)")
     rp.add_argument("--figures", default=None, help="output folder (default RESULTS/figures)")
+    rp.add_argument("--format", default="png", help=FORMAT_HELP)
     rp.set_defaults(func=_report)
 
     v = sub.add_parser(

@@ -36,8 +36,8 @@ from pvcosim.bus.security import Identity, client_config
 #: The minute line's columns: (heading, width). With the one-space gaps the line is 80
 #: characters at most, so it fits an 80-column terminal.
 COLUMNS = (
-    ("time", 10), ("step", 8), ("v min", 6), ("v max", 6), ("v bus", 6), ("tap", 3),
-    ("flex kW", 9), ("used kW", 9), ("slowest [ms]", 15),
+    ("time", 11), ("step", 8), ("v min", 6), ("v max", 6), ("v bus", 6), ("tap", 3),
+    ("flex kW", 9), ("used kW", 9), ("slowest [ms]", 14),
 )  # fmt: skip
 
 
@@ -69,7 +69,7 @@ def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> st
     cells = {name: "" for name, _ in COLUMNS}
     s = parts.get("status") or {}
     clock = str(s.get("clock", ""))
-    cells["time"] = clock if len(clock) <= 10 else clock[:-3]  # "d365 06:40:30": no seconds
+    cells["time"] = clock if len(clock) <= 11 else clock[:-3]  # "d365 06:40:30": no seconds
     cells["step"] = str(minute)
     g = parts.get("grid")
     if g is not None:
@@ -85,7 +85,7 @@ def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> st
     if s.get("event") == "step":
         slow = str(s.get("slowest", ""))
         ms = 1000 * s.get("timing_s", {}).get(slow, 0.0)
-        cells["slowest [ms]"] = f"{slow[:8]} {_ms(ms):>6}"
+        cells["slowest [ms]"] = f"{slow[:7]} {_ms(ms):>6}"
     return " ".join(f"{cells[name][:width]:>{width}}" for name, width in COLUMNS).rstrip()
 
 

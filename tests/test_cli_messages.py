@@ -128,6 +128,49 @@ def test_a_second_run_into_the_same_folder_replaces_the_first(tmp_path, router_e
     # rounded for reading (metrics.json keeps every digit)
     assert not any(len(w) > 10 and w[0].isdigit() for w in second.stdout.split())
 
+    # its figures in the formats asked for; fig03 (cycles per hour) cannot be drawn from five
+    # minutes, and the report says so instead of leaving it out silently
+    rep = pvcosim("report", out, "--format", "png,svg")
+    assert rep.returncode == 0, rep.stderr
+    drawn = {Path(p).name for p in rep.stdout.split()}
+    assert {"fig08_voltage.png", "fig08_voltage.svg", "fig07_pv_load.svg"} <= drawn, drawn
+    assert "fig03_cycling.png" not in drawn
+    assert "no fig03_cycling" in rep.stderr and "whole hour" in rep.stderr, rep.stderr
+    one_clear_line(pvcosim("report", out, "--format", "gif"), "--format", "'gif'", "png, svg")
+
+    # the dashboard of the finished run's folder, served until --seconds
+    web = subprocess.Popen(
+        [sys.executable, "-m", "pvcosim", "monitor", "--web", "127.0.0.1:0", "--results",
+         str(out), "--seconds", "60"], stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        line = web.stderr.readline()
+        assert f"dashboard of {out} at http://127.0.0.1:" in line, line
+        url = line.split(" at ")[-1].split()[0]
+        import urllib.request
+
+        page = urllib.request.urlopen(url, timeout=30).read().decode()
+        assert "Bokeh" in page and "cdn.bokeh.org" not in page  # BokehJS from the wheel
+    finally:
+        web.terminate()
+        web.wait(30)
+        web.stderr.close()
+
+
+def test_bad_web_and_monitor_input_is_one_line(tmp_path):
+    one_clear_line(pvcosim("monitor"), "--credentials")
+    one_clear_line(pvcosim("monitor", "--web", "5006"), "one of --credentials", "--results")
+    one_clear_line(
+        pvcosim("monitor", "--web", "nope", "--results", tmp_path), "--web", "[HOST:]PORT"
+    )
+    one_clear_line(
+        pvcosim("monitor", "--web", "0", "--results", tmp_path / "nowhere"), "no such folder"
+    )
+    out = tmp_path / "out"
+    proc = pvcosim("run", CASE1, "--web", "127.0.0.1:99999", "--out", out)
+    one_clear_line(proc, "--web", "'127.0.0.1:99999'")
+    assert not out.exists()  # refused before anything started
+
 
 def _interrupt(out: Path, router: str, ready) -> tuple[int, str, dict]:
     """Start a run, send SIGINT (Ctrl-C) once ``ready(out, stderr so far)``; returns the exit

@@ -46,7 +46,7 @@ def test_a_minute_line_fits_80_columns(step, day, seconds, v, tap, flex, slow, m
     if "grid" in parts:
         assert f"{min(v[1:]):.4f}" in line
     if "status" in parts:
-        assert line.lstrip().startswith(clock if len(clock) <= 10 else clock[:-3])
+        assert line.lstrip().startswith(clock if len(clock) <= 11 else clock[:-3])
     if "flex" in parts and max(flex) < 9999.5:
         assert f"{flex[0]:.0f}/{flex[1]:.0f}" in line
 

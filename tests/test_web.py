@@ -1,0 +1,516 @@
+"""The live web dashboard (pvcosim/web, ``pvcosim monitor --web``, ``pvcosim run --web``).
+
+One real run (real processes, real Zenoh, a Case 3 noon of 10 houses paced to the wall clock
+so that a page can be loaded while it goes) is followed by two dashboards under the run's
+read-only monitor identity: the one the launcher starts (``run_scenario(web=...)``, what
+``pvcosim run --web`` does) and one started beside it on the run's ``monitor.json``, as
+``pvcosim monitor --web`` does, which stays after the end. A real headless Chromium (Debian's
+``chromium``, driven by playwright, which downloads no browser) loads the page, waits until the
+voltage plot shows a minute of the run and takes a screenshot, kept as
+``test-artifacts/dashboard.png``; every value it showed is the run's recorded one. The tests
+skip, saying why, where there is no Chromium.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from procs import free_port
+
+from pvcosim.web import parse_address
+from pvcosim.web.feed import Board
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE3 = ROOT / "deploy" / "scenarios" / "case3.toml"
+ARTIFACTS = ROOT / "test-artifacts"
+# A Case 3 noon (PV, the SVR and the controller acting) of 10 houses: 60 recorded minutes,
+# paced at 120 simulated seconds a second (30 s), after an unpaced warm-up of 30 minutes.
+START_MIN, MINUTES = 720, 60
+OVERRIDES = {
+    "houses.count": 10,
+    "run.minutes": MINUTES,
+    "run.warmup_min": 30,
+    "run.start_minute": START_MIN,
+    "run.realtime": 120.0,
+}
+LAUNCH = (
+    "import json, sys\n"
+    "from pvcosim.deploy.launcher import run_scenario\n"
+    "run_scenario(sys.argv[1], sys.argv[2], router=sys.argv[3], web=sys.argv[4],\n"
+    "             overrides=json.loads(sys.argv[5]), progress=False)\n"
+)
+#: What the page's Bokeh document holds: the rows of the time-series plots.
+GRID_JS = """() => {
+  const d = window.Bokeh && Bokeh.documents[0];
+  const s = d && d.get_model_by_name('grid_source');
+  return s ? {t_h: Array.from(s.data.t_h), v: Array.from(s.data.v_ctl_pu)} : null;
+}"""
+
+
+def chromium() -> str:
+    """The system's Chromium, or skip the test saying how to get one."""
+    path = os.environ.get("PVCOSIM_CHROMIUM") or shutil.which("chromium")
+    path = path or shutil.which("chromium-browser")
+    if not path:
+        pytest.skip("no chromium: apt-get install chromium")
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        pytest.skip("no playwright: pip install -e '.[test]'")
+    return path
+
+
+def wait_line(path: Path, pattern: str, proc: subprocess.Popen, timeout_s: float) -> str:
+    """The first match of ``pattern`` in the file a process writes (fails if it ends first)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = path.read_text(errors="replace") if path.exists() else ""
+        if m := re.search(pattern, text):
+            return m.group(1)
+        assert proc.poll() is None, f"{proc.args[:4]} ended ({proc.returncode}):\n{text[-3000:]}"
+        time.sleep(0.05)
+    raise AssertionError(f"no {pattern!r} in {path} after {timeout_s} s")
+
+
+def stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def dashboard(*args: str, log: Path) -> tuple[subprocess.Popen, str]:
+    """``python -m pvcosim.web ARGS --web 127.0.0.1:0``, once it serves; and its URL."""
+    out = log.with_suffix(".out")
+    with open(out, "wb") as o, open(log, "wb") as e:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "pvcosim.web", *args, "--web", "127.0.0.1:0"],
+            stdout=o,
+            stderr=e,
+            start_new_session=True,
+        )
+    return proc, wait_line(out, r"dashboard: (http://\S+)", proc, 60)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """A headless Chromium (the system's), for the module's pages."""
+    path = chromium()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=path, headless=True)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@pytest.fixture(scope="module")
+def live_run(browser):
+    """A paced run with the launcher's dashboard and one beside it on its monitor.json, and
+    a page on the launcher's, opened as soon as it serves (before the run's first minute).
+    Everything started is stopped and the folder removed at the end."""
+    tmp = Path(tempfile.mkdtemp(prefix="pvcosim-web-"))
+    out = tmp / "run"
+    out.mkdir()
+    procs: list[subprocess.Popen] = []
+    try:
+        web_port = free_port()
+        router = f"tcp/127.0.0.1:{free_port()}"
+        side, side_url = dashboard(
+            "--credentials", str(out / "monitor.json"), "--wait", log=tmp / "side.log"
+        )
+        procs.append(side)
+        with open(tmp / "run.out", "wb") as o, open(tmp / "run.err", "wb") as e:
+            run = subprocess.Popen(
+                [
+                    sys.executable,
+                    "-c",
+                    LAUNCH,
+                    str(CASE3),
+                    str(out),
+                    router,
+                    f"127.0.0.1:{web_port}",
+                    json.dumps(OVERRIDES),
+                ],
+                stdout=o,
+                stderr=e,
+                start_new_session=True,
+            )
+        procs.append(run)
+        url = wait_line(tmp / "run.err", r"dashboard: (http://\S+)", run, 120)
+        page = open_page(browser, url)
+        yield {
+            "page": page,
+            "browser": browser,
+            "out": out,
+            "run": run,
+            "url": url,
+            "port": web_port,
+            "side_url": side_url,
+            "tmp": tmp,
+        }
+    finally:
+        for p in reversed(procs):
+            stop(p)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def finished_run(live_run):
+    """The same run, ended."""
+    run = live_run["run"]
+    try:
+        run.wait(180)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the run did not end in 180 s")
+    err = (live_run["tmp"] / "run.err").read_text()
+    assert run.returncode == 0, err
+    return live_run
+
+
+def open_page(browser, url: str):
+    """A page on ``url``; every URL it asked for is in ``page.requested``."""
+    page = browser.new_page(viewport={"width": 1500, "height": 1300})
+    page.requested = []
+    page.on("request", lambda r: page.requested.append(r.url))
+    page.goto(url, timeout=90_000)
+    return page
+
+
+def system_table(out: Path) -> pd.DataFrame:
+    return pd.read_parquet(out / "system.parquet").set_index("t_s")
+
+
+def test_the_page_follows_a_live_run_in_chromium(live_run):
+    url, page = live_run["url"], live_run["page"]
+    # the voltage plot shows minutes of the run, while it runs (a few, for the shot)
+    page.wait_for_function(
+        f"() => {{ const g = ({GRID_JS})(); return g && g.v.length >= 3; }}", timeout=120_000
+    )
+    shown = page.evaluate(GRID_JS)
+    head = page.evaluate("() => Bokeh.documents[0].get_model_by_name('progress').text")
+    assert live_run["run"].poll() is None, "the run ended before the page showed it"
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "dashboard.png"), full_page=True, timeout=60_000)
+    requested = list(page.requested)
+    page.close()
+    assert "running" in head and f"of {MINUTES} recorded steps" in head, head
+    # nothing came from anywhere but the dashboard (BokehJS is the wheel's)
+    assert requested and all(u.startswith(url) or u.startswith("ws") for u in requested), requested
+    html = urllib.request.urlopen(url, timeout=10).read().decode()
+    assert "/static/js/bokeh" in html
+    foreign = [u for u in re.findall(r"(?:https?:)?//[\w.:-]+", html) if url.rstrip("/") not in u]
+    assert not foreign, foreign
+    # every value shown is the run's recorded one, at its time of day
+    run = live_run["run"]
+    run.wait(180)
+    assert run.returncode == 0, (live_run["tmp"] / "run.err").read_text()
+    system = system_table(live_run["out"])
+    t_s = np.round(np.asarray(shown["t_h"]) * 3600).astype(int)
+    assert t_s[0] >= START_MIN * 60 and np.all(np.diff(t_s) == 60), t_s
+    np.testing.assert_allclose(shown["v"], system.loc[t_s, "v_control_pu"], rtol=0, atol=1e-12)
+    # the launcher stopped its dashboard with the run
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", live_run["port"]), timeout=2).close()
+    # and neither dashboard tried to publish: the router refused nothing
+    manifest = json.loads((live_run["out"] / "manifest.json").read_text())
+    assert not manifest.get("bus_refused"), manifest["bus_refused"]
+
+
+def test_after_the_end_the_live_page_shows_the_whole_run_and_its_metrics(finished_run):
+    system = system_table(finished_run["out"])
+    metrics = json.loads((finished_run["out"] / "metrics.json").read_text())
+    page = open_page(finished_run["browser"], finished_run["side_url"])
+    try:
+        page.wait_for_function(
+            "() => { const m = window.Bokeh && Bokeh.documents[0] && "
+            "Bokeh.documents[0].get_model_by_name('metrics'); "
+            "return m && m.text.includes('(metrics.json)'); }",
+            timeout=60_000,
+        )
+        shown = page.evaluate(GRID_JS)
+        head = page.evaluate("() => Bokeh.documents[0].get_model_by_name('progress').text")
+        text = page.evaluate("() => Bokeh.documents[0].get_model_by_name('metrics').text")
+    finally:
+        page.close()
+    assert "completed" in head and f"{MINUTES} of {MINUTES} recorded steps" in head, head
+    assert len(shown["v"]) == MINUTES
+    np.testing.assert_allclose(shown["v"], system["v_control_pu"], rtol=0, atol=1e-12)
+    assert f"{metrics['min_voltage_pu']:.4g}" in text and "svr_tap_operations" in text, text
+
+
+def test_a_results_folder_is_served_with_the_runs_tables(finished_run, tmp_path):
+    out = finished_run["out"]
+    proc, url = dashboard("--results", str(out), log=tmp_path / "folder.log")
+    try:
+        page = open_page(finished_run["browser"], url)
+        try:
+            page.wait_for_function(
+                f"() => {{ const g = ({GRID_JS})(); return g && g.v.length > 0; }}",
+                timeout=60_000,
+            )
+            data = page.evaluate("""() => {
+                const d = Bokeh.documents[0], f = (n) => d.get_model_by_name(n).data;
+                return {v: Array.from(f('grid_source').v_ctl_pu),
+                        tap: Array.from(f('grid_source').tap),
+                        med: Array.from(f('temp_source').t_med_c),
+                        profile: Array.from(f('profile_source').v_pu),
+                        metrics: d.get_model_by_name('metrics').text};
+            }""")
+        finally:
+            page.close()
+    finally:
+        stop(proc)
+    system = system_table(out)
+    np.testing.assert_allclose(data["v"], system["v_control_pu"], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(data["tap"], system["tap"].astype(float))
+    house = pd.read_parquet(out / "house.parquet")
+    np.testing.assert_allclose(data["med"], house.groupby("t_s")["t_zone_c"].median(), atol=1e-12)
+    bus = pd.read_parquet(out / "bus.parquet")
+    last = bus[bus.t_s == bus.t_s.max()].sort_values("bus")
+    np.testing.assert_allclose(data["profile"], last["v_pu"], atol=1e-12)
+    assert "metrics.json" in data["metrics"] and "hvac_cycles_total" in data["metrics"]
+
+
+# -- without a browser ------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("5006", ("127.0.0.1", 5006)),
+        ("0.0.0.0:8080", ("0.0.0.0", 8080)),
+        ("localhost:0", ("localhost", 0)),
+        ("[::1]:5006", ("::1", 5006)),
+        (":7000", ("127.0.0.1", 7000)),
+    ],
+)
+def test_parse_address(text, expected):
+    assert parse_address(text) == expected
+
+
+@pytest.mark.parametrize("text", ["", "abc", "70000", "host:", "a:b:5006", "http://x:5006"])
+def test_parse_address_says_what_it_expects(text):
+    with pytest.raises(ValueError, match=r"is not \[HOST:\]PORT"):
+        parse_address(text)
+
+
+def test_bad_input_gives_one_clear_line(tmp_path, capsys):
+    from pvcosim.web import main
+
+    loose = tmp_path / "loose.json"
+    loose.write_text("{}")
+    loose.chmod(0o644)
+    not_results = tmp_path / "empty"
+    not_results.mkdir()
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    try:
+        cases = [
+            (["--results", str(not_results), "--web", "nope"], "is not [HOST:]PORT"),
+            (
+                ["--credentials", str(tmp_path / "missing.json"), "--web", "0"],
+                "cannot read credentials",
+            ),
+            (["--credentials", str(loose), "--web", "0"], "must be 0600"),
+            (["--results", str(tmp_path / "nowhere"), "--web", "0"], "no such folder"),
+            (["--results", str(not_results), "--web", "0"], "not a pvcosim results folder"),
+        ]
+        for argv, expected in cases:
+            assert main(argv) == 2, argv
+            err = capsys.readouterr().err
+            assert err.count("\n") == 1 and expected in err and err.startswith("pvcosim web: "), (
+                argv,
+                err,
+            )
+        # a port in use (credentials waited for: no bus is needed to fail)
+        argv = [
+            "--credentials",
+            str(tmp_path / "later.json"),
+            "--wait",
+            "--web",
+            f"127.0.0.1:{busy.getsockname()[1]}",
+        ]
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "cannot listen on 127.0.0.1:" in err, err
+    finally:
+        busy.close()
+
+
+def test_the_port_in_use_is_named(tmp_path, capsys):
+    from pvcosim.web.page import run_server
+
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    try:
+        port = busy.getsockname()[1]
+        with pytest.raises(ValueError, match=f"cannot listen on 127.0.0.1:{port}"):
+            run_server(Board("x"), None, "127.0.0.1", port, seconds=0.1)
+    finally:
+        busy.close()
+
+
+def test_the_dashboard_code_never_publishes():
+    """The monitor identity could not anyway (the router refuses it); the code does not try:
+    no put, publisher, queryable, query or liveliness token anywhere in pvcosim/web."""
+    src = "\n".join(p.read_text() for p in (ROOT / "pvcosim" / "web").glob("*.py"))
+    for call in (
+        ".put(",
+        "declare_publisher",
+        "declare_queryable",
+        '.get("pvcosim',
+        "liveliness",
+        ".delete(",
+    ):
+        assert call not in src, call
+    assert src.count("declare_subscriber(") == 5
+
+
+# -- the board ---------------------------------------------------------------------------------
+def grid_msg(step: int, v: float) -> dict:
+    return {
+        "step": step,
+        "bus": np.arange(1, 4),
+        "v_pu": np.array([1.0, v, v - 0.01]),
+        "v_control_pu": v,
+        "tap": 2,
+        "monitored_bus": 2,
+        "p_load_kw": np.ones(3),
+        "p_pv_kw": np.zeros(3),
+    }
+
+
+def test_the_board_starts_again_when_the_step_goes_back():
+    b = Board("r")
+    for k in range(5):
+        b.on_grid(grid_msg(k, 1.0 + k / 100))
+    assert b.grid.data["v_ctl_pu"] == pytest.approx([1.0, 1.01, 1.02, 1.03, 1.04])
+    assert b.grid.data["v_min_pu"] == pytest.approx([0.99, 1.0, 1.01, 1.02, 1.03])
+    assert b.grid.data["p_load_kw"] == [3.0] * 5 and b.profile_step == 4
+    g = b.generation
+    b.on_grid(grid_msg(0, 0.97))  # a new run of the same id
+    assert b.generation == g + 1 and b.grid.data["v_ctl_pu"] == [0.97]
+    b.on_status({"step": 0, "event": "start", "roster": []})
+    assert b.generation == g + 2 and len(b.grid) == 0
+
+
+def test_the_house_band_takes_every_pool_of_a_step():
+    plan = {
+        "run_id": "r",
+        "house_bus": [2, 2, 3, 3, 3],
+        "scenario": {"run": {"minutes": 10, "start_minute": 0}, "grid": {}},
+    }
+    b = Board("r", plan)
+    b.on_houses("pool-1", 0, np.array([20.0, 21.0]))
+    assert len(b.temp) == 0  # pool-2's houses of step 0 are not in yet
+    b.on_houses("pool-2", 0, np.array([22.0, 23.0, 30.0]))
+    assert b.temp.data == {"t_h": [0.0], "t_med_c": [22.0], "t_min_c": [20.0], "t_max_c": [30.0]}
+    b.on_houses("pool-1", 20, np.array([20.0, 21.0]))  # outside the run: not shown
+    assert len(b.temp) == 1
+
+
+def test_a_series_keeps_its_newest_rows_and_readers_catch_up():
+    from pvcosim.web.feed import Series
+
+    s = Series(("t_h",), keep=4)
+    for i in range(5):
+        s.add({"t_h": i})
+    assert s.since(3) == {"t_h": [3, 4]}
+    s.add({"t_h": 5})  # beyond keep + keep // 4: the oldest go
+    assert s.base == 2 and s.since(0) is None and s.since(2) == {"t_h": [2, 3, 4, 5]}
+
+
+class _Payload(bytes):
+    def to_bytes(self) -> bytes:
+        return bytes(self)
+
+
+class _Sample:
+    def __init__(self, key: str, payload: bytes):
+        self.key_expr, self.payload = key, _Payload(payload)
+
+
+class _Sub:
+    """Stands in for a subscription's ring channel."""
+
+    def __init__(self):
+        self.queue: list[_Sample] = []
+
+    def try_recv(self):
+        return self.queue.pop(0) if self.queue else None
+
+    def undeclare(self) -> None:
+        pass
+
+
+class _Session:
+    def close(self) -> None:
+        pass
+
+
+def test_the_live_feed_follows_the_credentials_file_to_a_new_run(tmp_path):
+    """The feed waits for the credentials, attaches with them, takes the messages queued in
+    its subscriptions at each poll, and attaches anew, every plot emptied, when a new run
+    writes new credentials into the file (the session is stood in for: no bus here)."""
+    from pvcosim.bus.codec import encode
+    from pvcosim.bus.security import Identity, write_identity
+    from pvcosim.web.feed import LiveFeed
+
+    opened = []
+
+    class Feed(LiveFeed):
+        def _open(self, ident):
+            subs = {w: _Sub() for w in ("grid", "flex", "houses", "status", "stop")}
+            opened.append((ident, subs))
+            return _Session(), subs
+
+    def poll_until(cond) -> None:
+        deadline = time.monotonic() + 10
+        while not cond():
+            assert time.monotonic() < deadline, board.note
+            feed.poll()
+            time.sleep(0.01)
+
+    cred = tmp_path / "monitor.json"
+    board = Board("?")
+    feed = Feed(board, credentials=cred)
+    try:
+        feed.poll()
+        assert not opened and "waiting for monitor.json" in board.note
+        write_identity(cred, Identity("r1", "monitor", "pw", "tcp/127.0.0.1:1"))
+        poll_until(lambda: feed.subs)
+        assert board.run_id == "r1" and opened[0][0].password == "pw"
+        for k in range(3):
+            msg = {"run": "r1", "sender": "grid", **grid_msg(k, 1.0)}
+            feed.subs["grid"].queue.append(_Sample("pvcosim/r1/data/grid/grid", encode(msg)))
+        feed.poll()
+        assert len(board.grid) == 3 and board.profile_step == 2
+        generation = board.generation
+        write_identity(cred, Identity("r1", "monitor", "pw2", "tcp/127.0.0.1:1"))  # a new run
+        poll_until(lambda: len(opened) == 2 and feed.subs is opened[1][1])
+        assert board.generation > generation and len(board.grid) == 0
+        cred.unlink()  # the run ended: the page keeps what it has
+        feed.poll()
+        assert feed.subs is opened[1][1]
+    finally:
+        feed.close()
