@@ -167,7 +167,7 @@ def _strategies(args: argparse.Namespace) -> int:
         houses=args.houses,
         minutes=args.minutes,
         seeds=args.seeds,
-        days=args.days,
+        days=args.weather_days,
         jobs=args.jobs,
         strategies=args.strategies,
         overrides=_overrides(args),
@@ -270,7 +270,7 @@ def _cases(args: argparse.Namespace) -> int:
         if unknown:
             raise ValueError(f"--cases: unknown {', '.join(unknown)} (known: {', '.join(CASES)})")
         seeds = parse_seeds(args.seeds, DEFAULTS["run"]["seed"])
-        days = [parse_day(d) for d in args.days.split(",")] if args.days else None
+        days = [parse_day(d) for d in args.weather_days.split(",")] if args.weather_days else None
         if args.jobs is not None and args.jobs < 1:
             raise ValueError(f"--jobs: need at least 1, got {args.jobs}")
     except ValueError as exc:
@@ -292,7 +292,8 @@ def _sensitivity(args: argparse.Namespace) -> int:
 
     try:
         seeds = parse_seeds(args.seeds, DEFAULTS["run"]["seed"])
-        days = [parse_day(d) for d in args.days.split(",")] if args.days else [parse_day("")]
+        days = ([parse_day(d) for d in args.weather_days.split(",")] if args.weather_days
+                else [parse_day("")])  # fmt: skip
     except ValueError as exc:
         raise ScenarioError([str(exc)], "pvcosim sensitivity") from None
     path = run_sensitivity(
@@ -600,7 +601,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="minutes of every run (run.minutes; default: the scenario's)",
     )
     st.add_argument("--seeds", default=None, help="as for cases (default 3 seeds)")
-    st.add_argument("--days", default=None, help="weather days, as for cases")
+    st.add_argument("--days", dest="weather_days", default=None, help="weather days, as for cases")
     st.add_argument("--jobs", type=int, default=None, help="as for cases")
     st.add_argument(
         "--strategies", default=None, help="comma-separated subset (default: every shipped one)"
@@ -610,7 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.set_defaults(func=_strategies)
 
     u = sub.add_parser("up", help="start one host's services of a compose file")
-    u.add_argument("compose", help="the compose file (TOML), e.g. deploy/compose/two_hosts.toml")
+    u.add_argument("compose", help="the compose file (TOML), e.g. deploy/compose/two-hosts.toml")
     u.add_argument("--host", required=True, help="which of the compose file's hosts this is")
     common(u, router_default=None)
     u.set_defaults(func=_up)
@@ -646,6 +647,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument(
         "--days",
+        dest="weather_days",
         default=None,
         help="weather days, comma-separated SOURCE:DATE, e.g. "
         "'synthetic:2019-07-15,epw:07-22' (default: the scenarios' own weather)",
@@ -668,7 +670,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     se.add_argument("--out", default="out/sensitivity", help="results folder")
     se.add_argument("--seeds", default=None, help="as for cases")
-    se.add_argument("--days", default=None, help="as for cases")
+    se.add_argument("--days", dest="weather_days", default=None, help="as for cases")
     se.add_argument("--jobs", type=int, default=None, help="as for cases")
     se.add_argument(
         "--houses",
