@@ -11,7 +11,7 @@
  *
  * and stops at the first call whose status is worse than fmi2Warning. Calling the FMI API from
  * C instead of through ctypes removes about 2-3 us of Python per instance and step
- * (../shared/notes/stack.md: ~0.02 us per instance for the loop itself).
+ * (docs/stack_notes.md: ~0.02 us per instance for the loop itself).
  *
  * Returns -1 when every instance stepped, else the index of the failing instance, with the
  * failing call (0 SetReal, 1 DoStep, 2 GetReal) in *failed_call and its status in *status.
