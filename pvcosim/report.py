@@ -681,7 +681,7 @@ def year_figures(d: Path, out: Path, formats: Iterable[str] = ("png",)) -> list[
                       for m in energy.index])  # fmt: skip
     ax.set_xlabel("month" + (f" of {energy.index[0].year}" if len(energy) >= 6 else ""))
     ax.set_ylabel("energy per month (MWh)")
-    ax.legend(loc="upper left", ncol=2)
+    legend_below(fig, [ax], ncol=2)  # off the bars: a legend inside covered the summer's
     ax.set_title("Monthly energy")
     ax.grid(False, axis="x")
     paths += save_figure(fig, out / "year02_monthly_energy.png", formats, note)

@@ -42,7 +42,7 @@ COLUMNS = (
     ("control_out_min", "minutes outside the control band"),
     ("cycles_per_unit", "HVAC cycles per unit"),
     ("hvac_kwh_per_house", "HVAC kWh per house"),
-    ("discomfort_c_h", "discomfort [C-h per house]"),
+    ("discomfort_c_h", "discomfort [°C·h per house]"),
     ("zone_dev_max_c", "worst zone excess [°C]"),
     ("commands_refused", "commands refused"),
 )
@@ -78,7 +78,7 @@ def strategies_markdown(entries: list[dict[str, Any]], seeds, days, command: str
         f"({', '.join(days)}); each cell is the median [min-max] over the "
         f"{len(seeds) * len(days)} runs. `none` is the grid without building control (Case 2 on "
         "Case 3's grid, Case 1 on Case 4's). Discomfort is the time integral of the zone "
-        "temperature's excess beyond the *base* band (23 +- 0.25 C), mean per house, so a "
+        "temperature's excess beyond the *base* band (23 ± 0.25 °C), mean per house, so a "
         "strategy that moves setpoints pays for the comfort it takes; the worst zone excess is "
         "the largest such excess of any house at any minute.",
         "",
@@ -89,8 +89,8 @@ def strategies_markdown(entries: list[dict[str, Any]], seeds, days, command: str
         runs = [e for e in entries if e["case"] == case and "quantities" in e]
         if not runs:
             continue
-        grid = "SVR at bus 6, band 1 +- 0.0125 p.u. at bus 6" if case == "case3" else (
-            "no SVR, band 1 +- 0.05 p.u. at bus 33")  # fmt: skip
+        grid = "SVR at bus 6, band 1 ± 0.0125 p.u. at bus 6" if case == "case3" else (
+            "no SVR, band 1 ± 0.05 p.u. at bus 33")  # fmt: skip
         lines += [f"## Case {case[-1]}'s grid ({grid})", ""]
         lines.append("| strategy | " + " | ".join(t for _, t in COLUMNS) + " |")
         lines.append("| --- |" + " ---: |" * len(COLUMNS))
