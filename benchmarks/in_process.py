@@ -231,7 +231,7 @@ def pvcosim_run(
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         cmd = [
-            sys.executable, "-m", "pvcosim", "run", str(scenario), "--out", str(out),
+            sys.executable, "-P", "-m", "pvcosim", "run", str(scenario), "--out", str(out),
             "--houses", str(houses), "--pools", str(pools), "--minutes", str(minutes),
             "--warmup", "0", "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet",
             "--step-s", str(step_s),

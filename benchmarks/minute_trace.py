@@ -101,7 +101,7 @@ def main() -> None:
         traces_dir = Path(tmp) / "trace"
         traces_dir.mkdir()
         scenario, out = ROOT / f"deploy/scenarios/{args.scenario}.toml", Path(tmp) / "out"
-        cmd = [sys.executable, "-m", "pvcosim", "run", str(scenario), "--out", str(out),
+        cmd = [sys.executable, "-P", "-m", "pvcosim", "run", str(scenario), "--out", str(out),
                "--houses", str(args.houses), "--pools", "1", "--minutes", str(args.minutes),
                "--warmup", "0", "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet"]  # fmt: skip
         env = {**os.environ, "PVCOSIM_TRACE_DIR": str(traces_dir)}

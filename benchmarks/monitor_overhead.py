@@ -37,7 +37,7 @@ def one_run(houses: int, minutes: int, monitor_args: list[str] | None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         cmd = [
-            sys.executable, "-m", "pvcosim", "run", str(ROOT / "deploy/scenarios/case1.toml"),
+            sys.executable, "-P", "-m", "pvcosim", "run", str(ROOT / "deploy/scenarios/case1.toml"),
             "--out", str(out), "--houses", str(houses), "--minutes", str(minutes),
             "--warmup", "0", "--router", router, "--quiet",
         ]  # fmt: skip
@@ -51,7 +51,7 @@ def one_run(houses: int, minutes: int, monitor_args: list[str] | None) -> dict:
                 time.sleep(0.02)
             with mon_path.open("w") as mon_file:  # a file: a full pipe would stall the monitor
                 mon = subprocess.Popen(
-                    [sys.executable, "-m", "pvcosim", "monitor", "--credentials", str(cred),
+                    [sys.executable, "-P", "-m", "pvcosim", "monitor", "--credentials", str(cred),
                      "--seconds", "600", *monitor_args],
                     stdout=mon_file, stderr=subprocess.DEVNULL,
                 )  # fmt: skip

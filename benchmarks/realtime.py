@@ -39,7 +39,7 @@ DEVICE = ROOT / "docs" / "examples" / "device_thermostat.py"
 
 
 def run_args(args, out: Path) -> list[str]:
-    return [sys.executable, "-m", "pvcosim", "run", str(CASE3), "--out", str(out), "--router",
+    return [sys.executable, "-P", "-m", "pvcosim", "run", str(CASE3), "--out", str(out), "--router",
             f"tcp/127.0.0.1:{free_port()}", "--quiet", "--houses", str(args.houses),
             "--minutes", str(args.minutes), "--warmup", str(args.warmup),
             "--step-s", str(args.step_s), "--set", "run.start_minute=1080"]  # fmt: skip

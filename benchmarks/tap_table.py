@@ -35,7 +35,8 @@ def run_one(case: str, step_s: int, delay_s: int, seed: int, args) -> dict:
     """One day of ``case``; its metrics, the taps of the day and the wall time."""
     with tempfile.TemporaryDirectory(prefix="pvcosim-taps-") as tmp:
         out = Path(tmp) / "run"
-        cmd = [sys.executable, "-m", "pvcosim", "run", str(ROOT / f"deploy/scenarios/{case}.toml"),
+        cmd = [sys.executable, "-P", "-m", "pvcosim", "run",
+               str(ROOT / f"deploy/scenarios/{case}.toml"),
                "--out", str(out), "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet",
                "--houses", str(args.houses), "--minutes", str(args.minutes),
                "--warmup", str(args.warmup), "--step-s", str(step_s),

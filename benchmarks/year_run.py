@@ -58,7 +58,7 @@ def pvcosim_year(houses: int, days: int, every_s: float, keep: Path | None) -> d
     tmp = tempfile.mkdtemp(prefix="pvcosim-year-")
     out = Path(tmp) / "out"
     sets = [a for k, v in YEAR.items() for a in ("--set", f"{k}={v}")]
-    cmd = [sys.executable, "-m", "pvcosim", "run", str(SCENARIO), "--out", str(out),
+    cmd = [sys.executable, "-P", "-m", "pvcosim", "run", str(SCENARIO), "--out", str(out),
            "--houses", str(houses), "--days", str(days), "--checkpoint-every", "1440",
            "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet", *sets]  # fmt: skip
     try:

@@ -318,7 +318,7 @@ def _already_done(spec: RunSpec) -> bool:
 
 def _command(spec: RunSpec, router: str, timeout_s: float) -> list[str]:
     scenario = str(scenario_dir() / f"{spec.case}.toml")
-    cmd = [sys.executable, "-m", "pvcosim", "run", scenario, "--out", str(spec.out),
+    cmd = [sys.executable, "-P", "-m", "pvcosim", "run", scenario, "--out", str(spec.out),
            "--router", router, "--quiet", "--timeout", str(timeout_s)]  # fmt: skip
     for key, value in spec.overrides.items():
         cmd += ["--set", f"{key}={_toml_value(value)}"]

@@ -43,12 +43,24 @@ def main() -> int:
             ("report", [exe, "report", str(out)]),
             ("cases", [exe, "cases", "--cases", "case1,case2", "--out", str(work / "cases"),
                        "--jobs", "1", *short]),
-            ("dashboard import", [sys.executable, "-c", "import bokeh, pvcosim.web"]),
+            # the README's Python example, in a Python started in the checkout
+            ("python api", [sys.executable, "-c", "import pvcosim; r = pvcosim.run("
+                            f"{str(CASE1)!r}, houses=3, minutes=20, warmup=0, router="
+                            f"{router!r}, overrides={{'houses.prewarm_days': 0}}); "
+                            "assert len(r.system) == 20, r.system"]),
+            ("dashboard", [exe, "monitor", "--web", "127.0.0.1:0", "--results", str(out),
+                           "--seconds", "3"]),
         ]  # fmt: skip
         for what, cmd in steps:
-            proc = subprocess.run(cmd, cwd=work, capture_output=True, text=True, timeout=600)
+            # from the checkout, as the README's user: its source folder pvcosim/ must not
+            # shadow the installed package (a `python -m` child of `cases` once imported it)
+            proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
             if proc.returncode != 0:
-                print(f"readme_setup: {what} failed (exit {proc.returncode}):\n{proc.stderr}")
+                print(f"readme_setup: {what} failed (exit {proc.returncode}):\n{proc.stderr}"
+                      f"{proc.stdout[-3000:]}")  # fmt: skip
+                return 1
+            if what == "dashboard" and "dashboard of" not in proc.stderr:
+                print(f"readme_setup: the dashboard did not serve:\n{proc.stderr}")
                 return 1
         made = [out / "figures" / "fig08_voltage.png", work / "cases" / "comparison.md"]
         missing = [str(p) for p in made if not p.exists()]

@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
             source = ["--credentials", str(results / "monitor.json"), "--wait"]
         with open(out, "wb") as o:
             web = subprocess.Popen(
-                [sys.executable, "-m", "pvcosim.web", *source, "--web", "127.0.0.1:0"],
+                [sys.executable, "-P", "-m", "pvcosim.web", *source, "--web", "127.0.0.1:0"],
                 stdout=o,
                 start_new_session=True,
             )
@@ -63,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
             if not args.results:
                 cmd = [
                     sys.executable,
+                    "-P",
                     "-m",
                     "pvcosim",
                     "run",

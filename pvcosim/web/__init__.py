@@ -191,6 +191,7 @@ def start_dashboard(
     log = open(log_path, "ab")  # noqa: SIM115 - closed by Dashboard.stop
     cmd = [
         sys.executable,
+        "-P",
         "-m",
         "pvcosim.web",
         "--credentials",
