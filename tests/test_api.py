@@ -69,7 +69,11 @@ def test_compare_on_the_command_line(notebook, tmp_path):
     assert "local_droop" in res.stdout and (tmp_path / "cmp" / "compare_taps.png").is_file()
     missing = subprocess.run([sys.executable, "-m", "pvcosim", "compare", tmp_path / "nope",
                               "--out", tmp_path / "x"], capture_output=True, text=True)  # fmt: skip
-    assert missing.returncode == 2 and "not a pvcosim results folder" in missing.stderr
+    assert missing.returncode == 2 and "nope: no such folder" in missing.stderr
+    (tmp_path / "notes").mkdir()
+    other = subprocess.run([sys.executable, "-m", "pvcosim", "compare", tmp_path / "notes",
+                            "--out", tmp_path / "x"], capture_output=True, text=True)  # fmt: skip
+    assert other.returncode == 2 and "not the results folder of a run" in other.stderr
     assert "Traceback" not in missing.stderr
 
 

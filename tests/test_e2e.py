@@ -722,10 +722,12 @@ def test_pvcosim_cases_runs_an_ensemble_and_resumes_it(tmp_path, router_endpoint
     assert ("Made by `pvcosim cases --houses 12 --minutes 20 --warmup 30 --seeds 2 --set "
             "run.start_minute=1080`") in text and str(tmp_path) not in text  # fmt: skip
     assert "| quantity | case1 | case2 | case3 | case4 | case5 |" in text
-    assert "SVR tap operations" in text and "(15)" in text and "(0.3971)" in text
+    # 12 houses over 20 minutes: the paper's values (100 houses, a day) are not set beside them
+    assert "SVR tap operations" in text and "(15)" not in text and "(0.3971)" not in text
+    assert "The paper's values are not shown" in text and "12 houses over 20 minutes" in text
     taps2 = sorted(r["quantities"]["taps"] for r in summary["runs"] if r["case"] == "case2")
     if taps2[0] != taps2[1]:
-        assert f"[{taps2[0]}-{taps2[1]}] (15)" in text
+        assert f"[{taps2[0]}-{taps2[1]}] |" in text
     assert "of 2 |" in text  # effects counted over the two seeds
     assert (tmp_path / "figures" / "fig11_taps_case2_case3.png").exists()
     assert (tmp_path / "figures" / "ensemble.png").exists()
