@@ -662,7 +662,7 @@ def _effects() -> list[tuple[str, tuple[str, ...], Any]]:
             "cycles Case 3 / Case 2",
         ),
         (
-            "Zones stay within 0.3 C of the band in Cases 2 and 3 (paper: both < 0.3 C)",
+            "Zones stay within 0.3 °C of the band in Cases 2 and 3 (paper: both < 0.3 °C)",
             ("case2", "case3"),
             lambda q: (
                 max(q["case2"]["zone_exc_c"], q["case3"]["zone_exc_c"]) <= 0.3,

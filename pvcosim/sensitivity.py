@@ -187,7 +187,7 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
     names = [e[0] for e in _effects()]
     short = ["Case 3 taps <= 1/2 Case 2", "Case 4 excursion <= 1/2 Case 1",
              "Case 5 excursion <= 1/10 Case 1", "cycles Case 2 -> 3 +0-25 %",
-             "zones within 0.3 C (Cases 2-3)"]  # fmt: skip
+             "zones within 0.3 °C (Cases 2-3)"]  # fmt: skip
     lines = [
         "# Sensitivity of the headline effects to the unpublished choices",
         "",
