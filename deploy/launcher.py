@@ -68,8 +68,8 @@ RUN_OUTPUTS = (
 
 def clear_earlier_run(out: Path) -> str | None:
     """Remove an earlier run's results from ``out`` (:data:`RUN_OUTPUTS`; other files stay)
-    so that a new run's tables and figures never mix with it; returns what was replaced
-    (None: nothing there).
+    so that a new run's tables and figures never mix with it, and say so on stderr; returns
+    what was replaced (None: nothing there).
 
     Raises
     ------
@@ -98,7 +98,9 @@ def clear_earlier_run(out: Path) -> str | None:
             path.unlink()
     what = manifest.get("run_id", "?")
     when = manifest.get("started_utc")
-    return f"run {what}" + (f" of {when}" if when else "") + f", {manifest.get('status', '?')}"
+    earlier = f"run {what}" + (f" of {when}" if when else "") + f", {manifest.get('status', '?')}"
+    sys.stderr.write(f"pvcosim: {out}: replacing the results of an earlier {earlier}\n")
+    return earlier
 
 
 @dataclass
@@ -817,8 +819,7 @@ def run_scenario(
     # the houses of deploy.devices: their devices join from outside
     external += [p["name"] for p in plan.participants if p.get("device")]
     out.mkdir(parents=True, exist_ok=True)
-    if (earlier := clear_earlier_run(out)) is not None:
-        sys.stderr.write(f"pvcosim: {out}: replacing the results of an earlier {earlier}\n")
+    clear_earlier_run(out)
     if plan.checkpoint_every:
         plan.data["checkpoint_dir"] = str(out / "checkpoints")
     return _launch(plan, out, router, log_level, timeout_s, progress, external, web)
@@ -1005,8 +1006,7 @@ def up(
     records = any(p["kind"] == "recorder" for p in specs)
     if records:
         out.mkdir(parents=True, exist_ok=True)
-        if (earlier := clear_earlier_run(out)) is not None:
-            sys.stderr.write(f"pvcosim: {out}: replacing the results of an earlier {earlier}\n")
+        clear_earlier_run(out)
     # this host's plan and logs: beside the results (on a host without the recorder, the same
     # folder holds only these)
     work = Path(work_dir or out / "hosts" / host).resolve()

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 from pvcosim.bus.config import DEFAULT_ROUTER
 
@@ -74,23 +75,22 @@ def _resume(args: argparse.Namespace) -> int:
     return _print_metrics(out)
 
 
-def _web_address(text: str | None) -> str | None:
-    """``--web``'s ``[HOST:]PORT`` checked before anything starts (UsageError otherwise)."""
-    if text is None:
-        return None
+def _web_address(text: str) -> tuple[str, int]:
+    """``--web``'s ``[HOST:]PORT`` as (host, port), checked before anything starts
+    (UsageError otherwise)."""
     from pvcosim.web import WebError, parse_address
 
     try:
-        parse_address(text)
+        return parse_address(text)
     except WebError as exc:
         raise UsageError(str(exc)) from None
-    return text
 
 
 def _run(args: argparse.Namespace) -> int:
     from pvcosim.deploy.launcher import run_scenario
 
-    web = _web_address(args.web)
+    if args.web is not None:
+        _web_address(args.web)
     overrides = _overrides(args)
     out = run_scenario(
         args.scenario,
@@ -102,7 +102,7 @@ def _run(args: argparse.Namespace) -> int:
         timeout_s=args.timeout,
         progress=not args.quiet,
         external=args.external,
-        web=web,
+        web=args.web,
     )
     return _print_metrics(out)
 
@@ -190,8 +190,6 @@ def _up(args: argparse.Namespace) -> int:
         timeout_s=args.timeout,
         progress=not args.quiet,
     )
-    from pathlib import Path
-
     print(f"host {args.host}: run {stop.get('reason')}")
     out = Path(stop.get("out_dir") or "")
     if stop.get("out_dir") and (out / "metrics.json").exists():
@@ -218,8 +216,6 @@ class UsageError(ValueError):
 def results_folder(path: str, command: str) -> str:
     """``path`` if it is a pvcosim results folder (the ``--out`` of a run), else UsageError
     naming what is missing; nothing is created."""
-    from pathlib import Path
-
     d = Path(path)
     if not d.is_dir():
         raise UsageError(f"{command}: {path}: no such folder (give the --out folder of a run)")
@@ -329,16 +325,13 @@ def _monitor(args: argparse.Namespace) -> int:
 
 def _monitor_web(args: argparse.Namespace) -> int:
     """``monitor --web``: the live dashboard of a run (or of a finished run's folder)."""
-    from pathlib import Path
+    from pvcosim.web import serve
 
-    from pvcosim.web import parse_address, serve
-
-    _web_address(args.web)
-    host, port = parse_address(args.web)
+    host, port = _web_address(args.web)
     if (args.credentials is None) == (args.results is None):
         raise UsageError("monitor --web: give one of --credentials (a live run) or --results")
-    if args.results is not None and not Path(args.results).is_dir():
-        raise UsageError(f"monitor --web: --results {args.results}: no such folder")
+    if args.results is not None:
+        results_folder(args.results, "monitor --web --results")
     if args.credentials is not None:
         from pvcosim.bus.security import read_identity
 
@@ -376,7 +369,6 @@ def _recover(args: argparse.Namespace) -> int:
 
 def _certs(args: argparse.Namespace) -> int:
     import os
-    from pathlib import Path
 
     from pvcosim.deploy.keys import make_keys
 
@@ -392,8 +384,6 @@ def _certs(args: argparse.Namespace) -> int:
 
 def _validate(args: argparse.Namespace) -> int:
     """The same checks as ``run`` (a scenario) or ``up`` (a compose file), nothing started."""
-    from pathlib import Path
-
     from pvcosim.preflight import check_compose, check_run
     from pvcosim.scenario import ScenarioError, read_toml
 
@@ -457,6 +447,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub = _Sub()
 
+    def size_options(sp: argparse.ArgumentParser, of: str) -> None:
+        """``--houses`` and ``--minutes`` (``of``: whose, e.g. " of every run")."""
+        sp.add_argument(
+            "--houses",
+            type=int,
+            default=None,
+            help=f"number of houses{of} (houses.count; default: the scenario's)",
+        )
+        sp.add_argument("--minutes", type=int, default=None,
+                        help=f"minutes{of or ' to simulate'} (run.minutes; default: the "
+                        "scenario's)")  # fmt: skip
+
     def common(sp: argparse.ArgumentParser, router_default: str | None = DEFAULT_ROUTER) -> None:
         sp.add_argument(
             "--router",
@@ -487,18 +489,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--seed", type=int, default=None, help="the scenario's seed (run.seed): every random draw"
     )
     r.add_argument("--out", default=None, help="results folder (default out/<run id>)")
-    r.add_argument(
-        "--houses",
-        type=int,
-        default=None,
-        help="number of houses (houses.count; default: the scenario's)",
-    )
-    r.add_argument(
-        "--minutes",
-        type=int,
-        default=None,
-        help="minutes to simulate (run.minutes; default: the scenario's)",
-    )
+    size_options(r, "")
     r.add_argument(
         "--days", type=int, default=None, help="number of whole days to simulate (run.days)"
     )
@@ -588,18 +579,7 @@ def build_parser() -> argparse.ArgumentParser:
         "writes the comparison (docs/cases/strategies.md)",
     )
     st.add_argument("--out", default="out/strategies", help="results folder")
-    st.add_argument(
-        "--houses",
-        type=int,
-        default=None,
-        help="number of houses of every run (houses.count; default: the scenario's)",
-    )
-    st.add_argument(
-        "--minutes",
-        type=int,
-        default=None,
-        help="minutes of every run (run.minutes; default: the scenario's)",
-    )
+    size_options(st, " of every run")
     st.add_argument("--seeds", default=None, help="as for cases (default 3 seeds)")
     st.add_argument("--days", dest="weather_days", default=None, help="weather days, as for cases")
     st.add_argument("--jobs", type=int, default=None, help="as for cases")
@@ -625,18 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the paper's five cases (over seeds and weather days) and compare with the paper",
     )
     c.add_argument("--out", default="out/cases", help="results folder (default out/cases)")
-    c.add_argument(
-        "--houses",
-        type=int,
-        default=None,
-        help="number of houses of every run (houses.count; default: the scenario's)",
-    )
-    c.add_argument(
-        "--minutes",
-        type=int,
-        default=None,
-        help="minutes of every run (run.minutes; default: the scenario's)",
-    )
+    size_options(c, " of every run")
     c.add_argument("--warmup", type=int, default=None, metavar="MINUTES", help="run.warmup_min")
     c.add_argument("--cases", default=None, help="comma-separated subset, e.g. case1,case2")
     c.add_argument(
@@ -672,18 +641,7 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--seeds", default=None, help="as for cases")
     se.add_argument("--days", dest="weather_days", default=None, help="as for cases")
     se.add_argument("--jobs", type=int, default=None, help="as for cases")
-    se.add_argument(
-        "--houses",
-        type=int,
-        default=None,
-        help="number of houses of every run (houses.count; default: the scenario's)",
-    )
-    se.add_argument(
-        "--minutes",
-        type=int,
-        default=None,
-        help="minutes of every run (run.minutes; default: the scenario's)",
-    )
+    size_options(se, " of every run")
     se.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for run, every run")
     se.add_argument(
         "--only",
