@@ -193,13 +193,13 @@ def monitor(
                 if deadline is not None and time.monotonic() > deadline:
                     break
                 time.sleep(every_s)  # the display's refresh period, not a synchronisation
-                for key, msg in _decoded(_drain(extra)):
+                for key, msg in decoded(drain(extra)):
                     stream.write(format_message(key, msg) + "\n")
-                for key, msg in _decoded(_drain(stop)):
+                for key, msg in decoded(drain(stop)):
                     stopped = f"{key.split('/')[1]} stopped: {msg.get('reason')}\n"
                 # Only the samples of the minute shown are decoded (newest first).
                 for what, sub in subs.items():
-                    raw[what] = (raw[what] + _drain(sub))[-KEEP:]
+                    raw[what] = (raw[what] + drain(sub))[-KEEP:]
                 shown = _newest_minute(raw)
                 if shown is not None:
                     run, k, parts = shown
@@ -217,7 +217,7 @@ def monitor(
         finally:
             for sub in [*subs.values(), stop, extra]:  # drained: close() never waits on them
                 if sub is not None:
-                    _drain(sub)
+                    drain(sub)
                     sub.undeclare()
     return printed
 
@@ -225,7 +225,7 @@ def monitor(
 def _newest_minute(raw: dict[str, list]) -> tuple[str, int, dict[str, dict]] | None:
     """(run, minute, parts) of the newest minute the orchestrator's status closed, with the
     grid and flexibility messages of that minute if they are among the kept samples."""
-    for key, msg in _decoded(reversed(raw["status"])):
+    for key, msg in decoded(reversed(raw["status"])):
         if msg.get("event") == "step":
             run, k = key.split("/")[1], int(msg["step"])
             break
@@ -233,14 +233,14 @@ def _newest_minute(raw: dict[str, list]) -> tuple[str, int, dict[str, dict]] | N
         return None
     parts = {"status": msg}
     for what in ("grid", "flex"):
-        for key, m in _decoded(reversed(raw[what])):
+        for key, m in decoded(reversed(raw[what])):
             if key.split("/")[1] == run and int(m["step"]) == k:
                 parts[what] = m
                 break
     return run, k, parts
 
 
-def _drain(sub) -> list[tuple[str, bytes]]:
+def drain(sub) -> list[tuple[str, bytes]]:
     """Every queued sample of ``sub`` as ``(key, payload)``, undecoded."""
     out = []
     while sub is not None and (sample := sub.try_recv()) is not None:
@@ -248,7 +248,7 @@ def _drain(sub) -> list[tuple[str, bytes]]:
     return out
 
 
-def _decoded(samples):
+def decoded(samples):
     """``(key, message)`` of each pvcosim message among ``(key, payload)`` pairs, a batch's
     minutes one by one (:func:`pvcosim.bus.schema.unbatch`)."""
     for key, payload in samples:

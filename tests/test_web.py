@@ -215,7 +215,8 @@ def test_the_page_follows_a_live_run_in_chromium(live_run):
     page.close()
     assert "running" in head and f"of {MINUTES} recorded steps" in head, head
     # nothing came from anywhere but the dashboard (BokehJS is the wheel's)
-    assert requested and all(u.startswith(url) or u.startswith("ws") for u in requested), requested
+    ws = "ws" + url.removeprefix("http")  # the page's websocket: to the dashboard too
+    assert requested and all(u.startswith((url, ws)) for u in requested), requested
     html = urllib.request.urlopen(url, timeout=10).read().decode()
     assert "/static/js/bokeh" in html
     foreign = [u for u in re.findall(r"(?:https?:)?//[\w.:-]+", html) if url.rstrip("/") not in u]

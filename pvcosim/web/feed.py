@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import concurrent.futures
 import json
-import math
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -31,8 +30,12 @@ from typing import Any
 
 import numpy as np
 
-#: ANSI C84.1 range A at the service entrance [p.u.].
-ANSI_LOW_PU, ANSI_HIGH_PU = 0.95, 1.05
+from pvcosim.monitor import drain
+from pvcosim.plan import steps_in
+
+# ANSI C84.1 range A at the service entrance [p.u.]: the recorder's, which its metrics use
+from pvcosim.services.recorder.results import ANSI_HIGH_PU, ANSI_LOW_PU
+
 #: Rows kept per series (the oldest go beyond): two days of minutes.
 KEEP_ROWS = 2 * 1440
 #: Samples Zenoh keeps per subscription between two polls (older ones are dropped).
@@ -118,21 +121,15 @@ class Board:
         self.plan = plan
         run = (plan or {}).get("scenario", {}).get("run", {})
         self.step_s = int(run.get("step_s", 60))
-        per_min = max(1, 60 // self.step_s) if self.step_s < 60 else None
-
-        def steps_in(minutes: int) -> int:
-            return minutes * per_min if per_min else minutes * 60 // self.step_s
-
         if plan is not None:
-            self.record_from = steps_in(int(run.get("start_minute", 0)))
-            self.last_step = self.record_from + steps_in(int(run["minutes"])) - 1
-            self.first_step = self.record_from - steps_in(int(run.get("warmup_min", 0)))
+            self.record_from = steps_in(run.get("start_minute", 0), self.step_s)
+            self.last_step = self.record_from + steps_in(run["minutes"], self.step_s) - 1
             grid = plan["scenario"].get("grid", {})
             self.svr = bool(grid.get("svr", {}).get("enabled", False))
             self.monitored_bus = grid.get("monitored_bus")
             self.n_houses = len(plan.get("house_bus", [])) or None
         else:
-            self.record_from = self.last_step = self.first_step = None
+            self.record_from = self.last_step = None
             self.svr = self.monitored_bus = self.n_houses = None
 
     def _clear(self) -> None:
@@ -332,33 +329,15 @@ class Board:
         return out
 
 
-def _finite(x: Any) -> bool:
-    return isinstance(x, int | float) and math.isfinite(x)
-
-
 # -- live --------------------------------------------------------------------------------------
-def _drain(sub) -> list[tuple[str, bytes]]:
-    """Every queued sample of ``sub`` as ``(key, payload)``, undecoded."""
-    out = []
-    while sub is not None and (sample := sub.try_recv()) is not None:
-        out.append((str(sample.key_expr), sample.payload.to_bytes()))
-    return out
-
-
 def _messages(samples):
-    """``(key, message)`` for each pvcosim message of the samples, a batch step by step."""
-    from pvcosim.bus.codec import decode
-    from pvcosim.bus.schema import unbatch
+    """``(key, message)`` for each pvcosim message of the samples, a batch step by step
+    (:func:`pvcosim.monitor.decoded`), those stamped with an integer step."""
+    from pvcosim.monitor import decoded
 
-    for key, payload in samples:
-        try:
-            msg = decode(payload)
-        except Exception:  # noqa: BLE001 - not a pvcosim payload: not shown
-            continue
-        if isinstance(msg, dict) and isinstance(msg.get("step"), int):
-            for m in unbatch(msg):
-                if isinstance(m, dict):
-                    yield key, m
+    for key, m in decoded(samples):
+        if isinstance(m.get("step"), int):
+            yield key, m
 
 
 def read_json(path: Path) -> dict[str, Any] | None:
@@ -470,7 +449,7 @@ class LiveFeed:
 
     def _close_session(self) -> None:
         for sub in self.subs.values():  # drained: the close never waits on them
-            _drain(sub)
+            drain(sub)
             sub.undeclare()
         self.subs = {}
         if self.session is not None:
@@ -561,7 +540,7 @@ class LiveFeed:
                 ("houses", self._houses),
                 ("stop", lambda _k, m: b.on_stop(m)),
             ):
-                for key, msg in _messages(_drain(self.subs[what])):
+                for key, msg in _messages(drain(self.subs[what])):
                     try:
                         take(key, msg)
                     except (KeyError, TypeError, ValueError, IndexError) as exc:
@@ -589,17 +568,17 @@ class LiveFeed:
 
 
 # -- a results folder --------------------------------------------------------------------------
-def _read_table(folder: Path, name: str, columns: list[str]):
-    """Columns of a results table (``t_s`` from ``minute`` for tables without it)."""
-    import pandas as pd
+def _read_table(folder: Path, name: str, columns: list[str], last_files: int):
+    """Columns of a results table's last ``last_files`` day files (``t_s`` from ``minute``
+    for tables without it)."""
     import pyarrow.parquet as pq
 
-    path = folder / f"{name}.parquet"
-    have = set(pq.read_schema(next(iter(sorted(path.glob("*.parquet"))))).names)
+    files = sorted((folder / f"{name}.parquet").glob("*.parquet"))[-last_files:]
+    have = set(pq.read_schema(files[0]).names)
     cols = [c for c in columns if c in have]
     if "t_s" not in have:
         cols = ["minute", *[c for c in cols if c != "t_s"]]
-    df = pd.read_parquet(path, columns=cols)
+    df = pq.read_table(files, columns=cols).to_pandas()
     if "t_s" not in df:
         df["t_s"] = df["minute"].astype("int64") * 60
     return df
@@ -664,9 +643,12 @@ def _fill(board: Board, folder: Path) -> None:
             for d in ("up", "down")
         ),
     ]
-    system = _read_table(folder, "system", sysc).sort_values("t_s")
-    bus = _read_table(folder, "bus", ["t_s", "bus", "v_pu", "p_load_kw", "p_pv_kw"])
-    house = _read_table(folder, "house", ["t_s", "t_zone_c"])
+    # a day file a simulated day: the last ones that hold the KEEP_ROWS steps shown (a year's
+    # house table is never read whole), one more for a first day that is not whole
+    days = -(-KEEP_ROWS * step_s // 86400) + 1
+    system = _read_table(folder, "system", sysc, days).sort_values("t_s")
+    bus = _read_table(folder, "bus", ["t_s", "bus", "v_pu", "p_load_kw", "p_pv_kw"], days)
+    house = _read_table(folder, "house", ["t_s", "t_zone_c"], days)
     first_bus = int(bus["bus"].min())
     g = bus.groupby("t_s")
     per = g.agg(p_load_kw=("p_load_kw", "sum"), p_pv_kw=("p_pv_kw", "sum"))

@@ -57,7 +57,6 @@ COLORS = {
     "temp": "#ff7f0e",
     "pv": "#e6ab02",
     "load": "#7570b3",
-    "net": "#444444",
     "timing": "#6a51a3",
 }
 
@@ -474,7 +473,6 @@ def run_server(
     *,
     seconds: float | None = None,
     ready: Callable[[str], None] | None = None,
-    allow_origin: list[str] | None = None,
 ) -> None:
     """Serve ``board`` on ``address:port`` until ``seconds`` passed, SIGINT or SIGTERM;
     ``poll`` (the live feed's) is called every :data:`POLL_S`, ``ready(url)`` once the
@@ -500,7 +498,7 @@ def run_server(
         raise WebError(f"--web: cannot listen on {address}:{port}: {exc.strerror or exc}") from None
     app = _Tornado(
         {"/": Application(FunctionHandler(make_doc))},
-        extra_websocket_origins=allow_origin or _origins(address, port),
+        extra_websocket_origins=_origins(address, port),
         check_unused_sessions_milliseconds=2000,
         unused_session_lifetime_milliseconds=5000,
     )
