@@ -522,7 +522,11 @@ def labels(runs: list[Results]) -> list[str]:
     return out
 
 
-def compare(runs: Iterable[Results | str | Path], out: str | Path | None = None) -> pd.DataFrame:
+def compare(
+    runs: Iterable[Results | str | Path],
+    out: str | Path | None = None,
+    formats: tuple[str, ...] = ("png",),
+) -> pd.DataFrame:
     """Runs side by side: one table of metrics and overlay figures.
 
     Parameters
@@ -532,6 +536,8 @@ def compare(runs: Iterable[Results | str | Path], out: str | Path | None = None)
         Folder for ``comparison.md``, ``comparison.csv`` and the figures
         ``compare_voltage.png``, ``compare_taps.png``, ``compare_hvac.png``,
         ``compare_comfort.png`` (nothing written when None).
+    formats : tuple of str
+        The figures' formats (:data:`pvcosim.report.FORMATS`; default PNG).
 
     Returns
     -------
@@ -551,7 +557,7 @@ def compare(runs: Iterable[Results | str | Path], out: str | Path | None = None)
         o.mkdir(parents=True, exist_ok=True)
         table.to_csv(o / "comparison.csv")
         (o / "comparison.md").write_text(comparison_markdown(table, rs), encoding="utf-8")
-        compare_figures(rs, names, o)
+        compare_figures(rs, names, o, formats)
     return table
 
 

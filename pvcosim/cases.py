@@ -144,7 +144,10 @@ def _bus_v(d: Path, bus: int) -> pd.Series:
 def _excursion(v_pu: pd.Series) -> float:
     """ANSI C84.1 range A excursion: the sum over minutes of the distance outside 0.95-1.05 p.u.
     [p.u.-min]."""
-    return float((np.maximum(0.95 - v_pu, 0) + np.maximum(v_pu - 1.05, 0)).sum())
+    from pvcosim.report import ANSI_PU
+
+    lo, hi = ANSI_PU
+    return float((np.maximum(lo - v_pu, 0) + np.maximum(v_pu - hi, 0)).sum())
 
 
 def tap_moves_taken_apart(
@@ -499,7 +502,7 @@ def run_ensemble(
         first = [s.out for s in runs if s.seed == seeds[0] and s.day == days[0]
                  and (s.out / "metrics.json").exists()]  # fmt: skip
         if first:
-            compare(first, out=out / "compare")
+            compare(first, out=out / "compare", formats=formats)
     return path
 
 
@@ -968,7 +971,7 @@ def compare_figures(
     from pvcosim.report import (
         CASE_COLORS,
         ansi_lines,
-        band_label,
+        band_span,
         legend_below,
         pyplot,
         save_figure,
@@ -985,10 +988,7 @@ def compare_figures(
         start, span = _case_times(have, pair)
         note = _aborted_cases(have, pair)
         fig, ax = plt.subplots(figsize=(7.0, 3.4))
-        band = svr_band(_scenario(have["case3"]))
-        if band is not None:
-            b, lo, hi = band
-            ax.axhspan(lo, hi, color="#009E73", alpha=0.18, lw=0, label=band_label(band))
+        band_span(ax, svr_band(_scenario(have["case3"])))
         for c in pair:
             v = _bus_v(have[c], 6)
             ax.plot(_at(start, v.index), v, lw=0.8, color=CASE_COLORS[c], label=_case_label(c))

@@ -311,6 +311,13 @@ def band_label(band: tuple[int, float, float]) -> str:
     return f"SVR band at bus {b}: {(lo + hi) / 2:.3f} ± {(hi - lo) / 2:.4f} p.u."
 
 
+def band_span(ax, band: tuple[int, float, float] | None) -> None:
+    """The SVR's band (:func:`svr_band`) shaded and labelled on ``ax``; nothing when None."""
+    if band is not None:
+        ax.axhspan(band[1], band[2], color=COLORS["band"], alpha=0.18, lw=0,
+                   label=band_label(band))  # fmt: skip
+
+
 def svr_band(scenario: dict[str, Any]) -> tuple[int, float, float] | None:
     """(regulated bus, lower, upper bound [p.u.]) of a scenario's step voltage regulator:
     ``setpoint_pu -+ deadband_pu`` (``deadband_pu`` is the band's half-width,
@@ -489,9 +496,7 @@ def _fig08(plt, bus, system, scenario, start, span, save) -> list[Path]:
                                       gridspec_kw={"height_ratios": [3, 1]})  # fmt: skip
     else:
         fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    if band is not None:
-        b, lo, hi = band
-        ax.axhspan(lo, hi, color=COLORS["band"], alpha=0.18, lw=0, label=band_label(band))
+    band_span(ax, band)
     for b in (6, 33):
         v = bus[bus.bus == b].set_index("minute").v_pu
         ax.plot(times(start, v.index), v, color=COLORS[f"bus{b}"], lw=0.9, label=f"bus {b}")

@@ -149,7 +149,9 @@ def test_units_are_symbols_and_reference_lines_are_labelled(drawn):
     assert "cooling deadband 22.75-23.25 °C" in every["fig13_zone_temperatures"]
     assert "voltage (p.u.)" in every["fig08_voltage"]
     assert "ANSI C84.1 range A, 0.95 / 1.05 p.u." in every["fig08_voltage"]
-    assert "0.95 p.u." in every["fig08_voltage"] and "1.05 p.u." in every["fig08_voltage"]
+    # each limit also labelled at the axes' right end, on its own (not only in the legend)
+    ends = {t.get_text() for t in rec.figures["fig08_voltage"].axes[0].texts}
+    assert {"0.95 p.u.", "1.05 p.u."} <= ends, ends
     assert "power (kW)" in every["fig09_flexibility"]
     assert "power (MW)" in every["fig07_pv_load"]
     assert "jittered by ±0.08" in every["fig03_cycling"]  # the display jitter is stated
@@ -213,7 +215,7 @@ def test_a_run_of_several_days_draws_its_days_by_date(two_days, monkeypatch, tmp
     rec = Recorder(monkeypatch)
     paths = report.make_report(two_days, tmp_path)
     assert {p.stem for p in paths} == DAY_FIGURES | YEAR_FIGURES
-    assert all(p.stat().st_size > 5_000 for p in paths)
+    assert all(png_dpi(p) == pytest.approx((200, 200), abs=0.5) for p in paths)
     daily = rec.figures["year01_daily"].axes[-1]
     assert isinstance(daily.xaxis.get_major_formatter(), mdates.ConciseDateFormatter)
     assert "local date" in daily.get_xlabel()
@@ -252,6 +254,12 @@ def test_the_cross_case_and_comparison_figures_have_time_axes(case3, tmp_path, m
     r = pvcosim.load(case3)
     out = api_compare([r, r], ["a", "b"], tmp_path, formats=("pdf",))
     assert [p.suffix for p in out] == [".pdf"] * 4
+    # pvcosim.compare (the compare/ folder of `pvcosim cases --format`) passes its formats on
+    pvcosim.compare([r, r], out=tmp_path / "cmp", formats=("png", "svg"))
+    assert {p.name for p in (tmp_path / "cmp").glob("compare_voltage.*")} == {
+        "compare_voltage.png",
+        "compare_voltage.svg",
+    }
     volt = rec.figures["compare_voltage"].axes[0]
     assert volt.get_ylabel() == "bus 6 voltage (p.u.)" and "UTC-07:00" in volt.get_xlabel()
     q = {"excursion_pu_min": 1.0, "taps": 4, "cycles_per_unit": 50.0, "zone_exc_c": 0.1}
