@@ -176,7 +176,9 @@ def _interrupt(out: Path, router: str, ready) -> tuple[int, str, dict]:
     """Start a run, send SIGINT (Ctrl-C) once ``ready(out, stderr so far)``; returns the exit
     status, stderr and the manifest."""
     proc = subprocess.Popen(
-        _run_cmd(out, router, minutes=600), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        # five days of 3 houses: long enough that the run is still going when the signal
+        # comes (600 minutes ran out first on a fast machine: a race in the test)
+        _run_cmd(out, router, minutes=7200), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
     try:
