@@ -441,77 +441,59 @@ def test_a_series_keeps_its_newest_rows_and_readers_catch_up():
     assert s.base == 2 and s.since(0) is None and s.since(2) == {"t_h": [2, 3, 4, 5]}
 
 
-class _Payload(bytes):
-    def to_bytes(self) -> bytes:
-        return bytes(self)
-
-
-class _Sample:
-    def __init__(self, key: str, payload: bytes):
-        self.key_expr, self.payload = key, _Payload(payload)
-
-
-class _Sub:
-    """Stands in for a subscription's ring channel."""
-
-    def __init__(self):
-        self.queue: list[_Sample] = []
-
-    def try_recv(self):
-        return self.queue.pop(0) if self.queue else None
-
-    def undeclare(self) -> None:
-        pass
-
-
-class _Session:
-    def close(self) -> None:
-        pass
-
-
-def test_the_live_feed_follows_the_credentials_file_to_a_new_run(tmp_path):
-    """The feed waits for the credentials, attaches with them, takes the messages queued in
-    its subscriptions at each poll, and attaches anew, every plot emptied, when a new run
-    writes new credentials into the file (the session is stood in for: no bus here)."""
-    from pvcosim.bus.codec import encode
-    from pvcosim.bus.security import Identity, write_identity
+def test_the_live_feed_follows_a_new_run_in_the_same_folder(tmp_path, router_endpoint):
+    """On a real bus: the feed waits for the credentials, attaches with them and fills the
+    board from two real runs, one after the other, into the same folder; the second run's new
+    credentials (keys of a new CA) make it attach anew, every plot emptied; when that
+    run ends and takes its credentials away, the page keeps what it has."""
+    from pvcosim.bus.security import read_identity
     from pvcosim.web.feed import LiveFeed
 
-    opened = []
+    out = tmp_path / "out"
+    cred = out / "monitor.json"
+    # 3 houses, 20 minutes at 300 simulated seconds a second: 4 s of a real run
+    cmd = [sys.executable, "-m", "pvcosim", "run", str(CASE3), "--out", str(out), "--houses",
+           "3", "--minutes", "20", "--warmup", "0", "--set", "houses.prewarm_days=0",
+           "--realtime", "300", "--router", router_endpoint, "--quiet"]  # fmt: skip
+    procs: list[subprocess.Popen] = []
 
-    class Feed(LiveFeed):
-        def _open(self, ident):
-            subs = {w: _Sub() for w in ("grid", "flex", "houses", "status", "stop")}
-            opened.append((ident, subs))
-            return _Session(), subs
+    def start() -> subprocess.Popen:
+        procs.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                      text=True, start_new_session=True))  # fmt: skip
+        return procs[-1]
 
-    def poll_until(cond) -> None:
-        deadline = time.monotonic() + 10
+    def poll_until(cond, proc) -> None:
+        deadline = time.monotonic() + 60
         while not cond():
+            assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, board.note
             feed.poll()
-            time.sleep(0.01)
+            time.sleep(0.05)
 
-    cred = tmp_path / "monitor.json"
     board = Board("?")
-    feed = Feed(board, credentials=cred)
+    feed = LiveFeed(board, credentials=cred)
     try:
         feed.poll()
-        assert not opened and "waiting for monitor.json" in board.note
-        write_identity(cred, Identity("r1", "monitor", "pw", "tcp/127.0.0.1:1"))
-        poll_until(lambda: feed.subs)
-        assert board.run_id == "r1" and opened[0][0].password == "pw"
-        for k in range(3):
-            msg = {"run": "r1", "sender": "grid", **grid_msg(k, 1.0)}
-            feed.subs["grid"].queue.append(_Sample("pvcosim/r1/data/grid/grid", encode(msg)))
+        assert not feed.subs and "waiting for monitor.json" in board.note
+        first = start()
+        poll_until(lambda: len(board.grid) >= 3, first)
+        assert board.run_id == "case3" and feed.subs
+        keys, generation, subs = read_identity(cred).tls, board.generation, feed.subs
+        assert first.wait(60) == 0, first.stderr.read()
+        second = start()
+        poll_until(
+            lambda: board.generation > generation and feed.subs is not subs and len(board.grid),
+            second,
+        )
+        assert read_identity(cred).tls != keys  # attached with the new run's keys (a new CA)
+        assert len(board.grid) < 20  # emptied: only the second run's steps
+        assert second.wait(60) == 0, second.stderr.read()
+        assert not cred.exists()  # the run ended: its credentials are gone
+        shown = len(board.grid)
         feed.poll()
-        assert len(board.grid) == 3 and board.profile_step == 2
-        generation = board.generation
-        write_identity(cred, Identity("r1", "monitor", "pw2", "tcp/127.0.0.1:1"))  # a new run
-        poll_until(lambda: len(opened) == 2 and feed.subs is opened[1][1])
-        assert board.generation > generation and len(board.grid) == 0
-        cred.unlink()  # the run ended: the page keeps what it has
-        feed.poll()
-        assert feed.subs is opened[1][1]
+        assert feed.subs and len(board.grid) >= shown  # the page keeps the last run
     finally:
         feed.close()
+        for proc in procs:
+            stop(proc)
+            proc.stderr.close()
