@@ -411,13 +411,7 @@ class Page:
                 prog += f" of the run's last step {p['of_last']}"
             if b.wall_s_per_step:
                 prog += f", {1000 * b.wall_s_per_step:.1f} ms wall time per step"
-        state = {
-            "waiting": "waiting",
-            "warm-up": "warm-up",
-            "running": "running",
-            "completed": "completed",
-            "stopped": "stopped",
-        }[p["phase"]]
+        state = p["phase"]  # waiting, warm-up, running, completed or stopped (Board.progress)
         color = {"completed": "#2ca02c", "stopped": "#d62728"}.get(p["phase"], "#1f77b4")
         line = f"<span style='color:{color}'><b>{state}</b></span> &middot; {prog}"
         if b.stopped and b.stopped["reason"] and b.stopped["reason"] != state:
