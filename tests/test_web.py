@@ -451,10 +451,12 @@ def test_the_live_feed_follows_a_new_run_in_the_same_folder(tmp_path, router_end
 
     out = tmp_path / "out"
     cred = out / "monitor.json"
-    # 3 houses, 20 minutes at 300 simulated seconds a second: 4 s of a real run
+    # 3 houses, 20 minutes at 300 simulated seconds a second: 4 s of a real run, paced only
+    # so that the feed sees it go (a slow start on a cold machine is not this test's matter)
     cmd = [sys.executable, "-m", "pvcosim", "run", str(CASE3), "--out", str(out), "--houses",
            "3", "--minutes", "20", "--warmup", "0", "--set", "houses.prewarm_days=0",
-           "--realtime", "300", "--router", router_endpoint, "--quiet"]  # fmt: skip
+           "--realtime", "300", "--set", "run.realtime_tolerance_s=60", "--router",
+           router_endpoint, "--quiet"]  # fmt: skip
     procs: list[subprocess.Popen] = []
 
     def start() -> subprocess.Popen:
