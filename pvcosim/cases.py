@@ -60,6 +60,7 @@ QUANTITIES = (
     ("used_dhw_kw_min", "DHW flexibility procured [kW-min]"),
     ("against_band", "switchings against the band (HVAC + DHW)"),
     ("load_peak_share", "15-minute peak of the building load / feeder capacity (4548.5 kVA)"),
+    ("house_peak_kw", "houses.house_peak_kw, the scaling that gives it [kW]"),
 )
 
 
@@ -150,6 +151,16 @@ def _excursion(v_pu: pd.Series) -> float:
     return float((np.maximum(lo - v_pu, 0) + np.maximum(v_pu - hi, 0)).sum())
 
 
+def _usable_hvac(s: pd.DataFrame, side: str) -> pd.Series:
+    """The HVAC flexibility a strategy could use toward ``side`` [kW]: its own count after its
+    masks where it records one (``ctl_hvac_usable_*_kw``, the priority controller), else the
+    ramp group's (after the lock-out and mode masks of the groups)."""
+    col = f"ctl_hvac_usable_{side}_kw"
+    if col in s and s[col].notna().any():
+        return s[col].fillna(s[f"flex_hvac_{side}_kw"])
+    return s[f"flex_hvac_{side}_kw"]
+
+
 def tap_moves_taken_apart(
     system: pd.DataFrame, setpoint_pu: float, deadband_pu: float, exhausted_share: float = 0.98
 ) -> dict[str, Any]:
@@ -157,28 +168,34 @@ def tap_moves_taken_apart(
 
     A tap moves at minute k after the regulated voltage has been out of band since minute k-1
     (``grid.svr.delay_s = 60``); the controller saw that voltage at k-1 and its commands act at
-    k. The move was unavoidable for lack of flexibility only if at k-1 the controller procured
-    (nearly) all the flexibility available in the direction the voltage needed.
+    k. A raised tap needed ramp-down flexibility (switching load off), a lowered one ramp-up.
+    The move came for lack of flexibility when the controller's report of k-1 said its
+    flexibility in that direction was exhausted (``flex_exhausted``, after every mask its
+    strategy applies; a run without reports: procured / available at or above
+    ``exhausted_share``).
 
     Parameters
     ----------
     system : pandas.DataFrame
-        ``system.parquet`` of one run: ``minute``, ``tap_moves``, ``v_control_pu`` and the
-        ``flex_*_kw`` and ``used_*_kw`` columns (HVAC and DHW, up and down).
+        ``system.parquet`` of one run: ``minute``, ``tap``, ``tap_moves``, ``v_control_pu``,
+        the ``flex_*_kw`` and ``used_*_kw`` columns, and where recorded ``flex_exhausted``,
+        ``tap_backstop`` and ``ctl_hvac_usable_*_kw``.
     setpoint_pu, deadband_pu : float
         The controller's band at its control bus [p.u.].
     exhausted_share : float, optional
-        Procured / available at or above which the flexibility counts as exhausted.
+        Procured / available at or above which the flexibility counts as exhausted where no
+        report was recorded.
 
     Returns
     -------
     dict
         ``tap_move_minutes`` (minutes with a move, warm-up excluded), ``tap_moves_exhausted``
         (of them: the flexibility in the needed direction exhausted at k-1),
-        ``tap_moves_band_before`` (the voltage inside the band at k-1: nothing to procure),
-        ``procured_share_before_move`` (mean procured / available at k-1 over the moves the
-        voltage was out of band before), ``gap_before_move_pu`` (median distance outside the
-        band at k-1 [p.u.]); None values where there was no move.
+        ``tap_moves_backstop`` (made by the regulator's backstop, the flexibility not
+        exhausted), ``tap_moves_band_before`` (the voltage inside the band at k-1, counted
+        apart), ``procured_share_before_move`` (mean procured / usable at k-1 over the others),
+        ``gap_before_move_pu`` (median distance outside the band at k-1 [p.u.]); None values
+        where there was no move.
     """
     from pvcosim.control.voltage_control import ControlSettings
 
@@ -187,27 +204,66 @@ def tap_moves_taken_apart(
     moves = [int(k) for k in s.index[s.tap_moves.fillna(0) > 0] if k - 1 in s.index]
     band = ControlSettings(setpoint_pu, deadband_pu)
     lo, hi = band.lower_pu, band.upper_pu
+    reported = "flex_exhausted" in s and s.flex_exhausted.notna().any()
     exhausted, inside, shares, gaps = 0, 0, [], []
     for k in moves:
         r = s.loc[k - 1]
         v = float(r.v_control_pu)
-        if lo <= v <= hi:
+        if lo <= v <= hi:  # nothing to procure at k-1
             inside += 1
             continue
-        side = "up" if v > hi else "down"  # up: more load lowers an over-voltage
-        flex = float(r[f"flex_hvac_{side}_kw"] + r[f"flex_dhw_{side}_kw"])
+        raised = float(s.tap[k] - s.tap[k - 1]) > 0
+        side = "down" if raised else "up"  # down: less load lifts an under-voltage
+        usable = float(_usable_hvac(s, side)[k - 1] + r[f"flex_dhw_{side}_kw"])
         used = float(r[f"used_hvac_{side}_kw"] + r[f"used_dhw_{side}_kw"])
-        share = used / flex if flex > 0 else 1.0
-        exhausted += share >= exhausted_share
+        share = used / usable if usable > 0 else 1.0
+        if reported:
+            exhausted += bool(r.flex_exhausted == (-1 if raised else 1))
+        else:
+            exhausted += share >= exhausted_share
         shares.append(share)
         gaps.append(v - hi if v > hi else lo - v)
+    backstop = int(s.tap_backstop.fillna(0).gt(0).sum()) if "tap_backstop" in s else 0
     return {
         "tap_move_minutes": len(moves),
         "tap_moves_exhausted": exhausted,
+        "tap_moves_backstop": backstop,
         "tap_moves_band_before": inside,
         "procured_share_before_move": float(np.mean(shares)) if shares else None,
         "gap_before_move_pu": float(np.median(gaps)) if gaps else None,
     }
+
+
+def flexibility_use(system: pd.DataFrame) -> dict[str, Any]:
+    """How a controlled run used its flexibility, after every mask, per group and direction.
+
+    For each direction (``down``: switching off, called for an under-voltage; ``up``): the
+    minutes the controller called it (procured any of it, or reported it exhausted), the
+    minutes it reported it exhausted (``flex_exhausted``), and over the called minutes the
+    mean share of the usable HVAC flexibility (:func:`_usable_hvac`) and of the available DHW
+    flexibility it procured (minutes with none of a group usable left out of its mean).
+
+    Returns
+    -------
+    dict
+        ``called_{d}_min``, ``exhausted_{d}_min``, ``hvac_share_{d}``, ``dhw_share_{d}`` for
+        ``d`` in ``down``, ``up`` (shares None where it never called that direction).
+    """
+    s = system.set_index("minute").sort_index()
+    s = s[s.index >= 0]
+    out: dict[str, Any] = {}
+    for side, report in (("down", -1), ("up", 1)):
+        used_h, used_d = s[f"used_hvac_{side}_kw"].fillna(0), s[f"used_dhw_{side}_kw"].fillna(0)
+        ex = s.flex_exhausted == report if "flex_exhausted" in s else pd.Series(False, s.index)
+        called = (used_h + used_d > 0) | ex
+        usable_h, avail_d = _usable_hvac(s, side)[called], s[f"flex_dhw_{side}_kw"][called]
+        out[f"called_{side}_min"] = int(called.sum())
+        out[f"exhausted_{side}_min"] = int(ex.sum())
+        h = (used_h[called] / usable_h.where(usable_h > 0)).dropna()
+        d = (used_d[called] / avail_d.where(avail_d > 0)).dropna()
+        out[f"hvac_share_{side}"] = float(h.mean()) if len(h) else None
+        out[f"dhw_share_{side}"] = float(d.mean()) if len(d) else None
+    return out
 
 
 def case_summary(d: Path) -> dict[str, Any]:
@@ -219,10 +275,18 @@ def case_summary(d: Path) -> dict[str, Any]:
     # excursion. What it leaves are minute-scale dips around a mean inside the range.
     hourly = v33.rolling(60, center=True, min_periods=1).mean()
     system = pd.read_parquet(d / "system.parquet")
-    bus = pd.read_parquet(d / "bus.parquet", columns=["minute", "p_load_kw", "q_load_kvar"])
-    load = bus.groupby("minute")[["p_load_kw", "q_load_kvar"]].sum()
-    s_kva = np.hypot(load.p_load_kw, load.q_load_kvar).rolling(15).mean()
+    bus = pd.read_parquet(d / "bus.parquet", columns=["minute", "t_s", "p_load_kw", "q_load_kvar"])
+    load = bus.groupby("t_s")[["minute", "p_load_kw", "q_load_kvar"]].agg(
+        {"minute": "first", "p_load_kw": "sum", "q_load_kvar": "sum"}
+    )
+    # the building load's apparent power of every minute (the mean of its steps; a step of
+    # several minutes holds through each of them)
+    s_kva = np.hypot(load.p_load_kw, load.q_load_kvar).groupby(load.minute).mean()
     scenario = json.loads((d / "manifest.json").read_text())["scenario"]
+    step_min = max(1, int(scenario["run"].get("step_s", 60)) // 60)
+    if step_min > 1 and len(s_kva):
+        s_kva = s_kva.reindex(range(s_kva.index.min(), s_kva.index.max() + step_min)).ffill()
+    from pvcosim.loading import peak_share
     from pvcosim.plan import feeder_of
 
     capacity_kva = float(np.sum(feeder_of(scenario).s_kva))
@@ -234,6 +298,8 @@ def case_summary(d: Path) -> dict[str, Any]:
     taps: dict[str, Any] = {}
     if m["svr_tap_operations"] is not None and ctl.get("mode") == "voltage_support":
         taps = tap_moves_taken_apart(system, ctl["setpoint_pu"], ctl["deadband_pu"])
+    if ctl.get("mode") == "voltage_support":
+        taps.update(flexibility_use(system))
     return {
         **taps,
         # the set-up, to tell whether the paper's figures (100 houses, a day) compare
@@ -252,7 +318,9 @@ def case_summary(d: Path) -> dict[str, Any]:
         "used_dhw_kw_min": float((system.used_dhw_up_kw + system.used_dhw_down_kw).sum()),
         "against_band": int(against),
         # paper sec 4.3: "aggregate load close to (~75 % of) the feeder nominal capacity"
-        "load_peak_share": float(s_kva.max() / capacity_kva) if capacity_kva else None,
+        "load_peak_share": peak_share(s_kva.to_numpy(), capacity_kva) if capacity_kva else None,
+        # the scaling that gives it (calibrated per run by the studies: --peak-share)
+        "house_peak_kw": float(scenario["houses"]["house_peak_kw"]),
     }
 
 
@@ -303,6 +371,58 @@ def plan_runs(out: Path, cases, seeds, days, overrides: dict[str, Any]) -> list[
     if errors:
         raise ScenarioError(sorted(set(errors)), "pvcosim cases")
     return runs
+
+
+def calibrate_loading(
+    runs: list[RunSpec], peak_share: float | None, log=print, source: str = "pvcosim cases"
+) -> dict[Path, Any]:
+    """Scale every run's houses so that its Case 1 peaks at ``peak_share`` of the feeder.
+
+    Each run's ``houses.house_peak_kw`` is set (in its overrides) to the value at which the
+    15-minute peak of the whole building load in Case 1 of its day, seed and options is
+    ``peak_share`` of the feeder's capacity (:func:`pvcosim.loading.calibrated_house_peak_kw`:
+    the houses under their own thermostats, stepped in-process, as the building pools of its
+    Case 1 would). So a run differs from another of its day and seed only by the options it
+    names, not by the feeder's loading those options would bring. ``peak_share`` None keeps
+    every run's scaling as its scenario gives it.
+
+    Returns
+    -------
+    dict
+        ``{run folder: Loading}`` of every calibrated run (empty with ``peak_share`` None).
+
+    Raises
+    ------
+    ScenarioError
+        A run sets ``houses.house_peak_kw`` itself while the loading is calibrated.
+    """
+    from pvcosim.loading import calibrated_house_peak_kw
+    from pvcosim.scenario import ScenarioError, load
+
+    if peak_share is None:
+        return {}
+    clash = [s.label for s in runs if "houses.house_peak_kw" in s.overrides]
+    if clash:
+        raise ScenarioError(
+            [f"{c}: houses.house_peak_kw is set by --peak-share (the loading is calibrated); "
+             "pass --peak-share 0 to give the scaling yourself" for c in clash], source
+        )  # fmt: skip
+    out: dict[Path, Any] = {}
+    seen: dict[str, float] = {}
+    for spec in runs:
+        scenario = load(scenario_dir() / f"{spec.case}.toml", spec.overrides)
+        try:
+            loading = calibrated_house_peak_kw(scenario, peak_share)
+        except ValueError as exc:
+            raise ScenarioError([f"--peak-share: {exc} (pass --peak-share 0)"], source) from None
+        spec.overrides = {**spec.overrides, "houses.house_peak_kw": loading.calibrated_kw}
+        out[spec.out] = loading
+        key = f"seed {spec.seed} {spec.day.label}"
+        if seen.get(key) != loading.calibrated_kw:
+            seen[key] = loading.calibrated_kw
+            log(f"{spec.label}: houses.house_peak_kw {loading.calibrated_kw:.4g} kW for a Case 1 "
+                f"peak at {peak_share:.0%} of the feeder")  # fmt: skip
+    return out
 
 
 def _already_done(spec: RunSpec) -> bool:
@@ -468,12 +588,15 @@ def run_ensemble(
     days: list[Day] | None = None,
     jobs: int | None = None,
     overrides: dict[str, Any] | None = None,
+    peak_share: float | None = None,
     figures: bool = True,
     formats: tuple[str, ...] = ("png",),
     log=print,
 ) -> Path:
     """Run every case for every seed and day; writes summary.json and comparison.md.
 
+    ``peak_share``: scale every (day, seed) pair's houses so that its Case 1 peaks at this
+    share of the feeder (:func:`calibrate_loading`; None: the scenarios' own scaling).
     Returns the path of comparison.md. Runs that fail are listed in summary.json with their
     error (and the command exits non-zero), the others are compared.
     """
@@ -484,6 +607,7 @@ def run_ensemble(
     seeds = seeds or [DEFAULTS["run"]["seed"]]
     days = days or [Day("scenario")]
     runs = plan_runs(out, cases, seeds, days, dict(overrides or {}))
+    calibrate_loading(runs, peak_share, log)
     summary_path = out / "summary.json"
 
     def write(results):
@@ -747,18 +871,43 @@ TAP_DIAGNOSTICS = (
     (TAP_EXHAUSTED_SHARE,
      lambda q: q["case3"]["tap_moves_exhausted"] / q["case3"]["tap_move_minutes"]
      if q["case3"].get("tap_move_minutes") else None),
-    ("Case 3, flexibility procured / available in the minute before a move (mean over moves)",
+    ("Case 3, flexibility procured / usable in the minute before a move (mean over moves)",
      lambda q: q["case3"].get("procured_share_before_move")),
     ("Case 3, bus-6 voltage outside the band in the minute before a move (median) [p.u.]",
      lambda q: q["case3"].get("gap_before_move_pu")),
 )  # fmt: skip
 
 
+def _use_lines() -> tuple:
+    """How Cases 3-5 used their flexibility, per direction and group (:func:`flexibility_use`):
+    one value per (day, seed) pair."""
+    lines = []
+    for case in ("case3", "case4", "case5"):
+        for side, what in (("down", "ramp-down"), ("up", "ramp-up")):
+            n = case[-1]
+            lines += [
+                (f"Case {n}, minutes {what} was called",
+                 lambda q, c=case, d=side: q[c].get(f"called_{d}_min")),
+                (f"Case {n}, minutes {what} was exhausted (reported)",
+                 lambda q, c=case, d=side: q[c].get(f"exhausted_{d}_min")),
+                (f"Case {n}, {what}: HVAC procured / usable (mean over the minutes called)",
+                 lambda q, c=case, d=side: q[c].get(f"hvac_share_{d}")),
+                (f"Case {n}, {what}: DHW procured / available (mean over the minutes called)",
+                 lambda q, c=case, d=side: q[c].get(f"dhw_share_{d}")),
+            ]  # fmt: skip
+    return tuple(lines)
+
+
+#: How the controlled cases used their flexibility (:func:`_use_lines`).
+USE_DIAGNOSTICS = _use_lines()
+
+
 def tap_totals(summary: dict[str, Any]) -> dict[str, int]:
-    """Case 3's tap moves over every run: all, after exhausted flexibility, after a minute in
-    band."""
+    """Case 3's tap moves over every run: all, after exhausted flexibility, by the backstop,
+    after a minute in band."""
     runs = [r["quantities"] for r in summary["runs"] if r["case"] == "case3" and "quantities" in r]
-    keys = ("tap_move_minutes", "tap_moves_exhausted", "tap_moves_band_before")
+    keys = ("tap_move_minutes", "tap_moves_exhausted", "tap_moves_backstop",
+            "tap_moves_band_before")  # fmt: skip
     return {k: sum(int(q.get(k) or 0) for q in runs) for k in keys}
 
 
@@ -837,10 +986,19 @@ def comparison_markdown(summary: dict[str, Any], command: str | None = None) -> 
           "60-minute centred mean; the rest is minute-scale dips around it."]),
         ("Case 3's tap moves taken apart", diagnostic_results(summary, TAP_DIAGNOSTICS, ("case3",)),
          ["A tap moves at minute k after bus 6 has been out of band since k-1; the",
-          "controller saw that voltage at k-1 and its commands act at k. Over all runs:",
+          "controller saw that voltage at k-1 and its commands act at k. A raised tap needed",
+          "ramp-down flexibility, a lowered one ramp-up. Over all runs:",
           f"{t['tap_move_minutes']} moves, {t['tap_moves_exhausted']} of them after a "
-          "minute with the flexibility in the needed direction exhausted, "
-          f"{t['tap_moves_band_before']} after a minute inside the band."]),
+          "minute in which the controller reported the flexibility in the needed direction "
+          f"exhausted (after every mask), {t['tap_moves_backstop']} by the regulator's "
+          f"backstop (`grid.svr.wait_max_s`), {t['tap_moves_band_before']} after a minute "
+          "inside the band."]),
+        ("Flexibility used, after every mask, per group",
+         diagnostic_results(summary, USE_DIAGNOSTICS, ("case3", "case4", "case5")),
+         ["Per direction, over the minutes the controller called it (procured some or",
+          "reported it exhausted): HVAC against what the strategy could use (its ramp group",
+          "less the lock-outs, the units at or past a bound and, where on, the comfort",
+          "guard), DHW against its ramp group."]),
     )  # fmt: skip
     for title, rows, intro in sections:
         if rows:

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from pvcosim.bus.config import DEFAULT_ROUTER
+from pvcosim.loading import PAPER_PEAK_SHARE
 
 DESCRIPTION = """\
 pvcosim: a distributed co-simulation of a PV-rich residential community. House FMUs (heat
@@ -159,6 +160,17 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _peak_share(args: argparse.Namespace, source: str) -> float | None:
+    """``--peak-share`` checked: a share in (0, 1], or None for 0 (no calibration)."""
+    from pvcosim.scenario import ScenarioError
+
+    share = args.peak_share
+    if not 0 <= share <= 1:
+        raise ScenarioError([f"--peak-share: must be in [0, 1] (0: no calibration), got {share}"],
+                            source)  # fmt: skip
+    return share or None
+
+
 def _strategies(args: argparse.Namespace) -> int:
     from pvcosim.study import run_strategies
 
@@ -171,6 +183,7 @@ def _strategies(args: argparse.Namespace) -> int:
         jobs=args.jobs,
         strategies=args.strategies,
         overrides=_overrides(args),
+        peak_share=_peak_share(args, "pvcosim strategies"),
         router=args.router,
         timeout_s=args.timeout,
         progress=not args.quiet,
@@ -273,7 +286,8 @@ def _cases(args: argparse.Namespace) -> int:
         raise ScenarioError([str(exc)], "pvcosim cases") from None
     path = run_ensemble(
         args.out, router=args.router, timeout_s=args.timeout, cases=cases, seeds=seeds,
-        days=days, jobs=args.jobs, overrides=_overrides(args), formats=formats,
+        days=days, jobs=args.jobs, overrides=_overrides(args),
+        peak_share=_peak_share(args, "pvcosim cases"), formats=formats,
         log=(lambda *_: None) if args.quiet else print,
     )  # fmt: skip
     text = path.read_text()
@@ -295,6 +309,7 @@ def _sensitivity(args: argparse.Namespace) -> int:
     path = run_sensitivity(
         args.out, router=args.router, timeout_s=args.timeout, seeds=seeds, days=days,
         jobs=args.jobs or default_jobs(), overrides=_overrides(args),
+        peak_share=_peak_share(args, "pvcosim sensitivity"),
         only=[c.strip() for c in args.only.split(",")] if args.only else None,
         log=(lambda *_: None) if args.quiet else print,
     )  # fmt: skip
@@ -459,6 +474,19 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"minutes{of or ' to simulate'} (run.minutes; default: the "
                         "scenario's)")  # fmt: skip
 
+    def peak_option(sp: argparse.ArgumentParser) -> None:
+        """``--peak-share``: the loading every (day, seed) pair is calibrated to."""
+        sp.add_argument(
+            "--peak-share",
+            type=float,
+            default=PAPER_PEAK_SHARE,
+            metavar="SHARE",
+            help="scale every run's houses (houses.house_peak_kw) so that its day's Case 1 "
+            "peaks, as a 15-minute mean of the whole building load, at this share of the "
+            "feeder's capacity, whatever its weather day, seed and options (the paper's day "
+            "is at ~75 %%); 0 keeps every scenario's own scaling",
+        )
+
     def common(sp: argparse.ArgumentParser, router_default: str | None = DEFAULT_ROUTER) -> None:
         sp.add_argument(
             "--router",
@@ -587,6 +615,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--strategies", default=None, help="comma-separated subset (default: every shipped one)"
     )
     st.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for run, every run")
+    peak_option(st)
     common(st)
     st.set_defaults(func=_strategies)
 
@@ -630,6 +659,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for run, every run")
     c.add_argument("--format", default="png", help=FORMAT_HELP)
+    peak_option(c)
     common(c)
     c.set_defaults(func=_cases)
 
@@ -648,6 +678,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="comma-separated choices to vary (default: all), e.g. 'comfort guard,SVR time delay'",
     )
+    peak_option(se)
     common(se)
     se.set_defaults(func=_sensitivity)
 

@@ -104,17 +104,25 @@ DEFAULTS: dict[str, Any] = {
         # its capacity (sec 2), and on its day the aggregate load is "~75 % of the feeder
         # nominal capacity" (sec 4.3): the annual peak is about 80/75 of the day's. One day
         # cannot give an annual peak, so this is set so that the default day's 15-minute peak
-        # of the whole building load is 75 % of the feeder's 4548.5 kVA (0.750 in a default
-        # Case 1 run: `load_peak_share` of pvcosim cases). The mean house's own 15-minute peak
-        # on that day is 3.655 kW at 17:30 (`validation/house_lag.py peak RUN`).
-        "house_peak_kw": 3.88,
+        # of the whole building load is 75 % of the feeder's 4548.5 kVA (0.7505 in a default
+        # Case 1 run: `load_peak_share` of pvcosim cases; pvcosim.loading computes it, and
+        # the studies recalibrate it for every weather day, seed and option: --peak-share).
+        "house_peak_kw": 3.68,
         # Whole days the building pools step their houses alone (thermostats only, the first day
         # repeated) before the first co-simulated minute, as EnergyPlus runs warm-up days before
         # it reports: the envelope's slowest mode takes about 2.5 days (docs/house_model.md).
         "prewarm_days": 3,
-        # Time constant of the heat pump's capacity rise after a start [s]: cycling losses,
-        # AHRI 210/240's cyclic degradation (Cd ~ 0.2 for 60 s). 0: full capacity at once.
-        "hvac_start_tau_s": 60.0,
+        # Time constant of the heat pump's capacity rise after a start [s]. 0 (the paper's):
+        # full capacity from the first second, as EnergyPlus's single-speed DX coil gives its
+        # rated capacity x CapFT x CapFF from the start of a timestep. An extension for the
+        # cycling losses of a real unit: 60 s is AHRI 210/240's cyclic degradation Cd ~ 0.2
+        # (docs/paper.md, departures; docs/house_model.md).
+        "hvac_start_tau_s": 0.0,
+        # Eq (2)'s realised-to-ideal factor: the zone capacitance is this times eq (2)'s, the
+        # value at which the fitted peak cycling rate is the drawn one (median fitted/drawn 1;
+        # pvcosim.houses.params.NMAX_REALISED). It depends on the start-up: 0.78 at tau 0,
+        # 0.70 at 60 s (a row of the sensitivity study that changes the start-up sets both).
+        "nmax_realised": 0.78,
     },
     "pv": {
         "penetration": 0.7,  # paper sec 2: PV nameplate = 70 % of each bus's apparent capacity
@@ -143,6 +151,18 @@ DEFAULTS: dict[str, Any] = {
             # this long before the tap moves (0: in the first step out of band); restarted
             # after every move and when the voltage changes side. Real regulators: 30-120 s.
             "delay_s": 0.0,
+            # "independent": the regulator acts on its own timer, whatever the controller does
+            # (Case 2). "flexibility_first" (the paper's Case 3, sec 4.2): the load
+            # flexibility is used first and the tap moves only once the controller reported,
+            # the step before, that its flexibility in the direction the voltage needs is
+            # exhausted (pvcosim.grid.svr.svr_step_s); a strategy that does not say
+            # (Commands.exhausted None) leaves the regulator to its timer.
+            "coordination": "independent",
+            # With "flexibility_first": the tap moves anyway once the voltage has been out of
+            # band on the same side for more than this long [s] while the controller still
+            # reports unused flexibility (a backstop against a controller that cannot pull the
+            # voltage back; every such move is counted as tap_backstop).
+            "wait_max_s": 600.0,
             # Time the tap mechanism takes for one move [s]; the next delay counts from its
             # end (0: instantaneous, as in the paper's 1-minute model).
             "mechanism_s": 0.0,
@@ -166,11 +186,13 @@ DEFAULTS: dict[str, Any] = {
         # Procure until the predicted voltage is this far back inside the violated band edge
         # (0: to the edge, the fewest units) [p.u.]
         "margin_pu": 0.0,
-        # Comfort guard [C]: command an HVAC unit only if its learned temperature rate keeps it
-        # within its band widened by this much until its anti-cycling lock-out ends (so a
-        # commanded unit neither over-cools nor comes back the minute its lock-out ends);
-        # negative: off (the paper's groups alone). See voltage_control.comfort_guard.
-        "comfort_guard_c": 0.0,
+        # Comfort guard [C], an extension the paper does not have: command an HVAC unit only
+        # if its learned temperature rate keeps it within its band widened by this much until
+        # its anti-cycling lock-out ends (so a commanded unit neither over-cools nor comes
+        # back the minute its lock-out ends); negative (the default): off, the paper's groups
+        # alone, zones may drift out of the band as the paper says (sec 4.2). 0 is the guard
+        # of earlier versions. See voltage_control.comfort_guard.
+        "comfort_guard_c": -1.0,
         "setpoint_reset": False,
         # Case 5 droop on the predicted excursion (pvcosim.control.voltage_control.ResetSettings):
         # "paper" raises the setpoint linearly with the predicted excursion and returns toward
@@ -234,6 +256,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "houses.house_peak_kw": (0.1, 100.0, False),
     "houses.prewarm_days": (0, 30, False),
     "houses.hvac_start_tau_s": (0.0, 3600.0, False),
+    "houses.nmax_realised": (0.1, 5.0, False),
     "pv.penetration": (0.0, 1.0, True),
     "pv.eta_tref": (0.0, 1.0, True),
     "pv.beta_ref_per_c": (0.0, 0.02, False),
@@ -247,6 +270,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "grid.svr.max_steps_per_move": (1, 32, False),
     "grid.svr.delay_s": (0.0, 86_400.0, False),
     "grid.svr.mechanism_s": (0.0, 600.0, False),
+    "grid.svr.wait_max_s": (0.0, 86_400.0, False),
     "controller.setpoint_pu": (0.9, 1.1, False),
     "controller.deadband_pu": (0.0, 0.2, True),
     "controller.margin_pu": (0.0, 0.2, False),
@@ -497,6 +521,19 @@ def validate(s: dict[str, Any]) -> list[str]:
             feeder.branch_index(svr["from_bus"], svr["to_bus"])
         except KeyError as exc:
             errors.append(f"grid.svr: {exc.args[0]}")
+    from pvcosim.grid.svr import COORDINATIONS
+
+    if svr["coordination"] not in COORDINATIONS:
+        errors.append(
+            f"grid.svr.coordination: must be one of {', '.join(COORDINATIONS)}, "
+            f"got {svr['coordination']!r}"
+        )
+    elif svr["coordination"] == "flexibility_first" and svr["enabled"] and c["mode"] == "none":
+        errors.append(
+            "grid.svr.coordination: 'flexibility_first' makes the regulator wait for the "
+            "controller's flexibility, which needs controller.mode = 'voltage_support' "
+            "(mode 'none' procures none; use 'independent')"
+        )
     for key in (
         "grid.monitored_bus",
         "controller.control_bus",

@@ -26,6 +26,7 @@ from pvcosim.cases import (
     Day,
     RunSpec,
     _spread,
+    calibrate_loading,
     diagnostic_results,
     effect_results,
     execute,
@@ -48,42 +49,52 @@ class Variant:
     cases: tuple[str, ...] = ALL
     note: str = ""
     folder: str = field(default="")
+    #: Its loading against the defaults': the share of the feeder its Case 1 peaks at times
+    #: this (without calibration, ``houses.house_peak_kw`` divided by it). Only the
+    #: feeder-loading rows change it; every other row runs at the defaults' loading.
+    load_factor: float = 1.0
 
 
 def variants() -> list[Variant]:
-    """The unpublished choices and their alternatives (the default is the baseline row)."""
-    from pvcosim.scenario import DEFAULTS
-
-    peak = DEFAULTS["houses"]["house_peak_kw"]
+    """The unpublished choices and the departures from the paper's rules, with their
+    alternatives (the defaults, the paper's rules, are the baseline row). Every row is run at
+    the defaults' loading (``--peak-share``) unless it is the loading itself
+    (:attr:`Variant.peak_share`), and a start-up row also sets the eq (2) factor that keeps the
+    fitted Nmax the drawn one at that start-up."""
     return [
         Variant("SVR time delay", "0 min", {"grid.svr.delay_s": 0}, ("case2", "case3"),
-                "the tap moves in the first minute out of band"),
+                "the tap may move in the first minute out of band (in Case 3 once the "
+                "flexibility is exhausted)"),
         Variant("SVR time delay", "2 min", {"grid.svr.delay_s": 120}, ("case2", "case3")),
+        Variant("SVR and load control", "independent timer",
+                {"grid.svr.coordination": "independent"}, ("case3",),
+                "the regulator on its own timer in Case 3, whatever the controller did (the "
+                "default of earlier versions; the paper: the flexibility first)"),
         Variant("deadband reading", "+-0.5 C (1 C wide)",
                 {"houses.deadband_c": 1.0, "houses.dhw_deadband_c": 1.0}, ALL,
                 "the paper's 'deadband of 0.5 C' as a half width"),
         Variant("eq (5) form", "as printed", {"pv.cell_temperature": "printed"}, ALL,
                 "Tc = Ta + G/G_NOCT (T_NOCT - Ta)"),
-        Variant("house peak scaling", f"house_peak_kw x 0.9 ({0.9 * peak:.2f})",
-                {"houses.house_peak_kw": round(0.9 * peak, 3)}, ALL, "10 % more feeder load"),
-        Variant("house peak scaling", f"house_peak_kw x 1.1 ({1.1 * peak:.2f})",
-                {"houses.house_peak_kw": round(1.1 * peak, 3)}, ALL, "10 % less feeder load"),
         Variant("warm-up", "none (cold start)", {"run.warmup_min": 0, "houses.prewarm_days": 0},
                 ALL, "every unit off and every envelope node at its start value at minute 0"),
         Variant("warm-up", "co-simulated 3 h", {"run.warmup_min": 180}, ALL,
                 "after the houses' 3-day pre-warm-up"),
         Variant("warm-up", "no house pre-warm-up", {"houses.prewarm_days": 0}, ALL,
                 "the co-simulated day only: the envelope's slow nodes not settled"),
-        Variant("heat pump start-up losses", "30 s (Cd ~ 0.1)", {"houses.hvac_start_tau_s": 30.0},
-                ALL, "half the default capacity time constant: a cyclic degradation "
-                "coefficient of about 0.1, the low end of measured units"),
-        Variant("heat pump start-up losses", "none (0 s)", {"houses.hvac_start_tau_s": 0.0},
-                ALL, "full capacity from the first second of a start, as a quasi-steady coil "
-                "stepped on and off by the minute (EnergyPlus in the paper) delivers"),
+        Variant("heat pump start-up losses", "60 s (Cd ~ 0.2)",
+                {"houses.hvac_start_tau_s": 60.0, "houses.nmax_realised": 0.69}, ALL,
+                "capacity rising as 1 - exp(-t/60 s) after every start, a cyclic degradation "
+                "coefficient of about 0.2 (the default of earlier versions); eq (2)'s factor "
+                "0.69 keeps the fitted Nmax the drawn one"),
+        Variant("heat pump start-up losses", "30 s (Cd ~ 0.1)",
+                {"houses.hvac_start_tau_s": 30.0, "houses.nmax_realised": 0.73}, ALL,
+                "a cyclic degradation coefficient of about 0.1, the low end of measured units; "
+                "eq (2)'s factor 0.73"),
         Variant("controller margin", "0.002 p.u.", {"controller.margin_pu": 0.002}, CONTROLLED),
         Variant("controller margin", "0.005 p.u.", {"controller.margin_pu": 0.005}, CONTROLLED),
-        Variant("comfort guard", "off", {"controller.comfort_guard_c": -1.0}, CONTROLLED,
-                "the paper's groups alone"),
+        Variant("comfort guard", "on (0 C)", {"controller.comfort_guard_c": 0.0}, CONTROLLED,
+                "a commanded HVAC unit must stay within its band through its lock-out (the "
+                "default of earlier versions; the paper has none)"),
         Variant("Case 5 reset step", "0.05 C", {"controller.reset_max_step_c": 0.05},
                 ("case5",)),
         Variant("Case 5 reset step", "0.45 C", {"controller.reset_max_step_c": 0.45},
@@ -91,6 +102,12 @@ def variants() -> list[Variant]:
         Variant("Case 5 reset rule", "integrating", {"controller.reset_rule": "integrating",
                 "controller.reset_max_step_c": 0.05}, ("case5",),
                 "0.05 C per minute, back by 0.01 C once 0.02 p.u. inside"),
+        Variant("feeder loading", "x 0.9 (10 % less)", {}, ALL,
+                "every run's houses scaled to a Case 1 peak 10 % below the defaults'",
+                load_factor=0.9),
+        Variant("feeder loading", "x 1.1 (10 % more)", {}, ALL,
+                "every run's houses scaled to a Case 1 peak 10 % above the defaults'",
+                load_factor=1.1),
     ]  # fmt: skip
 
 
@@ -108,11 +125,17 @@ def run_sensitivity(
     days: list[Day],
     jobs: int,
     overrides: dict[str, Any] | None = None,
+    peak_share: float | None = None,
     only: list[str] | None = None,
     log=print,
 ) -> Path:
     """Run the defaults and every variant (or those of the choices in ``only``); writes
-    sensitivity.md and .json, returns the .md."""
+    sensitivity.md and .json, returns the .md.
+
+    ``peak_share``: every run's houses are scaled so that the Case 1 of its day, seed and
+    options peaks at this share of the feeder (:func:`pvcosim.cases.calibrate_loading`), so a
+    row differs from the defaults by the one choice it names; the feeder-loading rows take
+    that share times their :attr:`Variant.load_factor`. None: the scenarios' own scaling."""
     out = Path(out_dir).resolve()
     base = dict(overrides or {})
     chosen = variants()
@@ -127,9 +150,18 @@ def run_sensitivity(
                  for c in unknown], "pvcosim sensitivity")  # fmt: skip
         chosen = [v for v in chosen if v.choice in only]
     specs: list[RunSpec] = plan_runs(out / "defaults", CASES, seeds, days, base)
+    loading = calibrate_loading(specs, peak_share, log, "pvcosim sensitivity")
     groups = {"defaults": (None, specs)}
     for v in chosen:
-        runs = plan_runs(out / _folder(v), v.cases, seeds, days, {**base, **v.overrides})
+        ov = {**base, **v.overrides}
+        if peak_share is None and v.load_factor != 1.0:
+            from pvcosim.scenario import DEFAULTS
+
+            kw = base.get("houses.house_peak_kw", DEFAULTS["houses"]["house_peak_kw"])
+            ov["houses.house_peak_kw"] = kw / v.load_factor
+        runs = plan_runs(out / _folder(v), v.cases, seeds, days, ov)
+        share = None if peak_share is None else peak_share * v.load_factor
+        loading.update(calibrate_loading(runs, share, log, "pvcosim sensitivity"))
         groups[_folder(v)] = (v, runs)
         specs = specs + runs
     results = execute(specs, router=router, timeout_s=timeout_s, jobs=jobs, log=log)
@@ -142,7 +174,7 @@ def run_sensitivity(
                for r in (results[s.out] for s in runs if s.out in results)}  # fmt: skip
         mixed = [own.get((r["case"], r["seed"], r["day"]), r) if r["case"] in v.cases else r
                  for r in defaults]  # fmt: skip
-        rows.append(_row(v.choice, v.label, mixed, v))
+        rows.append(_row(v.choice, v.label, mixed, v, defaults))
     data = {"seeds": seeds, "days": [d.label for d in days], "rows": rows}
     (out / "sensitivity.json").write_text(json.dumps(data, indent=1, default=str))
     path = out / "sensitivity.md"
@@ -150,7 +182,31 @@ def run_sensitivity(
     return path
 
 
-def _row(choice: str, label: str, runs: list[dict], v: Variant | None = None) -> dict[str, Any]:
+def _loading(runs: list[dict], defaults: list[dict] | None) -> dict[str, Any]:
+    """A row's loading: its Case 1 peak share (median [min-max] over the pairs), its
+    ``houses.house_peak_kw`` and whether that differs from the defaults' (recalibrated)."""
+    ok = [r for r in runs if "quantities" in r]
+    share = [r["quantities"].get("load_peak_share") for r in ok if r["case"] == "case1"]
+    kw = {(r["seed"], r["day"]): r["quantities"].get("house_peak_kw") for r in ok}
+    base = {} if defaults is None else {(r["seed"], r["day"]): r["quantities"].get(
+        "house_peak_kw") for r in defaults if "quantities" in r}  # fmt: skip
+    moved = [k for k, v in kw.items() if k in base and v is not None and base[k] is not None
+             and abs(v - base[k]) > 1e-9 * abs(base[k])]  # fmt: skip
+    return {
+        "peak_share": _spread([x for x in share if x is not None]),
+        "peak_share_values": [x for x in share if x is not None],
+        "house_peak_kw": _spread([v for v in kw.values() if v is not None]),
+        "recalibrated": len(moved),
+    }
+
+
+def _row(
+    choice: str,
+    label: str,
+    runs: list[dict],
+    v: Variant | None = None,
+    defaults: list[dict] | None = None,
+) -> dict[str, Any]:
     summary = {"runs": runs}
     ok = [r for r in runs if "quantities" in r]
     effects = effect_results(summary)
@@ -166,6 +222,8 @@ def _row(choice: str, label: str, runs: list[dict], v: Variant | None = None) ->
         "overrides": v.overrides if v else {},
         "cases": list(v.cases) if v else list(CASES),
         "note": v.note if v else "",
+        "load_factor": v.load_factor if v else 1.0,
+        "loading": _loading(runs, defaults),
         "failed": sum(1 for r in runs if "error" in r),
         "effects": effects,
         "cells": cells,
@@ -188,6 +246,9 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
     short = ["Case 3 taps <= 1/2 Case 2", "Case 4 excursion <= 1/2 Case 1",
              "Case 5 excursion <= 1/10 Case 1", "cycles Case 2 -> 3 +0-25 %",
              "zones within 0.3 °C (Cases 2-3)"]  # fmt: skip
+    head = ("| choice | value | Case 1 peak share | " + " | ".join(short)
+            + " | taps Case 2 / Case 3 | excursion Cases 1 / 4 / 5 [p.u.-min] |")  # fmt: skip
+    rule = "| --- | --- | --- |" + " --- |" * (len(short) + 2)
     lines = [
         "# Sensitivity of the headline effects to the unpublished choices",
         "",
@@ -195,14 +256,19 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
         f"Seeds {', '.join(map(str, data['seeds']))}; weather days {', '.join(data['days'])}.",
         "Each cell: the effect's measure as median [min-max] over the (day, seed) pairs, and in",
         "how many pairs the effect holds. Cases a choice cannot change are the defaults' runs.",
+        "The defaults are the paper's rules; every row runs at the defaults' loading (each",
+        "(day, seed) pair's houses scaled so that its Case 1 peaks, as a 15-minute mean of the",
+        "whole building load, at the same share of the feeder: the column Case 1 peak share;",
+        "what each row recalibrated is listed below), so a row differs from the defaults by",
+        "the one choice it names. The feeder's loading itself is varied in its own table.",
         "",
-        "| choice | value | " + " | ".join(short) + " | taps Case 2 / Case 3 | "
-        "excursion Cases 1 / 4 / 5 [p.u.-min] |",
-        "| --- | --- |" + " --- |" * (len(short) + 2),
+        head,
+        rule,
     ]
-    for row in data["rows"]:
+
+    def line(row: dict[str, Any]) -> str:
         by_name = {e["effect"]: e for e in row["effects"]}
-        cells = []
+        cells = [row.get("loading", {}).get("peak_share", "-")]
         for name in names[: len(short)]:
             e = by_name.get(name)
             cells.append(f"{e['spread']} ({e['holds']}/{e['of']})" if e and e["of"] else "-")
@@ -211,7 +277,31 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
         value = row["value"] or "(defaults)"
         if row["failed"]:
             value += f" [{row['failed']} runs failed]"
-        lines.append(f"| {row['choice']} | {value} | " + " | ".join(cells) + f" | {taps} | {exc} |")
+        return f"| {row['choice']} | {value} | " + " | ".join(cells) + f" | {taps} | {exc} |"
+
+    loads = [r for r in data["rows"] if r.get("load_factor", 1.0) != 1.0]
+    lines += [line(r) for r in data["rows"] if r not in loads]
+    if loads:
+        lines += ["", "## The feeder's loading itself", "",
+                  "The same effects with every run's houses scaled to a Case 1 peak 10 % below "
+                  "or above the defaults'.", "", head, rule]  # fmt: skip
+        lines += [line(r) for r in data["rows"][:1] + loads]
+    lines += ["", "## What every row recalibrated", "",
+              "houses.house_peak_kw (median [min-max] over the pairs) is set per (day, seed) "
+              "pair so that Case 1 peaks at the row's share; a row whose choice changes the "
+              "houses' load gets its own value (recalibrated: the pairs whose value differs "
+              "from the defaults'). A start-up row also sets eq (2)'s factor "
+              "(houses.nmax_realised) that keeps the fitted Nmax the drawn one at its start-up.",
+              "", "| choice | value | Case 1 peak share | houses.house_peak_kw [kW] | "
+              "recalibrated pairs | other keys set |",
+              "| --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    for row in data["rows"]:
+        ld = row.get("loading", {})
+        other = ", ".join(f"{k} = {v}" for k, v in row["overrides"].items()) or "-"
+        moved = ld.get("recalibrated", 0) if row["value"] else "-"
+        lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
+                     f"{ld.get('peak_share', '-')} | {ld.get('house_peak_kw', '-')} | "
+                     f"{moved} | {other} |")  # fmt: skip
 
     def moves(row: dict[str, Any]) -> str:
         t = row.get("tap_totals") or {}

@@ -21,6 +21,7 @@ from typing import Any
 from pvcosim.cases import (
     RunSpec,
     _spread,
+    calibrate_loading,
     default_jobs,
     execute,
     parse_day,
@@ -124,6 +125,7 @@ def run_strategies(
     jobs: int | None = None,
     strategies: str | None = None,
     overrides: dict[str, Any] | None = None,
+    peak_share: float | None = None,
     router: str = "tcp/127.0.0.1:7447",
     timeout_s: float = 30.0,
     progress: bool = True,
@@ -167,6 +169,8 @@ def run_strategies(
                     strat_of[d] = strat
     if errors:
         raise ScenarioError(sorted(set(errors)), "pvcosim strategies")
+    calibrate_loading(specs, peak_share, log if progress else (lambda *_: None),
+                      "pvcosim strategies")  # fmt: skip
     results = execute(specs, router=router, timeout_s=timeout_s, jobs=jobs or default_jobs(),
                       log=log if progress else (lambda *_: None))  # fmt: skip
     entries = []

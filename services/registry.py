@@ -21,7 +21,9 @@ INPUTS: dict[str, tuple[tuple[str, str], ...]] = {
 def inputs_of(scenario: dict, kind: str) -> tuple[tuple[str, str], ...]:
     """What a participant of ``kind`` consumes in ``scenario`` (none for a kind not in
     :data:`INPUTS`, such as the orchestrator): :data:`INPUTS`, less the
-    controller's commands for the pools where the strategy is ``"none"`` (Cases 1 and 2).
+    controller's commands for the pools where the strategy is ``"none"`` (Cases 1 and 2), and
+    with the controller's ``flex`` report for the grid where the regulator lets the load
+    flexibility go first (``grid.svr.coordination = "flexibility_first"``, Case 3).
 
     That strategy never commands (every unit left to its thermostat, every house on its own
     setpoint), which a pool takes the same as no commands message at all. Without the input
@@ -34,6 +36,12 @@ def inputs_of(scenario: dict, kind: str) -> tuple[tuple[str, str], ...]:
 
         if strategy_of(scenario) == "none":
             return tuple(i for i in INPUTS[kind] if i[0] != "commands")
+    if kind == "grid":
+        svr = scenario["grid"]["svr"]
+        if svr["enabled"] and svr.get("coordination") == "flexibility_first":
+            # the controller's report of the step before: whether its flexibility is
+            # exhausted (the regulator lets it go first)
+            return (*INPUTS[kind], ("flex", "controller"))
     return INPUTS.get(kind, ())
 
 

@@ -312,14 +312,17 @@ def test_tap_moves_are_taken_apart_by_what_the_controller_had_the_minute_before(
             for d in ("up", "down")}  # fmt: skip
     rows = []
     for minute in range(-3, 10):
-        rows.append({"minute": minute, "tap_moves": 0, "v_control_pu": 1.0, **zero})
+        rows.append({"minute": minute, "tap": 0, "tap_moves": 0, "v_control_pu": 1.0, **zero})
     t = pd.DataFrame(rows).set_index("minute")
     t.loc[-2, "tap_moves"] = 1  # warm-up: not counted
     t.loc[1, ["v_control_pu", "flex_hvac_up_kw", "flex_dhw_up_kw", "used_hvac_up_kw"]] = (
         1.0130, 60.0, 40.0, 10.0)  # fmt: skip
+    t.loc[2:, "tap"] = -1  # lowered after the over-voltage
     t.loc[2, "tap_moves"] = 1
     t.loc[4, ["v_control_pu", "flex_hvac_down_kw", "used_hvac_down_kw"]] = (0.9855, 50.0, 50.0)
+    t.loc[5:, "tap"] = 1  # raised by two after the under-voltage
     t.loc[5, "tap_moves"] = 2
+    t.loc[8:, "tap"] = 2
     t.loc[8, "tap_moves"] = 1  # minute 7 inside the band
     got = tap_moves_taken_apart(t.reset_index(), 1.0, 0.0125)
     assert got["tap_move_minutes"] == 3
@@ -329,6 +332,18 @@ def test_tap_moves_are_taken_apart_by_what_the_controller_had_the_minute_before(
     assert got["gap_before_move_pu"] == pytest.approx((0.0005 + 0.002) / 2)
     none = tap_moves_taken_apart(t.assign(tap_moves=0).reset_index(), 1.0, 0.0125)
     assert none["tap_move_minutes"] == 0 and none["procured_share_before_move"] is None
+    # With the controller's reports (flex_exhausted) they decide, not the shares: a report of
+    # ramp-down exhausted before the lowered tap does not count (it needed ramp-up), one of
+    # ramp-down before the raised one does; the usable HVAC flexibility the strategy records
+    # (after its masks) replaces the ramp group's in the share.
+    r = t.assign(flex_exhausted=0.0, tap_backstop=0, ctl_hvac_usable_up_kw=np.nan,
+                 ctl_hvac_usable_down_kw=np.nan)  # fmt: skip
+    r.loc[1, ["flex_exhausted", "ctl_hvac_usable_up_kw"]] = (-1.0, 20.0)
+    r.loc[4, "flex_exhausted"] = -1.0
+    r.loc[5, "tap_backstop"] = 1
+    got = tap_moves_taken_apart(r.reset_index(), 1.0, 0.0125)
+    assert got["tap_moves_exhausted"] == 1 and got["tap_moves_backstop"] == 1
+    assert got["procured_share_before_move"] == pytest.approx((10 / 60 + 1.0) / 2)
 
 
 def test_tap_move_sections_of_comparison_and_sensitivity_markdown():
@@ -355,7 +370,8 @@ def test_tap_move_sections_of_comparison_and_sensitivity_markdown():
                "runs": runs}  # fmt: skip
     text = comparison_markdown(summary)
     assert "## Case 3's tap moves taken apart" in text
-    assert "6 moves, 1 of them after a minute with the flexibility" in text
+    assert "6 moves, 1 of them after a minute in which the controller reported the" in text
+    assert "0 by the regulator's backstop" in text
     assert "1 after a minute inside the band." in text
     assert "(share of the moves) | 0.125 [0-0.25] | 2 |" in text
     assert "(mean over moves) | 0.3 [0.1-0.5] | 2 |" in text

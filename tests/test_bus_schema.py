@@ -41,7 +41,9 @@ def valid(topic: str, step: int = NEXT) -> dict:
          "block": PLAN.block_end(step) - step + 1}  # fmt: skip
     msg = {"run": "r1", "step": step, "sender": sender}
     for name, f in schema.DATA[topic].items():
-        if f.length is None:
+        if f.length is None and f.values is not None:
+            msg[name] = f.values[0]
+        elif f.length is None:
             msg[name] = {"float": 1.0, "int": 3, "bool": True, "str": "x",
                          "counts": {"a": 1}, "values": {"a": 0.5}}[f.kind]  # fmt: skip
         else:

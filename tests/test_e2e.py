@@ -900,7 +900,8 @@ def test_a_warm_up_before_midnight_starts_from_a_cycling_community(tmp_path, rou
 def test_pvcosim_sensitivity_varies_one_choice_and_reuses_the_defaults(tmp_path, router_endpoint):
     """`pvcosim sensitivity --only 'comfort guard'`: the five default cases plus the guard's
     alternative for the controlled cases only (3-5); Cases 1-2 of that row are the defaults'
-    own runs, so the tap effect (Case 3 against Case 2) uses the default Case 2."""
+    own runs, so the tap effect (Case 3 against Case 2) uses the default Case 2. Every run is
+    scaled to the defaults' loading (--peak-share 0.75)."""
     args = ["sensitivity", "--out", str(tmp_path), "--houses", "12", "--minutes", "30",
             "--set", "run.start_minute=1080", "--set", "run.warmup_min=30",
             "--only", "comfort guard", "--jobs", "2", "--router", router_endpoint]  # fmt: skip
@@ -909,26 +910,26 @@ def test_pvcosim_sensitivity_varies_one_choice_and_reuses_the_defaults(tmp_path,
     data = json.loads((tmp_path / "sensitivity.json").read_text())
     assert [(r["choice"], r["value"]) for r in data["rows"]] == [
         ("defaults", ""),
-        ("comfort guard", "off"),
+        ("comfort guard", "on (0 C)"),
     ]
-    assert sorted(
-        p.name
-        for p in (tmp_path / "comfort_guard-off" / "runs" / "scenario" / "seed-2019").iterdir()
-    ) == ["case3", "case4", "case5"]
-    guard_off = json.loads(
-        (
-            tmp_path
-            / "comfort_guard-off"
-            / "runs"
-            / "scenario"
-            / "seed-2019"
-            / "case4"
-            / "plan.json"
-        ).read_text()
-    )["scenario"]
-    assert guard_off["controller"]["comfort_guard_c"] == -1.0
+    row = tmp_path / "comfort_guard-on__0_c" / "runs" / "scenario" / "seed-2019"
+    assert sorted(p.name for p in row.iterdir()) == ["case3", "case4", "case5"]
+    guard_on = json.loads((row / "case4" / "plan.json").read_text())["scenario"]
+    assert guard_on["controller"]["comfort_guard_c"] == 0.0
+    # every run at the defaults' loading: its houses scaled so that Case 1 peaks at 75 % of the
+    # feeder (the guard changes no house: the same scaling as the defaults', not recalibrated)
+    defaults = tmp_path / "defaults" / "runs" / "scenario" / "seed-2019"
+    case1 = json.loads((defaults / "case1" / "metrics.json").read_text())
+    kw = {d: json.loads((d / "plan.json").read_text())["scenario"]["houses"]["house_peak_kw"]
+          for d in [*defaults.iterdir(), *row.iterdir()]}  # fmt: skip
+    assert len(set(kw.values())) == 1 and next(iter(kw.values())) != 3.68, kw
+    share = pd.Series(data["rows"][0]["loading"]["peak_share_values"])
+    assert share.tolist() == pytest.approx([0.75], abs=1e-9) and case1["n_houses"] == 12
+    assert data["rows"][1]["loading"]["recalibrated"] == 0
     text = (tmp_path / "sensitivity.md").read_text()
-    assert "| comfort guard | off |" in text and "| defaults | (defaults) |" in text
+    assert "| comfort guard | on (0 C) | 0.75 |" in text
+    assert "| defaults | (defaults) | 0.75 |" in text
+    assert "## What every row recalibrated" in text
     assert "runs failed" not in text
     bad = cli("sensitivity", "--out", str(tmp_path / "x"), "--only", "colour", timeout=60)
     assert bad.returncode == 2 and "unknown choice 'colour'" in bad.stderr
@@ -959,11 +960,46 @@ def _against_band_from_tables(out: Path) -> dict[str, int]:
     return counts
 
 
+def _paper_order_from_tables(system: pd.DataFrame) -> dict[str, int]:
+    """The paper's order (sec 3, sec 4.2) checked minute by minute from system.parquet.
+
+    ``dhw_before_hvac``: minutes in which a water heater was procured in a direction while
+    HVAC flexibility of that direction was left unused (available > procured). ``taps``: tap
+    moves; ``taps_with_flexibility_left``: of them, those after a minute whose report was not
+    "exhausted" in the direction the voltage needed (a raised tap needed ramp-down, -1);
+    ``exhausted_with_flexibility_left``: reports of "exhausted" whose minute left flexibility
+    of that direction unprocured (HVAC or DHW); ``backstop``: moves the backstop made.
+    """
+    s = system.set_index("minute").sort_index()
+    out = {"dhw_before_hvac": 0, "exhausted_with_flexibility_left": 0}
+    for side in ("up", "down"):
+        left_hvac = s[f"flex_hvac_{side}_kw"] - s[f"used_hvac_{side}_kw"] > 1e-9
+        out["dhw_before_hvac"] += int((left_hvac & (s[f"used_dhw_{side}_kw"] > 0)).sum())
+        left = left_hvac | (s[f"flex_dhw_{side}_kw"] - s[f"used_dhw_{side}_kw"] > 1e-9)
+        report = 1 if side == "up" else -1
+        out["exhausted_with_flexibility_left"] += int((left & (s.flex_exhausted == report)).sum())
+    if s.tap.notna().any():
+        moved = [int(k) for k in s.index[s.tap_moves > 0] if k - 1 in s.index]
+        delta = {k: s.tap[k] - s.tap[k - 1] for k in moved}
+        out["taps"] = len(moved)
+        out["taps_with_flexibility_left"] = sum(
+            s.flex_exhausted[k - 1] != -np.sign(d) for k, d in delta.items()
+        )
+        out["backstop"] = int(s.tap_backstop.sum())
+    return out
+
+
 @pytest.mark.parametrize("case", ["case3", "case4", "case5"])
 def test_no_unit_is_switched_against_its_band_over_a_full_day(tmp_path, router_endpoint, case):
     """The review found 2,262 HVAC and 1,302 DHW switchings against the units' own bands in the
     full-day Case 4 (the controller's commands won over the thermostats). Over full days of the
-    three controlled cases, from the tables and from the metric: none."""
+    three controlled cases, from the tables and from the metric: none.
+
+    The same days keep the paper's order (sec 3, 4.2): no water heater is procured while HVAC
+    flexibility of that direction is left; every "exhausted" report leaves none of it; and in
+    Case 3 no tap move follows a minute in which the controller reported flexibility left in
+    the direction the voltage needed (the regulator lets the load go first), none by the
+    backstop."""
     scenario = ROOT / "deploy" / "scenarios" / f"{case}.toml"
     out = run_ok(scenario, tmp_path / case, router_endpoint, "--warmup", "120", timeout=600)
     metrics = json.loads((out / "metrics.json").read_text())
@@ -972,6 +1008,13 @@ def test_no_unit_is_switched_against_its_band_over_a_full_day(tmp_path, router_e
     assert (system.used_hvac_up_kw + system.used_hvac_down_kw).sum() > 0  # the control acted
     assert _against_band_from_tables(out) == {"hvac": 0, "dhw": 0}
     assert metrics["hvac_switches_against_band"] == metrics["dhw_switches_against_band"] == 0
+    order = _paper_order_from_tables(system)
+    assert order["dhw_before_hvac"] == order["exhausted_with_flexibility_left"] == 0, order
+    if case == "case4":  # the day's evening exhausts the HVAC group: water heaters follow
+        assert (system.used_dhw_up_kw + system.used_dhw_down_kw).sum() > 0, order
+    if case == "case3":
+        assert order["taps"] > 0 and order["taps_with_flexibility_left"] == 0, order
+        assert order["backstop"] == 0, order
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root (CI runs as root)")

@@ -624,6 +624,33 @@ def test_capacity_rise_after_a_start(slave_factory):
     assert ramped.get("t_run_s") == 0.0 and ramped.get("q_cool_kw") == 0.0
 
 
+def test_a_started_heat_pump_delivers_its_rated_capacity_in_its_first_minute(slave_factory):
+    # The paper's houses are EnergyPlus houses: a single-speed DX coil gives its rated capacity
+    # x CapFT x CapFF from the first second of a timestep (cycling losses enter only through
+    # the part-load curve, 1 at a part-load ratio of 1). So by default a unit commanded on
+    # delivers, in its first minute, the steady capacity of the hand calc (SHR x Cap x CapFT -
+    # fan; tolerance 1e-9), and the scenario default reaches the FMUs of a building pool.
+    from pvcosim.houses.pool import HousePool
+    from pvcosim.plan import house_bus_of
+    from pvcosim.scenario import DEFAULTS, from_dict
+
+    tau = DEFAULTS["houses"]["hvac_start_tau_s"]
+    assert tau == 0.0
+    tz, rh = 23.0, 40.0
+    unit = slave_factory(t_zone_start_c=tz, rh_zone_pct=rh, tau_start_s=tau, **FROZEN_ZONE)
+    unit.set(t_out_c=35.0, hvac_on=1, hvac_mode=1)
+    unit.step()
+    shr, cap, fan = unit.get("shr_rated", "cap_cool_rated_kw", "p_fan_kw")
+    q_full = shr * cap * biquad(COOL_CAP_FT, stull_wb(tz, rh), 35.0)
+    assert unit.get("q_cool_kw") == pytest.approx(q_full - fan, rel=1e-9)
+    s = from_dict({"houses": {"count": 3, "prewarm_days": 0}})
+    pool = HousePool(s, np.array([1, 2, 3]), house_bus_of(s), prewarm=False)
+    try:
+        np.testing.assert_array_equal(pool.fmus.get(["tau_start_s"])["tau_start_s"], 0.0)
+    finally:
+        pool.close()
+
+
 def test_start_up_time_constant_of_60_s_is_a_cyclic_degradation_of_about_0_2(slave_factory):
     # AHRI 210/240 cyclic test (test D): 6 minutes on, 24 off. Cd = (1 - EER_cyc / EER_ss) /
     # (1 - CLF), CLF = cyclic capacity over the half hour / steady capacity. The documented

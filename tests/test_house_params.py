@@ -47,13 +47,13 @@ def test_nmax_range_and_eq2():
     # paper eq (2): Nmax = Cap / (8 TDB C), TDB = 0.25 C, in cycles per hour, with Cap the net
     # sensible capacity at rating (SHR x total - indoor fan heat)
     cap_w = 1000.0 * (p["shr_rated"] * p["cap_cool_rated_kw"] - p["p_fan_kw"])
-    recomputed = 0.70 * cap_w / (8 * 0.25 * p["c_zone_j_k"]) * 3600.0
+    recomputed = 0.78 * cap_w / (8 * 0.25 * p["c_zone_j_k"]) * 3600.0
     np.testing.assert_allclose(recomputed, nmax, rtol=1e-12)
     # hand calc for a 4-ton unit (14.07 kW, SHR 0.85, fan 0.584 kW -> 11.37 kW sensible):
-    # C = 0.70 x 11.37 kW / (8 x 0.25 K x Nmax/3600 s) = 4.09 .. 5.97 MJ/K for Nmax 3.5 .. 2.4
+    # C = 0.78 x 11.37 kW / (8 x 0.25 K x Nmax/3600 s) = 4.56 .. 6.65 MJ/K for Nmax 3.5 .. 2.4
     four_ton = np.isclose(p["cap_cool_rated_kw"], 4 * 3.5168525)
     c4 = p["c_zone_j_k"][four_ton]
-    assert 4.09e6 < c4.min() and c4.max() < 5.98e6
+    assert 4.56e6 < c4.min() and c4.max() < 6.66e6
 
 
 def test_twenty_houses_per_vintage():

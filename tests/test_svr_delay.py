@@ -152,3 +152,55 @@ def test_the_shipped_cases_keep_their_one_minute_delay_in_seconds():
         path = Path(__file__).resolve().parents[1] / f"deploy/scenarios/{case}.toml"
         svr = load(path)["grid"]["svr"]
         assert svr["delay_s"] == 60 and svr["mechanism_s"] == 0.0 and svr["max_steps_per_move"] == 1
+
+
+# ------------------------------------------------ the load flexibility first (Case 3)
+def test_flexibility_first_waits_for_an_exhausted_report():
+    # bus 6 low for 5 minutes (one-minute delay): the regulator alone moves at minutes 2 and 4;
+    # with flexibility left (report 0) it waits; once the controller reports its ramp-down
+    # exhausted (-1) it moves at the first minute its own delay allows.
+    v = [0.985] * 5
+    tap = timer = busy = 0
+    moves = []
+    for k, (volt, report) in enumerate(zip(v, [0, 0, -1, -1, -1], strict=True)):
+        new, timer, busy = svr_step_s(volt, tap, timer, busy, 60.0, delay_s=60.0, exhausted=report)
+        moves += [k] if new != tap else []
+        tap = new
+    assert moves == [2, 4]
+    # an exhausted ramp-up (+1) is no reason to raise the tap for a low voltage
+    new, _, _ = svr_step_s(0.985, 0, 600.0, 0.0, 60.0, delay_s=60.0, exhausted=1)
+    assert new == 0
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(0.95, 1.05), st.sampled_from([None, -1, 0, 1])),
+        min_size=1,
+        max_size=60,
+    ),  # fmt: skip
+    st.sampled_from([0.0, 60.0, 120.0]),
+    st.sampled_from([0.0, 180.0, 600.0]),
+)
+def test_the_tap_never_moves_while_the_controller_reports_flexibility_toward_the_need(
+    steps, delay_s, wait_max_s
+):
+    # Over random voltages and reports: a move toward raising the voltage (tap up) needs the
+    # ramp-down flexibility exhausted (report -1), toward lowering it (tap down) the ramp-up
+    # (+1), unless the voltage has been out of band on that side for more than wait_max_s;
+    # with no report (None) the step is the regulator's alone.
+    tap, timer, busy = 0, 0.0, 0.0
+    for v, report in steps:
+        prev_timer = timer
+        new, timer, busy = svr_step_s(v, tap, timer, busy, 60.0, delay_s=delay_s,
+                                      exhausted=report, wait_max_s=wait_max_s)  # fmt: skip
+        alone = svr_step_s(v, tap, prev_timer, 0.0, 60.0, delay_s=delay_s)
+        if report is None:
+            assert (new, timer, busy) == alone
+        if new != tap:
+            side = 1 if v > 1.0 else -1
+            waited = abs(prev_timer) + 60.0 if prev_timer * side > 0 else 60.0
+            assert report in (None, side) or waited > wait_max_s, (v, report, waited)
+            assert new - tap == -side  # toward the band
+            assert alone[0] == new  # and only where the regulator alone would move too
+        tap = new

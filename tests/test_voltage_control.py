@@ -415,3 +415,50 @@ def test_comfort_guard_keeps_commanded_units_in_their_band_through_the_lockout()
     r = vc.procure(0.9, np.full(n, -0.001), units, idle(n), CASE4, {vc.OFF: off_ok})
     assert r.hvac_cmd.tolist() == [0, 0, 0, -1, -1, 0]
     assert vc.comfort_guard(units, rates, vc.ON, 4, 4, 0.25)[:3].tolist() == [False, True, True]
+
+
+# ------------------------------------------------ HVAC first, exhaustion reported (sec 3)
+def _random_fleet(rng, n):
+    """HVAC and DHW units in random groups, states and powers, with random sensitivities."""
+    groups = rng.choice([LO, MC, DN, UP, fx.HELD], size=n)
+    hvac = units(groups, on=rng.random(n) < 0.5, p=rng.uniform(2.0, 6.0, n),
+                 t=rng.uniform(22.7, 23.3, n))  # fmt: skip
+    dgroups = rng.choice([LO, MC, DN, UP], size=n)
+    dhw = units(dgroups, on=dgroups == DN, p=4.5, t=rng.uniform(46.7, 47.3, n), sp=47.0,
+                mode=HEATING)  # fmt: skip
+    sens = -rng.uniform(0.0, 0.002, n) * (rng.random(n) < 0.95)  # a few at the substation
+    return hvac, dhw, sens
+
+
+@pytest.mark.parametrize("seed", range(300))
+def test_no_water_heater_is_commanded_while_usable_hvac_flexibility_is_left(seed):
+    # The paper (sec 3): "The strategy always uses the HVAC regulation flexibility first and
+    # only when the HVAC flexibility is exhausted, the DHW flexibility is procured." Over
+    # random fleets and voltages: whenever a water heater is commanded in direction d, every
+    # usable HVAC unit of that direction (its ramp group, a helpful sensitivity, allowed by a
+    # mask where one is given) is commanded too; and the procurement reports its flexibility
+    # exhausted exactly when its aim is not reached, in the direction it needed.
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 40))
+    hvac, dhw, sens = _random_fleet(rng, n)
+    allowed = None
+    if seed % 3 == 0:  # a mask (the optional comfort guard)
+        allowed = {d: rng.random(n) < 0.6 for d in (vc.ON, vc.OFF)}
+    v = float(rng.uniform(0.9, 1.1))
+    r = vc.procure(v, sens, hvac, dhw, CASE4, allowed)
+    for d, group in ((vc.OFF, DN), (vc.ON, UP)):
+        if not (r.dhw_cmd == d).any():
+            continue
+        usable = (hvac.group == group) & (sens < 0)
+        if allowed is not None:
+            usable &= allowed[d]
+        assert (r.hvac_cmd[usable] == d).all(), (seed, d)
+    if r.direction == vc.NONE:
+        assert r.satisfied and not r.hvac_cmd.any() and not r.dhw_cmd.any()
+    elif not r.satisfied:  # exhausted: nothing helpful of that direction left unused
+        group = DN if r.direction == vc.OFF else UP
+        left_hvac = (hvac.group == group) & (sens < 0) & (r.hvac_cmd == 0)
+        if allowed is not None:
+            left_hvac &= allowed[r.direction]
+        left_dhw = (dhw.group == group) & (sens < 0) & (r.dhw_cmd == 0)
+        assert not left_hvac.any() and not left_dhw.any(), seed

@@ -136,6 +136,7 @@ class LocalDroop:
         flex["groups"] = {f"{u}_{name}": int((g == i).sum()) for u, g in (("hvac", hvac_g),
                           ("dhw", dhw_g)) for i, name in enumerate(GROUPS)}  # fmt: skip
         flex["v_pred_pu"] = None
+        flex["exhausted"] = None  # it does not say (a regulator waiting for it keeps its timer)
         flex["hvac_setpoint_c"] = float(np.mean(sp))
         flex["refused"] = {"hvac": 0, "dhw": 0, "setpoint": int((sp != self.setpoint).sum())}
         shift = self.setpoint - self.base

@@ -110,7 +110,14 @@ GRID = {
     ),  # fmt: skip
     "tap": Field("int", nullable=True),
     **_fields(
-        "int", None, "tap_moves", "monitored_bus", "iterations", "lin_err_worst_bus", "sens_bus"
+        "int",
+        None,
+        "tap_moves",
+        "tap_backstop",
+        "monitored_bus",
+        "iterations",
+        "lin_err_worst_bus",
+        "sens_bus",
     ),  # fmt: skip
     **_fields("float", None, "v_control_pu", "p_loss_kw", "lin_err_max_pu", "lin_err_mean_pu"),
 }
@@ -125,6 +132,10 @@ FLEX = {
     **_fields("float", None, *FLEX_KW, "hvac_setpoint_c"),
     "groups": Field("counts"),
     "v_pred_pu": Field("float", nullable=True),
+    # the direction in which the controller's flexibility is exhausted (-1 ramp-down, +1
+    # ramp-up, 0 neither; null: the strategy does not say): what a regulator that lets the
+    # load flexibility go first (grid.svr.coordination) waits for
+    "exhausted": Field("int", nullable=True, values=(-1, 0, 1)),
     # commands and setpoints the service dropped or clipped (pvcosim.control.enforce)
     "refused": Field("counts"),
     # the strategy's own recorded values (``ctl_<name>`` columns; NaN: not given)

@@ -288,7 +288,7 @@ def rights(plan, name: str) -> dict[str, list[str]]:
         watch = [f"{b}/alive/**"]
     else:
         publish.append(topics.report(run, name))
-        subs = [topics.data_all(run, t) for t, _ in registry.INPUTS.get(kind, ())]
+        subs = [topics.data_all(run, t) for t, _ in registry.inputs_of(plan.scenario, kind)]
         subs += [topics.tick(run), topics.stop(run)]
         if kind == "recorder":
             subs.append(topics.status(run))

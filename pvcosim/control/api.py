@@ -341,6 +341,14 @@ class Commands:
     record : Mapping[str, float]
         Values to record in the system table as ``ctl_<name>``, one per name of the class's
         ``records`` (a missing one is recorded as NaN).
+    exhausted : {-1, 0, +1} or None
+        The direction in which the strategy has used all the flexibility it can and still
+        expects the control voltage outside its band: -1 ramp-down (it switches off every
+        unit it may and the voltage stays low), +1 ramp-up, 0 neither. A regulator that lets
+        the load flexibility go first (``grid.svr.coordination = "flexibility_first"``, the
+        paper's Case 3) moves its tap only after such a report in the direction the voltage
+        needs. None (default): the strategy does not say, and that regulator runs on its own
+        timer.
     """
 
     hvac: Any = None
@@ -348,6 +356,7 @@ class Commands:
     hvac_setpoint_c: Any = None
     v_pred_pu: float | None = None
     record: Mapping[str, float] = field(default_factory=dict)
+    exhausted: int | None = None
 
 
 @runtime_checkable

@@ -68,7 +68,8 @@ def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str
     -------
     (dict, list of str)
         ``hvac``, ``dhw`` (int8, shape (n,)), ``hvac_setpoint_c`` (float array of shape (n,) or
-        None), ``v_pred_pu`` (float or None), ``record`` ({name: float}); and the problems.
+        None), ``v_pred_pu`` (float or None), ``exhausted`` (-1, 0, +1 or None), ``record``
+        ({name: float}); and the problems.
     """
     problems: list[str] = []
     out: dict[str, Any] = {
@@ -76,6 +77,7 @@ def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str
         "dhw": np.zeros(n, np.int8),
         "hvac_setpoint_c": None,
         "v_pred_pu": None,
+        "exhausted": None,
         "record": {r: math.nan for r in records},
     }
     if not isinstance(cmd, Commands):
@@ -131,6 +133,12 @@ def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str
             problems.append(f"v_pred_pu: must be finite, got {v}")
         else:
             out["v_pred_pu"] = float(v)
+    ex = cmd.exhausted
+    if ex is not None:
+        if isinstance(ex, bool) or not isinstance(ex, int | np.integer) or ex not in (-1, 0, 1):
+            problems.append(f"exhausted: must be -1, 0, +1 or None, got {ex!r}")
+        else:
+            out["exhausted"] = int(ex)
     rec = cmd.record
     if not hasattr(rec, "items"):
         problems.append(f"record: must be a mapping of name to number, got {type(rec).__name__}")
@@ -447,6 +455,7 @@ class StrategyRunner:
         )
         sp = kept["hvac_setpoint_c"]
         flex["v_pred_pu"] = clean["v_pred_pu"]
+        flex["exhausted"] = clean["exhausted"]
         flex["hvac_setpoint_c"] = float(np.mean(houses.hvac_setpoint_c if sp is None else sp))
         flex["refused"] = kept["refused"]
         flex["record"] = clean["record"]
@@ -464,6 +473,7 @@ class StrategyRunner:
                 for u in ("hvac", "dhw") for d in ("up", "down")}  # fmt: skip
         flex["groups"] = {}
         flex["v_pred_pu"] = None
+        flex["exhausted"] = None
         flex["hvac_setpoint_c"] = self.setup.hvac_setpoint_c
         flex["refused"] = {"hvac": 0, "dhw": 0, "setpoint": 0}
         flex["record"] = {r: math.nan for r in self.records}

@@ -96,8 +96,10 @@ class ControlSettings(_VoltageBand):
         excursion).
     margin_pu : float
         With ``aim="edge"``, how far inside the band the aim lies [p.u.] (default 0: the edge).
-        A small margin absorbs the surrogate's error (LinDistFlow underestimates ``|dV/dP|`` at
-        a loaded point, which already errs toward procuring slightly more than needed).
+        A small margin absorbs what the prediction leaves out: the surrogate's error
+        (LinDistFlow underestimates ``|dV/dP|`` at a loaded point, which alone errs toward
+        procuring more than needed), the units counted at their nominal power while they draw
+        more or less (paper sec 4.2), and the minute's change of load and PV.
     """
 
     target_pu: float = 1.0

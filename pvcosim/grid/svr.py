@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 __all__ = [
+    "COORDINATIONS",
     "SVR_BRANCH",
     "TAP_MAX",
     "TAP_MIN",
@@ -38,6 +39,9 @@ TAP_STEP_PU: float = 0.00625
 """Ratio change per tap step [p.u.] (0.625 %)."""
 SVR_BRANCH: tuple[int, int] = (5, 6)
 """(primary bus, regulated secondary bus) of the paper's SVR."""
+COORDINATIONS: tuple[str, ...] = ("independent", "flexibility_first")
+"""How the regulator and the load controller share the work (``grid.svr.coordination``):
+the regulator on its own timer, or the load flexibility first (the paper's Case 3)."""
 
 
 def _check_tap(tap) -> int:
@@ -156,6 +160,8 @@ def svr_step_s(
     max_steps: int = 1,
     delay_s: float = 0.0,
     mechanism_s: float = 0.0,
+    exhausted: int | None = None,
+    wait_max_s: float = math.inf,
 ) -> tuple[int, float, float]:
     r"""One step of ``dt_s`` seconds of the regulator with a time delay and a tap mechanism
     time in seconds: ``(new_tap, out_of_band_s, busy_s)``.
@@ -179,6 +185,18 @@ def svr_step_s(
     mechanism_s : float
         Time the mechanism takes for one move [s] (a few seconds for a spring-driven
         tap changer); the delay of the next move counts from its end.
+    exhausted : {-1, 0, +1} or None
+        The load flexibility first (``grid.svr.coordination = "flexibility_first"``, the
+        paper's Case 3): the load controller's last report, the direction in which its
+        flexibility is exhausted (-1: it switched off every unit it could and still predicts
+        the voltage below its band; +1: the same for switching on above it; 0: neither). A
+        voltage below the band needs ramp-down (-1), above it ramp-up (+1): the tap moves
+        only when ``exhausted`` is that direction, or once the delay timer exceeds
+        ``wait_max_s``. None (default): the regulator alone, on its timer.
+    wait_max_s : float
+        With ``exhausted`` given: how long the voltage may stay out of band on one side while
+        the controller still has flexibility before the tap moves anyway [s] (default: no
+        limit).
 
     Returns
     -------
@@ -198,7 +216,9 @@ def svr_step_s(
     .. math:: T' = \begin{cases} 0 & s = 0 \\ T + s\,\tau & s\,T > 0 \\ s\,\tau &
               \text{otherwise (first step out, or the side changed)} \end{cases}
 
-    and the tap moves (:func:`svr_control`) when :math:`|T'| > \mathrm{delay}`; a move sets
+    and the tap moves (:func:`svr_control`) when :math:`|T'| > \mathrm{delay}` and, with the
+    load flexibility first, when also :math:`e = s` (the controller reported its flexibility
+    toward the voltage's side exhausted) or :math:`|T'| > \mathrm{wait\_max}`; a move sets
     :math:`T' = 0` and the mechanism time running. The timer restarts when the voltage is back
     in band, when it changes side and after every move; at ``dt_s = 60`` with no mechanism
     time it is the paper-era minute rule with a delay of ``delay_s / 60`` minutes. With a
@@ -217,6 +237,10 @@ def svr_step_s(
     for name, value in (("delay_s", delay_s), ("mechanism_s", mechanism_s), ("busy_s", busy_s)):
         if not (math.isfinite(value) and value >= 0):
             raise ValueError(f"{name} must be >= 0, got {value}")
+    if exhausted not in (None, -1, 0, 1):
+        raise ValueError(f"exhausted must be -1, 0, +1 or None, got {exhausted!r}")
+    if not wait_max_s >= 0:
+        raise ValueError(f"wait_max_s must be >= 0, got {wait_max_s}")
     finishing = min(float(busy_s), float(dt_s))
     busy = float(busy_s) - finishing
     counted = float(dt_s) - finishing
@@ -230,6 +254,9 @@ def svr_step_s(
     else:  # first step out, or the side changed: the delay starts again
         timer = side * counted + 0.0  # (+ 0.0: no -0.0)
     expired = counted > 0 and abs(timer) > delay_s
+    if exhausted is not None and exhausted != side:
+        # the controller still has flexibility toward this side: it goes first
+        expired = expired and abs(timer) > wait_max_s
     new_tap = svr_control(
         v_reg_pu,
         tap,

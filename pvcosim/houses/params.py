@@ -57,13 +57,15 @@ DEADBAND_C = 0.5  # paper sec 2.1: full thermostat deadband (scenario houses.dea
 SETPOINT_C = 23.0  # paper sec 2.1
 NMAX_RANGE = (2.4, 3.5)  # cycles/h, Henderson et al. field data (paper sec 2.1.1, ref [22])
 # Eq (2) idealises the thermostat as one node driven by a constant capacity against a constant
-# load. In the multi-node model, with the capacity rise after each start, 1-minute thermostat
-# sampling and 4-minute minimum on/off times, the peak rate fitted with eq (1) to the simulated
-# hourly cycles of the 100 houses on the default day (0.5 C band) is lower than eq (2)'s: the
-# surface and mass nodes add inertia at the cycle time scale. The capacitance is set from
-# eq (2) times this factor, the value at which the median fitted/drawn Nmax is 1
-# (tests/test_cycling.py re-measures it; validation/house_lag.py nmax prints the fit).
-NMAX_REALISED = 0.70
+# load. In the multi-node model, with 1-minute thermostat sampling and 4-minute minimum on/off
+# times, the peak rate fitted with eq (1) to the simulated hourly cycles of the 100 houses on
+# the default day (0.5 C band) differs from eq (2)'s: the surface and mass nodes add inertia at
+# the cycle time scale. The capacitance is set from eq (2) times this factor, the value at
+# which the median fitted/drawn Nmax is 1 with the default full capacity from a start
+# (houses.hvac_start_tau_s = 0): 0.995-0.998 over seeds 2019-2021 (0.70 was the value with the
+# 60-s capacity rise, whose slower starts cycle the units more slowly; tests/test_cycling.py
+# re-measures it; validation/house_lag.py baseline prints the fit).
+NMAX_REALISED = 0.78
 
 # ---------------------------------------------------------------------------------- geometry
 # DOE/PNNL IECC single-family prototype (two storeys, 2,376 ft2 conditioned, 40 ft x 29.7 ft
@@ -523,7 +525,10 @@ _COMMON: dict[str, float] = {
 
 
 def zone_capacitance_j_k(
-    cap_sens_w: np.ndarray, nmax_cyc_h: np.ndarray, deadband_c: float = DEADBAND_C
+    cap_sens_w: np.ndarray,
+    nmax_cyc_h: np.ndarray,
+    deadband_c: float = DEADBAND_C,
+    nmax_realised: float = NMAX_REALISED,
 ) -> np.ndarray:
     r"""Zone capacitance from paper eq (2) and the realised-cycling factor [J/K].
 
@@ -535,23 +540,30 @@ def zone_capacitance_j_k(
         Drawn peak cycling rate [1/h].
     deadband_c : float
         Full thermostat deadband [C]; TDB of eq (2) is half of it.
+    nmax_realised : float
+        The realised-to-ideal factor :math:`f_{real}` (scenario ``houses.nmax_realised``,
+        default :data:`NMAX_REALISED`).
 
     Notes
     -----
     .. math:: C = f_{real}\,\frac{Cap}{8\,TDB\,N_{max}}, \qquad TDB = \Delta/2
 
-    with :math:`N_{max}` in 1/s and :math:`f_{real}` = ``NMAX_REALISED``.
+    with :math:`N_{max}` in 1/s.
 
     References
     ----------
     .. [1] Paper sec 2.1.1, eq (2); H. Henderson et al. (paper ref [22]).
     """
     tdb = 0.5 * float(deadband_c)
-    return NMAX_REALISED * np.asarray(cap_sens_w) / (8.0 * tdb * np.asarray(nmax_cyc_h) / 3600.0)
+    f = float(nmax_realised)
+    return f * np.asarray(cap_sens_w) / (8.0 * tdb * np.asarray(nmax_cyc_h) / 3600.0)
 
 
 def house_parameters(
-    seed: int, house_ids: np.ndarray, deadband_c: float = DEADBAND_C
+    seed: int,
+    house_ids: np.ndarray,
+    deadband_c: float = DEADBAND_C,
+    nmax_realised: float = NMAX_REALISED,
 ) -> dict[str, np.ndarray]:
     """Every house FMU parameter per house, plus the controller's nominal powers.
 
@@ -564,6 +576,8 @@ def house_parameters(
     deadband_c : float
         Full thermostat deadband [C] (scenario ``houses.deadband_c``): TDB of eq (2) is half
         of it, and the start temperatures are drawn inside it.
+    nmax_realised : float
+        The realised-to-ideal factor of eq (2) (scenario ``houses.nmax_realised``).
 
     Returns
     -------
@@ -594,7 +608,7 @@ def house_parameters(
         tt0[j] = rng.uniform(47.0 - 0.25, 47.0 + 0.25)
     # paper eq (2) with the net sensible capacity, times the realised-to-ideal factor
     cap_sens_w = 1000.0 * (out["shr_rated"] * out["cap_cool_rated_kw"] - out["p_fan_kw"])
-    out["c_zone_j_k"] = zone_capacitance_j_k(cap_sens_w, nmax, deadband_c)
+    out["c_zone_j_k"] = zone_capacitance_j_k(cap_sens_w, nmax, deadband_c, nmax_realised)
     out["t_zone_start_c"] = tz0
     out["t_mass_start_c"] = tz0.copy()
     out["t_tank_start_c"] = tt0

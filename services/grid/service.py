@@ -8,6 +8,9 @@ seconds, :func:`pvcosim.grid.svr.svr_step_s`), evaluates the linear surrogate on
 the same injections (shadow mode: its voltage error against Newton-Raphson at every bus) and
 publishes the voltages, the per-bus powers the solve used, the tap, the surrogate's error and
 the sensitivities of the control bus voltage to every bus's injection (for the controller).
+With ``grid.svr.coordination = "flexibility_first"`` (Case 3) it also takes the controller's
+report of the step before and lets the regulator move only once the controller's flexibility
+in the needed direction is exhausted (or the backstop ``grid.svr.wait_max_s`` runs out).
 A power flow that does not converge stops the run with the step and the worst mismatch.
 """
 
@@ -52,6 +55,11 @@ class GridService(Participant):
         # needs for the last move [s] (pvcosim.grid.svr.svr_step_s).
         self.out_of_band_s = 0.0
         self.busy_s = 0.0
+        # With the load flexibility first (grid.svr.coordination): the controller's latest
+        # report of where its flexibility is exhausted (-1, 0, +1; None: it does not say, or
+        # has not reported yet, and the regulator runs on its timer alone).
+        self.flexibility_first = bool(self.svr) and svr["coordination"] == "flexibility_first"
+        self.exhausted: int | None = None
         self.v0 = None
         self.theta0 = None
         self.monitored = self.index[int(self.cfg["monitored_bus"])]
@@ -94,10 +102,17 @@ class GridService(Participant):
         p_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["p_pv_kw"], float)
         p_net = p_load - p_pv
         res = self._solve(p_net, q_load, k)
-        taps_moved = 0
+        taps_moved = backstop = 0
+        if self.flexibility_first:
+            # the controller's report of k-1 (None between its periods: the last one holds)
+            flex = next(iter(inputs.get("flex", {}).values()), None)
+            if flex is not None:
+                self.exhausted = flex["exhausted"]
         if self.svr:
+            v_reg = res.v_pu[self.index[int(self.svr["to_bus"])]]
+            exhausted = self.exhausted if self.flexibility_first else None
             new_tap, self.out_of_band_s, self.busy_s = svr_step_s(
-                res.v_pu[self.index[int(self.svr["to_bus"])]],
+                v_reg,
                 self.tap,
                 self.out_of_band_s,
                 self.busy_s,
@@ -107,9 +122,14 @@ class GridService(Participant):
                 max_steps=self.svr["max_steps_per_move"],
                 delay_s=float(self.svr["delay_s"]),
                 mechanism_s=float(self.svr["mechanism_s"]),
+                exhausted=exhausted,
+                wait_max_s=float(self.svr["wait_max_s"]),
             )
             if new_tap != self.tap:
                 taps_moved = abs(new_tap - self.tap)
+                # moved although the controller had flexibility left toward the voltage's side
+                side = 1 if v_reg > self.svr["setpoint_pu"] else -1
+                backstop = int(exhausted is not None and exhausted != side)
                 self.tap = new_tap
                 res = self._solve(p_net, q_load, k)
         self.v0, self.theta0 = res.v_pu, res.theta_rad
@@ -125,6 +145,7 @@ class GridService(Participant):
                 "p_pv_kw": p_pv,
                 "tap": self.tap,
                 "tap_moves": taps_moved,
+                "tap_backstop": backstop,
                 "v_control_pu": float(res.v_pu[self.monitored]),
                 "monitored_bus": int(self.cfg["monitored_bus"]),
                 "iterations": int(res.iterations),
@@ -141,11 +162,12 @@ class GridService(Participant):
     def checkpoint_state(self):
         # the regulator, and the last solution (the next solve starts from it)
         return {"tap": self.tap, "out_of_band_s": self.out_of_band_s, "busy_s": self.busy_s,
-                "v0": self.v0, "theta0": self.theta0}  # fmt: skip
+                "exhausted": self.exhausted, "v0": self.v0, "theta0": self.theta0}  # fmt: skip
 
     def restore_state(self, states) -> None:
         (st,) = states
         self.tap, self.out_of_band_s, self.busy_s = st["tap"], st["out_of_band_s"], st["busy_s"]
+        self.exhausted = st["exhausted"]
         self.v0, self.theta0 = st["v0"], st["theta0"]
 
 

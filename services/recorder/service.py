@@ -293,6 +293,7 @@ class Recorder:
             "t_s": np.array([t_s], dtype=np.int64),
             "tap": np.array([tap if tap is not None else np.nan], dtype=float),
             "tap_moves": np.array([int(grid.get("tap_moves") or 0)], dtype=np.int64),
+            "tap_backstop": np.array([int(grid.get("tap_backstop") or 0)], dtype=np.int64),
             "v_control_pu": np.array([grid["v_control_pu"]], dtype=float),
             "lin_err_max_pu": np.array([grid["lin_err_max_pu"]], dtype=float),
             "lin_err_mean_pu": np.array([grid["lin_err_mean_pu"]], dtype=float),
@@ -301,6 +302,10 @@ class Recorder:
         # counts 0; the strategy's own columns are known from its first message (_drain).
         for c in FLEX_COLUMNS:
             sys_cols[c] = np.array([np.nan if flex is None else flex[c]], dtype=float)
+        exhausted = None if flex is None else flex.get("exhausted")
+        sys_cols["flex_exhausted"] = np.array(
+            [np.nan if exhausted is None else exhausted], dtype=float
+        )
         refused = {} if flex is None else flex["refused"]
         sys_cols["cmd_refused"] = np.array(
             [int(refused.get("hvac", 0)) + int(refused.get("dhw", 0))], dtype=np.int64

@@ -59,7 +59,7 @@ class Precool(Priority):
         "max_step_c": 0.1,  # largest setpoint change per minute [C]
         "forecast_error": 0.0,  # standard deviation of the log-normal forecast error
     }
-    records = ("offset_c", "ghi_ahead_w_m2")
+    records = (*Priority.records, "offset_c", "ghi_ahead_w_m2")
     reference = "Braun (2003) pre-cooling; perfect 3-h irradiance forecast (assumed)"
     seasons = ("cooling", "heating")  # one community setpoint: one season
 
@@ -91,5 +91,5 @@ class Precool(Priority):
         if obs.grid is None:
             return Commands(hvac_setpoint_c=self.setpoint_c, record=record)
         cmd = self.procure(obs, self.hvac_at(obs, self.setpoint_c), self.setpoint_c)
-        cmd.record = record
+        cmd.record = {**cmd.record, **record}
         return cmd

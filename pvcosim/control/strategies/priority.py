@@ -17,6 +17,7 @@ References
 
 from __future__ import annotations
 
+from pvcosim.control import flexibility as fx
 from pvcosim.control import voltage_control as vc
 from pvcosim.control.api import Commands, ControlSetup, Observation, Strategy
 
@@ -25,6 +26,10 @@ class Priority(Strategy):
     """The paper's priority controller, with its setpoint reset when the scenario asks."""
 
     reference = "paper sec 3, Fig. 6 (priority procurement); sec 4.4 (setpoint reset)"
+    #: The HVAC flexibility it could use this minute [kW, nominal]: the ramp groups less what
+    #: its masks leave out (the optional comfort guard, units whose switching would not move
+    #: the control voltage toward the band). With the guard off, the ``flex_hvac_*_kw``.
+    records = ("hvac_usable_up_kw", "hvac_usable_down_kw")
 
     def setup(self, setup: ControlSetup) -> None:
         self.plan = setup
@@ -95,11 +100,20 @@ class Priority(Strategy):
         result = vc.procure(
             grid.v_control_pu, grid.sens_pu_per_kw, hvac, obs.dhw, self.settings, allowed
         )
+        usable = {}
+        for d, group, name in ((vc.ON, fx.RAMP_UP, "up"), (vc.OFF, fx.RAMP_DOWN, "down")):
+            ok = (hvac.group == group) & (grid.sens_pu_per_kw < 0)
+            if allowed is not None:
+                ok &= allowed[d]
+            usable[f"hvac_usable_{name}_kw"] = float(hvac.p_nom_kw[ok].sum())
         return Commands(
             hvac=result.hvac_cmd,
             dhw=result.dhw_cmd,
             hvac_setpoint_c=setpoint_c,
             v_pred_pu=result.v_pred_pu,
+            # every usable unit of the needed direction commanded and the aim not reached
+            exhausted=0 if result.satisfied else result.direction,
+            record=usable,
         )
 
     def _reset(self, obs: Observation) -> float:
