@@ -415,3 +415,33 @@ def test_release_blocks_cover_the_run_once_in_order(block, warmup, minutes, star
     assert all(plan.reports_at(k, REPORT_EVERY_S) for k in plan.step_range())
     inside = [k for k in plan.step_range() if k not in ends]
     assert not any(plan.reports_at(k, 0.99 * REPORT_EVERY_S) for k in inside)
+
+
+def test_flexibility_use_counts_after_the_strategys_masks_per_direction_and_group():
+    """pvcosim.cases.flexibility_use on a hand-made system table: the minutes each direction
+    was called (procured, or reported exhausted), the reported exhaustion, and the procured
+    share of the usable HVAC (the strategy's own count after its masks where recorded) and
+    of the available DHW, minutes with nothing usable left out of the mean."""
+    import pandas as pd
+
+    from pvcosim.cases import flexibility_use
+
+    zero = {f"{w}_{k}_{d}_kw": 0.0 for w in ("flex", "used") for k in ("hvac", "dhw")
+            for d in ("up", "down")}  # fmt: skip
+    t = pd.DataFrame([{"minute": m, "flex_exhausted": 0.0, "ctl_hvac_usable_down_kw": np.nan,
+                       "ctl_hvac_usable_up_kw": np.nan, **zero} for m in range(-1, 6)])  # fmt: skip
+    t = t.set_index("minute")
+    t.loc[-1, ["used_hvac_down_kw", "flex_hvac_down_kw"]] = (5.0, 5.0)  # warm-up: not counted
+    t.loc[0, ["flex_hvac_down_kw", "used_hvac_down_kw"]] = (40.0, 10.0)
+    # the guard left 20 of the 40 kW usable: all 20 used, so the DHW followed (half of it)
+    t.loc[1, ["flex_hvac_down_kw", "ctl_hvac_usable_down_kw", "used_hvac_down_kw"]] = (
+        40.0, 20.0, 20.0)  # fmt: skip
+    t.loc[1, ["flex_dhw_down_kw", "used_dhw_down_kw", "flex_exhausted"]] = (9.0, 4.5, -1.0)
+    t.loc[3, ["flex_hvac_up_kw", "used_hvac_up_kw"]] = (8.0, 8.0)
+    t.loc[4, "flex_exhausted"] = 1.0  # nothing usable at all: called and exhausted
+    got = flexibility_use(t.reset_index())
+    assert got["called_down_min"] == 2 and got["exhausted_down_min"] == 1
+    assert got["hvac_share_down"] == pytest.approx((0.25 + 1.0) / 2)
+    assert got["dhw_share_down"] == pytest.approx(0.5)  # minute 0 had no DHW: left out
+    assert got["called_up_min"] == 2 and got["exhausted_up_min"] == 1
+    assert got["hvac_share_up"] == pytest.approx(1.0) and got["dhw_share_up"] is None

@@ -395,9 +395,9 @@ def cost(reps: int = 5) -> dict:
         spent = [0.0]
         inner = pool.fmus.step
 
-        def timed(minute, inputs, inner=inner, spent=spent):
+        def timed(*args, inner=inner, spent=spent, **kwargs):  # (minute, inputs[, step_s])
             t0 = time.perf_counter()
-            out = inner(minute, inputs)
+            out = inner(*args, **kwargs)
             spent[0] += time.perf_counter() - t0
             return out
 

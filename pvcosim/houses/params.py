@@ -511,8 +511,10 @@ _COMMON: dict[str, float] = {
     # order of the Building America House Simulation Protocols sensible fractions (recalled)
     "plug_sensible_frac": 0.7,
     "shr_rated": SHR,
-    # capacity time constant after a start (cycling losses), see fmus/house/house.c start_ramp
-    "tau_start_s": 60.0,
+    # capacity time constant after a start, see fmus/house/house.c start_ramp: 0, full capacity
+    # from the first second (the scenario's houses.hvac_start_tau_s, which the pool sets; 60 s
+    # is the option for cycling losses)
+    "tau_start_s": 0.0,
     "p_aux_kw": 5.0,  # common 5 kW strip heater of a 3-ton air handler
     "t_aux_on_c": 2.0,  # ~35 F outdoor aux-heat lockout, a common thermostat setting
     "rh_zone_pct": RH_ZONE_PCT,  # fixed indoor humidity for the wet-bulb of the cooling curves
