@@ -52,6 +52,9 @@ QUANTITIES = (
     ("cycles_per_unit", "HVAC cycles per unit"),
     ("hvac_kwh_per_house", "HVAC electricity per house [kWh]"),
     ("zone_exc_c", "largest zone excursion outside the deadband [°C]"),
+    ("zone_exc_commanded_c", "of which in on/off periods a command began [°C]"),
+    ("zone_exc_thermostat_c", "of which in periods the thermostat began [°C]"),
+    ("commanded_switches", "HVAC switchings a command made"),
     ("above_base_c", "largest zone temperature above 23.25 °C (the base band) [°C]"),
     ("min_v33_pu", "lowest bus-33 voltage [p.u.]"),
     ("excursion_pu_min", "ANSI excursion at bus 33 [p.u.-min]"),
@@ -234,6 +237,59 @@ def tap_moves_taken_apart(
     }
 
 
+def zone_excursion_by_cause(house: pd.DataFrame, deadband_c: float) -> dict[str, float]:
+    """The largest zone excursion outside the band, apart by what began the unit's on or off
+    period in which the zone left the band: a command of the controller or the thermostat.
+
+    A status change at minute m was commanded when the zone temperature of m-1 (what the
+    decision saw) lay strictly inside the band at the setpoint of m: a thermostat switches only
+    at or past a bound (:func:`pvcosim.houses.thermostat.must_change`), so only a command moves
+    a unit from inside it. Every minute belongs to the period its unit's last change began; an
+    excursion (the minutes a zone stays outside the band) is the cause's of the period of its
+    first minute, whatever the thermostat does once the lock-out lets it.
+
+    Parameters
+    ----------
+    house : pandas.DataFrame
+        ``house.parquet`` of one run: ``house``, ``minute``, ``t_zone_c``, ``hvac_on``,
+        ``hvac_setpoint_c``.
+    deadband_c : float
+        The full thermostat deadband [C].
+
+    Returns
+    -------
+    dict
+        ``zone_exc_commanded_c``, ``zone_exc_thermostat_c``: the largest distance outside the
+        band [C] over the excursions a command's period began and those a thermostat's did (0
+        without any; an excursion under way at a house's first recorded minute, before any
+        change, is neither's); ``commanded_switches``: the status changes a command made.
+    """
+    h = house.sort_values(["house", "minute"])
+    half = 0.5 * float(deadband_c)
+    t, sp = h.t_zone_c.to_numpy(float), h.hvac_setpoint_c.to_numpy(float)
+    on = h.hvac_on.to_numpy(bool)
+    same = np.r_[False, h.house.to_numpy()[1:] == h.house.to_numpy()[:-1]]
+    t_prev = np.r_[np.nan, t[:-1]]
+    changed = same & (on != np.r_[False, on[:-1]])
+    inside = (t_prev > sp - half) & (t_prev < sp + half)
+    commanded = changed & inside
+    # the cause of each minute's period: that of the last change, carried forward per house
+    # (1 command, 0 thermostat; unknown, NaN, before a house's first recorded change)
+    start = np.where(changed, commanded.astype(float), np.where(same, np.nan, -1.0))
+    cause = pd.Series(start).groupby(h.house.to_numpy()).ffill().to_numpy()
+    outside = np.maximum(np.maximum(sp - half - t, t - sp - half), 0.0)
+    out = outside > 0
+    begins = out & ~np.r_[False, out[:-1] & same[1:]]
+    event = np.cumsum(begins)  # the excursion each outside minute belongs to (1, 2, ...)
+    by_cause = pd.Series(np.where(begins, cause, np.nan)).groupby(event).transform("first")
+    by_cause = by_cause.to_numpy()
+    return {
+        "zone_exc_commanded_c": float(outside[out & (by_cause == 1.0)].max(initial=0.0)),
+        "zone_exc_thermostat_c": float(outside[out & (by_cause == 0.0)].max(initial=0.0)),
+        "commanded_switches": int(commanded.sum()),
+    }
+
+
 def flexibility_use(system: pd.DataFrame) -> dict[str, Any]:
     """How a controlled run used its flexibility, after every mask, per group and direction.
 
@@ -291,7 +347,10 @@ def case_summary(d: Path) -> dict[str, Any]:
 
     capacity_kva = float(np.sum(feeder_of(scenario).s_kva))
     upper = scenario["houses"]["hvac_setpoint_c"] + 0.5 * scenario["houses"]["deadband_c"]
-    house = pd.read_parquet(d / "house.parquet", columns=["t_zone_c", "p_hvac_kw"])
+    house = pd.read_parquet(
+        d / "house.parquet",
+        columns=["house", "minute", "t_zone_c", "p_hvac_kw", "hvac_on", "hvac_setpoint_c"],
+    )
     t_zone = house.t_zone_c
     against = (m.get("hvac_switches_against_band") or 0) + (m.get("dhw_switches_against_band") or 0)
     ctl = scenario.get("controller", {})
@@ -300,6 +359,7 @@ def case_summary(d: Path) -> dict[str, Any]:
         taps = tap_moves_taken_apart(system, ctl["setpoint_pu"], ctl["deadband_pu"])
     if ctl.get("mode") == "voltage_support":
         taps.update(flexibility_use(system))
+    taps.update(zone_excursion_by_cause(house, scenario["houses"]["deadband_c"]))
     return {
         **taps,
         # the set-up, to tell whether the paper's figures (100 houses, a day) compare

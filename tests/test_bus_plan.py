@@ -445,3 +445,28 @@ def test_flexibility_use_counts_after_the_strategys_masks_per_direction_and_grou
     assert got["dhw_share_down"] == pytest.approx(0.5)  # minute 0 had no DHW: left out
     assert got["called_up_min"] == 2 and got["exhausted_up_min"] == 1
     assert got["hvac_share_up"] == pytest.approx(1.0) and got["dhw_share_up"] is None
+
+
+def test_zone_excursions_are_told_apart_by_what_began_their_period():
+    """pvcosim.cases.zone_excursion_by_cause on hand-made house rows (band 22.75-23.25 C): a
+    unit switched on from inside the band (a command) over-cools 0.3 C and the thermostat then
+    switches it off below the band: the excursion is the command's; a thermostat start at the
+    upper bound overshooting 0.1 C is the thermostat's (its off period, which the thermostat
+    began at the lower bound, is when the zone left the band); an excursion under way before a
+    house's first recorded change is neither's."""
+    import pandas as pd
+
+    from pvcosim.cases import zone_excursion_by_cause
+
+    def rows(house, temps, on):
+        return pd.DataFrame({"house": house, "minute": range(len(temps)), "t_zone_c": temps,
+                             "hvac_on": on, "hvac_setpoint_c": 23.0})  # fmt: skip
+
+    commanded = rows(1, [23.0, 22.9, 22.8, 22.6, 22.45, 22.5, 22.6], [0, 1, 1, 1, 1, 0, 0])
+    # switched off at the lower bound by its thermostat, then back on past the upper bound
+    thermostat = rows(2, [22.8, 22.7, 22.9, 23.1, 23.3, 23.35, 23.2], [1, 1, 0, 0, 0, 1, 1])
+    unknown = rows(3, [22.2, 22.3, 22.5, 22.8], [0, 0, 0, 0])
+    got = zone_excursion_by_cause(pd.concat([commanded, thermostat, unknown]), 0.5)
+    assert got["zone_exc_commanded_c"] == pytest.approx(0.30)
+    assert got["zone_exc_thermostat_c"] == pytest.approx(0.10)
+    assert got["commanded_switches"] == 1
