@@ -444,7 +444,10 @@ def calibrate_loading(
     the houses under their own thermostats, stepped in-process, as the building pools of its
     Case 1 would). So a run differs from another of its day and seed only by the options it
     names, not by the feeder's loading those options would bring. ``peak_share`` None keeps
-    every run's scaling as its scenario gives it.
+    every run's scaling as its scenario gives it, and so does a run of less than a day: the
+    peak of part of a day is not the day's (a night's half hour from a cold start would be
+    scaled to 75 % of the feeder and its evening far past it), so it keeps its scenario's
+    ``houses.house_peak_kw`` and the log says so.
 
     Returns
     -------
@@ -457,6 +460,7 @@ def calibrate_loading(
         A run sets ``houses.house_peak_kw`` itself while the loading is calibrated.
     """
     from pvcosim.loading import calibrated_house_peak_kw
+    from pvcosim.plan import MIN_PER_DAY
     from pvcosim.scenario import ScenarioError, load
 
     if peak_share is None:
@@ -469,8 +473,12 @@ def calibrate_loading(
         )  # fmt: skip
     out: dict[Path, Any] = {}
     seen: dict[str, float] = {}
+    short = []
     for spec in runs:
         scenario = load(scenario_dir() / f"{spec.case}.toml", spec.overrides)
+        if int(scenario["run"]["minutes"]) < MIN_PER_DAY:
+            short.append(spec.label)
+            continue
         try:
             loading = calibrated_house_peak_kw(scenario, peak_share)
         except ValueError as exc:
@@ -482,6 +490,9 @@ def calibrate_loading(
             seen[key] = loading.calibrated_kw
             log(f"{spec.label}: houses.house_peak_kw {loading.calibrated_kw:.4g} kW for a Case 1 "
                 f"peak at {peak_share:.0%} of the feeder")  # fmt: skip
+    if short:
+        log(f"{len(short)} run(s) record less than a day: the loading is not calibrated, they "
+            "keep their scenario's houses.house_peak_kw")  # fmt: skip
     return out
 
 

@@ -484,7 +484,8 @@ def build_parser() -> argparse.ArgumentParser:
             help="scale every run's houses (houses.house_peak_kw) so that its day's Case 1 "
             "peaks, as a 15-minute mean of the whole building load, at this share of the "
             "feeder's capacity, whatever its weather day, seed and options (the paper's day "
-            "is at ~75 %%); 0 keeps every scenario's own scaling",
+            "is at ~75 %%); 0 keeps every scenario's own scaling, as runs of less than a day "
+            "do",
         )
 
     def common(sp: argparse.ArgumentParser, router_default: str | None = DEFAULT_ROUTER) -> None:

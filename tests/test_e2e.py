@@ -916,19 +916,16 @@ def test_pvcosim_sensitivity_varies_one_choice_and_reuses_the_defaults(tmp_path,
     assert sorted(p.name for p in row.iterdir()) == ["case3", "case4", "case5"]
     guard_on = json.loads((row / "case4" / "plan.json").read_text())["scenario"]
     assert guard_on["controller"]["comfort_guard_c"] == 0.0
-    # every run at the defaults' loading: its houses scaled so that Case 1 peaks at 75 % of the
-    # feeder (the guard changes no house: the same scaling as the defaults', not recalibrated)
+    # 30 minutes are not a day: the loading is not calibrated (the scenario's scaling, said so);
+    # a whole day's is (tests/test_loading.py)
     defaults = tmp_path / "defaults" / "runs" / "scenario" / "seed-2019"
-    case1 = json.loads((defaults / "case1" / "metrics.json").read_text())
     kw = {d: json.loads((d / "plan.json").read_text())["scenario"]["houses"]["house_peak_kw"]
           for d in [*defaults.iterdir(), *row.iterdir()]}  # fmt: skip
-    assert len(set(kw.values())) == 1 and next(iter(kw.values())) != 3.68, kw
-    share = pd.Series(data["rows"][0]["loading"]["peak_share_values"])
-    assert share.tolist() == pytest.approx([0.75], abs=1e-9) and case1["n_houses"] == 12
+    assert set(kw.values()) == {3.68}, kw
+    assert "record less than a day: the loading is not calibrated" in res.stdout
     assert data["rows"][1]["loading"]["recalibrated"] == 0
     text = (tmp_path / "sensitivity.md").read_text()
-    assert "| comfort guard | on (0 C) | 0.75 |" in text
-    assert "| defaults | (defaults) | 0.75 |" in text
+    assert "| comfort guard | on (0 C) |" in text and "| defaults | (defaults) |" in text
     assert "## What every row recalibrated" in text
     assert "runs failed" not in text
     bad = cli("sensitivity", "--out", str(tmp_path / "x"), "--only", "colour", timeout=60)

@@ -72,3 +72,36 @@ def test_the_calibration_is_exact_and_names_the_scaling_it_started_from():
         calibrated_house_peak_kw(load(CASE1, {**ov, "run.minutes": 10}))
     with pytest.raises(ValueError, match="target_share"):
         calibrated_house_peak_kw(load(CASE1, ov), 1.5)
+
+
+def test_a_study_scales_every_run_of_a_day_seed_and_options_alike(tmp_path):
+    """pvcosim.cases.calibrate_loading on planned runs of 12 houses: every case of a (day,
+    seed) pair gets the same calibrated houses.house_peak_kw (the cases' controllers change no
+    house), another seed its own, an option that changes the houses (the start-up lag) its own;
+    runs of less than a day keep the scenario's; a run that sets the scaling itself is refused
+    while the loading is calibrated."""
+    from pvcosim.cases import Day, calibrate_loading, plan_runs
+    from pvcosim.scenario import ScenarioError
+
+    base = {"houses.count": 12}
+    runs = plan_runs(tmp_path, ("case1", "case4"), [2019, 2020], [Day("scenario")], base)
+    lag = plan_runs(tmp_path / "lag", ("case1",), [2019], [Day("scenario")],
+                    {**base, "houses.hvac_start_tau_s": 60.0})  # fmt: skip
+    lines = []
+    got = calibrate_loading(runs + lag, 0.75, lines.append)
+    by_seed = {seed: {s.overrides["houses.house_peak_kw"] for s in runs if s.seed == seed}
+               for seed in (2019, 2020)}  # fmt: skip
+    assert all(len(v) == 1 for v in by_seed.values()) and by_seed[2019] != by_seed[2020]
+    assert lag[0].overrides["houses.house_peak_kw"] not in by_seed[2019]
+    assert all(g.target_share == 0.75 for g in got.values()) and len(got) == 5
+    assert any("houses.house_peak_kw" in line for line in lines)
+    short = plan_runs(tmp_path / "s", ("case1",), [2019], [Day("scenario")],
+                      {**base, "run.minutes": 600})  # fmt: skip
+    lines.clear()
+    assert calibrate_loading(short, 0.75, lines.append) == {}
+    assert "houses.house_peak_kw" not in short[0].overrides and "less than a day" in lines[0]
+    mine = plan_runs(tmp_path / "m", ("case1",), [2019], [Day("scenario")],
+                     {**base, "houses.house_peak_kw": 4.0})  # fmt: skip
+    with pytest.raises(ScenarioError, match="--peak-share 0"):
+        calibrate_loading(mine, 0.75, lines.append)
+    assert calibrate_loading(mine, None, lines.append) == {}
