@@ -32,7 +32,6 @@ References
 
 from __future__ import annotations
 
-import copy
 import functools
 import json
 from dataclasses import dataclass
@@ -73,9 +72,13 @@ def peak_share(s_kva: np.ndarray, capacity_kva: float, window_min: int = PEAK_WI
     s = np.asarray(s_kva, dtype=float)
     if len(s) < window_min or not capacity_kva > 0:
         return float("nan")
+    return float(_window_means(s, window_min).max() / capacity_kva)
+
+
+def _window_means(s: np.ndarray, window_min: int) -> np.ndarray:
+    """The trailing ``window_min``-minute means of ``s``, one per window's last minute."""
     c = np.concatenate([[0.0], np.cumsum(s)])
-    means = (c[window_min:] - c[:-window_min]) / window_min
-    return float(means.max() / capacity_kva)
+    return (c[window_min:] - c[:-window_min]) / window_min
 
 
 def _load_key(scenario: dict[str, Any]) -> str:
@@ -120,7 +123,7 @@ def _unit_load(part: dict[str, Any]) -> np.ndarray:
     from pvcosim.plan import data_span, data_step, feeder_of, house_bus_of, minute_bounds, steps_in
     from pvcosim.weather.sources import load_weather, weather_at_steps
 
-    scenario = copy.deepcopy(part)
+    scenario = part  # decoded from its key: the caller's scenario is not shared
     run, h, g = scenario["run"], scenario["houses"], scenario["grid"]
     step_s = int(run["step_s"])
     feeder = feeder_of(scenario)
@@ -224,8 +227,7 @@ def calibrated_house_peak_kw(
     capacity = float(np.sum(feeder_of(scenario).s_kva))
     h = float(scenario["houses"]["house_peak_kw"])
     unit_share = peak_share(unit, capacity)
-    c = np.concatenate([[0.0], np.cumsum(unit)])
-    means = (c[PEAK_WINDOW_MIN:] - c[:-PEAK_WINDOW_MIN]) / PEAK_WINDOW_MIN
+    means = _window_means(unit, PEAK_WINDOW_MIN)
     return Loading(
         house_peak_kw=h,
         peak_share=unit_share / h,
