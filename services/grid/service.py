@@ -24,6 +24,7 @@ from pvcosim.grid.lindistflow import LinDistFlow, surrogate_error
 from pvcosim.grid.powerflow import PowerFlowModel
 from pvcosim.grid.svr import svr_ratio, svr_step_s
 from pvcosim.plan import feeder_of
+from pvcosim.services.registry import inputs_of
 
 
 class GridService(Participant):
@@ -58,7 +59,7 @@ class GridService(Participant):
         # With the load flexibility first (grid.svr.coordination): the controller's latest
         # report of where its flexibility is exhausted (-1, 0, +1; None: it does not say, or
         # has not reported yet, and the regulator runs on its timer alone).
-        self.flexibility_first = bool(self.svr) and svr["coordination"] == "flexibility_first"
+        self.flexibility_first = ("flex", "controller") in inputs_of(s, "grid")
         self.exhausted: int | None = None
         self.v0 = None
         self.theta0 = None
