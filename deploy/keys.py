@@ -57,8 +57,8 @@ def pem_cert(cert) -> str:
     return cert.public_bytes(serialization.Encoding.PEM).decode()
 
 
-def make_ca(days: int):
-    """A self-signed CA: (key, certificate)."""
+def make_ca(days: int, name: str = "pvcosim run CA"):
+    """A self-signed CA named ``name``: (key, certificate)."""
     from cryptography import x509
     from cryptography.hazmat.primitives import hashes
 
@@ -66,8 +66,8 @@ def make_ca(days: int):
     now = dt.datetime.now(dt.UTC)
     cert = (
         x509.CertificateBuilder()
-        .subject_name(_name("pvcosim run CA"))
-        .issuer_name(_name("pvcosim run CA"))
+        .subject_name(_name(name))
+        .issuer_name(_name(name))
         .public_key(key.public_key())
         .serial_number(x509.random_serial_number())
         .not_valid_before(now - dt.timedelta(minutes=5))

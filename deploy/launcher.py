@@ -33,6 +33,7 @@ from zenoh.handlers import RingChannel
 from pvcosim.bus import schema, security, topics
 from pvcosim.bus.codec import decode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session
+from pvcosim.bus.mirror import readers_line
 from pvcosim.bus.participant import Bus
 from pvcosim.bus.security import Identity
 from pvcosim.plan import Plan, PlanError
@@ -268,15 +269,22 @@ class BusAccess:
         ca_key, ca_cert = keys.make_ca(days=7)
         ca = access.dir / "ca.pem"
         ca.write_text(keys.pem_cert(ca_cert))
+        # The monitor's certificate is of a CA of its own, which the router trusts and the
+        # peers do not: a reader links to the router alone, never to a service's peer port
+        # (where its congestion would hold up the service; pvcosim.bus.mirror).
+        readers_key, readers_cert = keys.make_ca(days=7, name="pvcosim run readers CA")
+        both = access.dir / "ca-router.pem"
+        both.write_text(keys.pem_cert(ca_cert) + keys.pem_cert(readers_cert))
         local = ["127.0.0.1", "localhost"]
         for name in [*names, security.ROUTER]:
             alt = local + ([keys.endpoint_host(endpoint)] if name == security.ROUTER else [])
-            key, cert = keys.make_cert(ca_key, ca_cert, name, alt, days=7)
+            signer = (readers_key, readers_cert) if name == security.MONITOR else (ca_key, ca_cert)
+            key, cert = keys.make_cert(*signer, name, alt, days=7)
             cert_file, key_file = access.dir / f"{name}.pem", access.dir / f"{name}.key"
             cert_file.write_text(keys.pem_cert(cert))
             security.write_private(key_file, keys.pem_key(key))
             access.certs[name] = {"ca": str(ca), "cert": str(cert_file), "key": str(key_file)}
-        access.router_tls = access.certs.pop(security.ROUTER)
+        access.router_tls = access.certs.pop(security.ROUTER) | {"ca": str(both)}
         return access
 
     def identity(self, name: str) -> Identity:
@@ -303,6 +311,7 @@ class BusAccess:
             "dictionary_file": dictionary,
             "peers": bool(self.peers),
             "access_control": security.access_control(self.plan, launchers, by=by),
+            "mirror": security.mirrored(self.plan),
             "tls": self.router_tls,
             "log_file": str(log_file),
             "refused_file": str(refused_file),
@@ -329,11 +338,20 @@ class RouterChild(Child):
 
     refused_file: Path | None = None
 
-    def refused(self) -> list[str]:
+    def _summary(self) -> dict[str, Any]:
         try:
-            return list(json.loads(self.refused_file.read_text()))
+            data = json.loads(self.refused_file.read_text())
         except (OSError, ValueError, TypeError, AttributeError):
-            return []
+            return {}
+        return data if isinstance(data, dict) else {}
+
+    def refused(self) -> list[str]:
+        return [str(r) for r in self._summary().get("refused") or []]
+
+    def readers(self) -> dict[str, int]:
+        """The readers' copy (pvcosim.bus.mirror): copies sent to readers, dropped for them."""
+        got = self._summary().get("readers") or {}
+        return {k: int(v) for k, v in got.items() if isinstance(v, int)}
 
 
 def start_router(access: BusAccess, log_dir: Path, timeout_s: float) -> RouterChild:
@@ -592,11 +610,12 @@ def supervise(
     timeout_s: float,
     progress: bool,
     external: list[str] | None = None,
-) -> tuple[dict[str, Any], list[str]]:
+) -> tuple[dict[str, Any], list[str], dict[str, int]]:
     """Start ``specs`` as processes (and the router, on its host) and watch them until the run
     stops (:class:`Watch`).
 
-    Returns the orchestrator's stop message and what the router refused (only known on the
+    Returns the orchestrator's stop message, what the router refused and what it copied to
+    readers (:meth:`RouterChild.readers`; both only known on the
     router's host; see :class:`pvcosim.bus.security.RefusalLog`); raises :class:`LaunchError`
     on failure, naming the first cause and the minute the launcher last saw completed.
     """
@@ -666,15 +685,21 @@ def supervise(
         for s, handler in previous.items():
             signal.signal(s, handler)
         refused = router_child.refused() if router_child is not None else []
+        refused += security.peer_port_refusals(
+            {c.name: c.log_path for c in children if c.name in access.peers}
+        )
+        readers = router_child.readers() if router_child is not None else {}
         access.close()
     if failure is not None:
         if refused:
             failure += "\nthe router refused: " + "; ".join(refused)
+        if (line := readers_line(readers)) is not None:
+            failure += f"\n{line}"
         if interrupted is not None:
             raise Interrupted(failure, int(interrupted))
         raise LaunchError(failure)
     assert watch is not None and watch.stop_msg is not None
-    return watch.stop_msg, refused
+    return watch.stop_msg, refused, readers
 
 
 def settle_results(out: Path, failure: str, plan: Plan | None = None,
@@ -754,17 +779,25 @@ def where(plan: Plan, steps_done: int) -> str:
     return f"after {plan.step_text(plan.first_step + steps_done - 1)} (the last one completed)"
 
 
-def record_refusals(out: Path, refused: list[str]) -> None:
-    """Tell the user what the router refused, and write it into the run's manifest."""
-    if not refused:
+def record_refusals(out: Path, refused: list[str], readers: dict[str, int] | None = None) -> None:
+    """Tell the user what the router refused and whether a reader fell behind, and write
+    both into the run's manifest (``bus_refused``, ``bus_readers``)."""
+    line = readers_line(readers or {})
+    if refused:
+        sys.stderr.write(
+            "pvcosim: the router refused (nothing of it reached a service):\n"
+            + "".join(f"  - {r}\n" for r in refused)
+        )
+    if line is not None:
+        sys.stderr.write(f"pvcosim: {line}\n")
+    if not refused and not readers:
         return
-    sys.stderr.write(
-        "pvcosim: the router refused (nothing of it reached a service):\n"
-        + "".join(f"  - {r}\n" for r in refused)
-    )
     try:
         data = read_manifest(out)
-        data["bus_refused"] = refused
+        if refused:
+            data["bus_refused"] = refused
+        if readers:
+            data["bus_readers"] = {**readers, **({"note": line} if line else {})}
         write_manifest(out, data)
     except (OSError, ValueError) as exc:
         sys.stderr.write(f"pvcosim: could not add this to {out}/manifest.json: {exc}\n")
@@ -858,7 +891,7 @@ def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, prog
         settle_results(out, reason, plan, interrupted=True)
         raise Interrupted(reason, int(signal.SIGINT)) from None
     try:
-        _stop, refused = supervise(
+        _stop, refused, readers = supervise(
             plan,
             plan_path,
             plan.participants,
@@ -876,7 +909,7 @@ def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, prog
     finally:
         if dashboard is not None:
             dashboard.stop()
-    record_refusals(out, refused)
+    record_refusals(out, refused, readers)
     return out
 
 
@@ -1029,7 +1062,7 @@ def up(
 
         build_house_fmu()
         build_stepper()
-    stop, refused = supervise(
+    stop, refused, readers = supervise(
         plan,
         plan_path,
         specs,
@@ -1041,9 +1074,9 @@ def up(
         progress=progress,
     )
     if records:
-        record_refusals(out, refused)
-    elif refused:
-        record_refusals(work, refused)
+        record_refusals(out, refused, readers)
+    elif refused or readers:
+        record_refusals(work, refused, readers)
     return {**stop, "out_dir": str(out) if records else None}
 
 

@@ -3,8 +3,9 @@
 A Zenoh client on the run's router under the run's read-only ``monitor`` identity (its
 credentials file: ``monitor.json`` in the results folder of a ``pvcosim run`` while it runs,
 ``KEYS/monitor/credentials.json`` of ``pvcosim certs`` for a compose file). The router lets
-that identity subscribe to the run's keys and publish nothing, so attaching or detaching never
-changes a run. It shows a heading, then a line of at most 80 columns for the newest minute
+that identity read the readers' copy of the run's keys and publish nothing, so attaching,
+detaching or stopping to read never changes nor slows a run (:mod:`pvcosim.bus.mirror`).
+It shows a heading, then a line of at most 80 columns for the newest minute
 the orchestrator's status closed (its status comes once a block, ``schedule.block_min``) at
 each refresh (once a second by default): the local time of day, the step, the feeder's lowest
 and highest voltage, the monitored bus, the SVR tap, the available and procured HVAC
@@ -28,6 +29,7 @@ import numpy as np
 import zenoh
 from zenoh.handlers import RingChannel
 
+from pvcosim.bus import topics
 from pvcosim.bus.codec import decode
 from pvcosim.bus.config import open_session
 from pvcosim.bus.schema import unbatch
@@ -92,9 +94,9 @@ def format_minute(run: str, minute: int, parts: dict[str, dict[str, Any]]) -> st
 def minute_keys(run: str) -> dict[str, str]:
     """What the minute line needs, of one run."""
     return {
-        "grid": f"pvcosim/{run}/data/grid/*",
-        "flex": f"pvcosim/{run}/data/flex/*",
-        "status": f"pvcosim/{run}/ctl/status",
+        "grid": topics.mirror(topics.data_all(run, "grid")),
+        "flex": topics.mirror(topics.data_all(run, "flex")),
+        "status": topics.mirror(topics.status(run)),
     }
 
 
@@ -183,10 +185,10 @@ def monitor(
         ) from None
     with session:
         subs = {w: session.declare_subscriber(k, RingChannel(RING)) for w, k in keys.items()}
-        stop = session.declare_subscriber(f"pvcosim/{run}/ctl/stop", RingChannel(16))
+        stop = session.declare_subscriber(topics.mirror(topics.stop(run)), RingChannel(16))
         extra = None
         if key_expr is not None:
-            extra = session.declare_subscriber(key_expr, RingChannel(RING))
+            extra = session.declare_subscriber(topics.mirror(key_expr), RingChannel(RING))
         try:
             stopped = None
             while (minutes is None or printed < minutes) and stopped is None:
@@ -241,10 +243,11 @@ def _newest_minute(raw: dict[str, list]) -> tuple[str, int, dict[str, dict]] | N
 
 
 def drain(sub) -> list[tuple[str, bytes]]:
-    """Every queued sample of ``sub`` as ``(key, payload)``, undecoded."""
+    """Every queued sample of ``sub`` as ``(key, payload)``, undecoded; the key is the run's
+    own (a reader gets the readers' copy, :mod:`pvcosim.bus.mirror`)."""
     out = []
     while sub is not None and (sample := sub.try_recv()) is not None:
-        out.append((str(sample.key_expr), sample.payload.to_bytes()))
+        out.append((topics.unmirror(str(sample.key_expr)), sample.payload.to_bytes()))
     return out
 
 

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
+from pvcosim.bus import topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import zenoh_config
 from pvcosim.bus.security import Identity, client_config, peer_config, read_identity
@@ -111,7 +112,8 @@ def main(argv: list[str]) -> dict:
 
     def on(sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
-        topic = "/".join(key.split("/")[2:4])
+        own = topics.unmirror(key)  # a copy for readers is counted as "mirror/<topic>"
+        topic = ("mirror/" if own != key else "") + "/".join(own.split("/")[2:4])
         received[topic] = received.get(topic, 0) + 1
         try:
             msg = decode(sample.payload.to_bytes())
@@ -134,6 +136,7 @@ def main(argv: list[str]) -> dict:
         subs = [
             s.declare_subscriber(f"{b}/**", on),
             s.declare_subscriber(f"{b}/data/weather/*", on),
+            s.declare_subscriber(topics.mirror_all(run), on),  # the readers' copy
         ]
 
         def refused_while_connected() -> None:

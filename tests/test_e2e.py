@@ -26,6 +26,7 @@ import zenoh
 from pandas.testing import assert_frame_equal
 from procs import free_port, kill_quietly, pid_alive, variant
 
+from pvcosim.bus import topics
 from pvcosim.bus.codec import decode
 from pvcosim.bus.schema import unbatch
 from pvcosim.bus.security import client_config, read_identity
@@ -95,11 +96,12 @@ class Watcher:
                 time.sleep(0.1)
         self.samples: list[tuple[str, dict]] = []
         self.lock = threading.Lock()
-        self.sub = self.session.declare_subscriber(f"pvcosim/{ident.run_id}/**", self._on)
+        # The monitor identity reads the readers' copy of the run (pvcosim.bus.mirror).
+        self.sub = self.session.declare_subscriber(topics.mirror_all(ident.run_id), self._on)
 
     def _on(self, sample: zenoh.Sample) -> None:
         msg = decode(sample.payload.to_bytes())
-        key = str(sample.key_expr)
+        key = topics.unmirror(str(sample.key_expr))
         with self.lock:  # a batch (Case 1's simulators send a block at once) minute by minute
             self.samples.extend((key, m) for m in unbatch(msg))
 
@@ -116,6 +118,17 @@ class Watcher:
 
     def close(self) -> None:
         self.session.close()
+
+
+def assert_same_tables(a: Path, b: Path) -> None:
+    """The bus, house and system tables of results folders ``a`` and ``b`` are equal, value
+    for value."""
+    for table in ("bus", "house", "system"):
+        assert_frame_equal(
+            pd.read_parquet(a / f"{table}.parquet"),
+            pd.read_parquet(b / f"{table}.parquet"),
+            check_exact=True,
+        )
 
 
 def children_of(pid: int) -> list[int]:

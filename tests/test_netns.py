@@ -13,19 +13,25 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 from pandas.testing import assert_frame_equal
 from procs import make_keys, variant
+from test_readers import HANDSHAKE_TIMEOUT_S
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "deploy" / "scenarios" / "case1.toml"
 ADVERSARY = Path(__file__).with_name("adversary.py")
+READER = Path(__file__).with_name("reader.py")
+FLOOD = Path(__file__).with_name("flood.py")
 SUBNET = "10.231.7"  # private subnet that exists only inside this test's namespaces
 
 pytestmark = pytest.mark.skipif(
@@ -78,16 +84,8 @@ def hosts():
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
 
 
-def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
-    tmp_path, hosts, router_endpoint
-):
-    scenario = variant(
-        tmp_path / "short.toml",
-        CASE1,
-        ("minutes = 1440", "minutes = 400\nstart_minute = 720"),
-        ("count = 100", "count = 20"),
-    )
-    out = tmp_path / "multi"
+def compose_on_hosts(tmp_path: Path, hosts, scenario: Path, out: Path) -> tuple[Path, str]:
+    """The compose file of :data:`SERVICES` on ``hosts`` and its keys: (file, router)."""
     router = f"tls/{hosts['main'][1]}:7447"  # across hosts: TLS, mutual, and passwords
     lines = [f'scenario = "{scenario}"', 'run_id = "netns"', f'router = "{router}"',
              'router_host = "main"', f'out = "{out}"', 'security = "keys"']  # fmt: skip
@@ -98,14 +96,55 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
     compose = tmp_path / "compose.toml"
     compose.write_text("\n".join(lines) + "\n")
     make_keys(tmp_path / "keys", compose)
+    return compose, router
 
+
+def up_on_hosts(tmp_path: Path, hosts, compose: Path, *extra: str) -> dict[str, subprocess.Popen]:
+    """``pvcosim up COMPOSE --host H`` in each host's namespace."""
+    procs = {}
+    for host, (ns, _addr) in hosts.items():
+        cmd = ["ip", "netns", "exec", ns, sys.executable, "-m", "pvcosim", "up",
+               str(compose), "--host", host, "--quiet", *extra]  # fmt: skip
+        procs[host] = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE,
+                                       stderr=subprocess.PIPE, text=True)  # fmt: skip
+    return procs
+
+
+def assert_equals_a_single_host_run(tmp_path: Path, scenario: Path, out: Path, router: str):
+    """The tables of ``out`` equal those of a one-pool run of ``scenario`` on loopback."""
+    single = tmp_path / "single"
+    res = subprocess.run(
+        [sys.executable, "-m", "pvcosim", "run", str(scenario), "--out", str(single), "--pools",
+         "1", "--router", router, "--quiet", "--realtime", "0"],
+        capture_output=True, text=True, timeout=240,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    for table, keys in (("bus", ["minute", "bus"]), ("house", ["minute", "house"]),
+                        ("system", ["minute"])):  # fmt: skip
+        a = pd.read_parquet(out / f"{table}.parquet").sort_values(keys).reset_index(drop=True)
+        b = pd.read_parquet(single / f"{table}.parquet").sort_values(keys).reset_index(drop=True)
+        assert_frame_equal(a, b, check_exact=True)
+
+
+def short_scenario(tmp_path: Path, *edits: tuple[str, str]) -> Path:
+    return variant(
+        tmp_path / "short.toml",
+        CASE1,
+        ("minutes = 1440", "minutes = 400\nstart_minute = 720"),
+        ("count = 100", "count = 20"),
+        *edits,
+    )
+
+
+def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
+    tmp_path, hosts, router_endpoint
+):
+    scenario = short_scenario(tmp_path)
+    out = tmp_path / "multi"
+    compose, router = compose_on_hosts(tmp_path, hosts, scenario, out)
     procs: dict[str, subprocess.Popen] = {}
     try:
-        for host, (ns, _addr) in hosts.items():
-            cmd = ["ip", "netns", "exec", ns, sys.executable, "-m", "pvcosim", "up",
-                   str(compose), "--host", host, "--quiet", "--timeout", "30"]  # fmt: skip
-            procs[host] = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE,
-                                           stderr=subprocess.PIPE, text=True)  # fmt: skip
+        procs = up_on_hosts(tmp_path, hosts, compose, "--timeout", "30")
         # An adversary on host a, with the run's monitor keys (certificate and password):
         # it reads, and nothing it forges reaches a service (the results equal the single run).
         adv = subprocess.run(
@@ -128,7 +167,8 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
     # No certificate, no password, a wrong password, plain TCP: each refused; the monitor reads.
     for attempt in ("anonymous", "anonymous_plain", "no_certificate", "wrong_password"):
         assert seen[attempt].startswith("refused"), (attempt, seen)
-    assert seen["minute"] < 390 and seen["received"].get("data/houses", 0) >= 3, seen
+    assert seen["minute"] < 390 and seen["received"].get("mirror/data/houses", 0) >= 3, seen
+    assert all(t.startswith("mirror/") for t in seen["received"]), seen  # the readers' copy only
     assert seen["still_connected"], seen  # the refusals came from the router, not its absence
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "completed"
@@ -137,15 +177,65 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
     planned = {p["name"]: p["host"] for p in manifest["participants"]}
     assert planned == {name: host for name, _, host, _ in SERVICES}
     assert len({s["pid"] for s in manifest["services"]}) == len(SERVICES)
-    single = tmp_path / "single"
-    res = subprocess.run(
-        [sys.executable, "-m", "pvcosim", "run", str(scenario), "--out", str(single), "--pools",
-         "1", "--router", router_endpoint, "--quiet"],
-        capture_output=True, text=True, timeout=240,
-    )  # fmt: skip
-    assert res.returncode == 0, res.stderr
-    for table, keys in (("bus", ["minute", "bus"]), ("house", ["minute", "house"]),
-                        ("system", ["minute"])):  # fmt: skip
-        a = pd.read_parquet(out / f"{table}.parquet").sort_values(keys).reset_index(drop=True)
-        b = pd.read_parquet(single / f"{table}.parquet").sort_values(keys).reset_index(drop=True)
-        assert_frame_equal(a, b, check_exact=True)
+    assert_equals_a_single_host_run(tmp_path, scenario, out, router_endpoint)
+
+
+def netns_python(ns: str, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(["ip", "netns", "exec", ns, sys.executable, *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+
+
+def first_line(proc: subprocess.Popen, timeout: float) -> str:
+    ready, _, _ = select.select([proc.stdout], [], [], timeout)
+    return proc.stdout.readline().strip() if ready else ""
+
+
+def test_across_hosts_a_stopped_reader_and_a_handshake_flood_change_nothing(
+    tmp_path, hosts, router_endpoint
+):
+    """The reader-stall and handshake-flood tests of tests/test_readers.py across hosts: a
+    reader on host a under the monitor keys, stopped (SIGSTOP) for longer than the timeout;
+    1,000 half-open connections and garbage from host b on the router; then, past Zenoh's
+    handshake timeout, a monitor on host c attaches at once. The run completes and equals a
+    single-host run."""
+    # Paced (400 minutes in 40 s) so that the flood and the late monitor fall inside the run.
+    scenario = short_scenario(
+        tmp_path, ("[run]", "[run]\nrealtime = 600\nrealtime_tolerance_s = 60")
+    )
+    out = tmp_path / "multi"
+    compose, router = compose_on_hosts(tmp_path, hosts, scenario, out)
+    monitor_keys = str(tmp_path / "keys" / "monitor" / "credentials.json")
+    procs: dict[str, subprocess.Popen] = {}
+    try:
+        procs = up_on_hosts(tmp_path, hosts, compose, "--timeout", "5")
+        reader = procs["reader"] = netns_python(hosts["a"][0], str(READER), monitor_keys)
+        assert first_line(reader, 60).startswith("reading"), reader.stderr.read()
+        os.kill(reader.pid, signal.SIGSTOP)  # `ip netns exec` execs: this is the reader
+        t0 = time.monotonic()
+        flood = procs["flood"] = netns_python(
+            hosts["b"][0], str(FLOOD), hosts["main"][1], "7447", "1000", "10"
+        )
+        assert first_line(flood, 60) == "flooded", flood.stderr.read()
+        time.sleep(HANDSHAKE_TIMEOUT_S + 1)  # past Zenoh's handshake timeout (test_readers.py)
+        late = netns_python(hosts["c"][0], str(READER), monitor_keys, "--once")
+        said = first_line(late, 60)
+        assert said.startswith("reading") and float(said.split()[1]) < 3.0, said
+        late.wait(timeout=30)
+        runs = {h: procs[h] for h in hosts}
+        errors = {h: p.communicate(timeout=240)[1] for h, p in runs.items()}
+        stopped_s = time.monotonic() - t0
+        for host, p in runs.items():
+            assert p.returncode == 0, f"host {host}: {errors[host]}"
+    finally:
+        if "reader" in procs:
+            os.kill(procs["reader"].pid, signal.SIGCONT)
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert stopped_s > 5.0, stopped_s
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "completed"
+    assert "did not keep up" in manifest["bus_readers"]["note"], manifest["bus_readers"]
+    assert any(r.startswith("connection attempt") for r in manifest["bus_refused"])
+    assert_equals_a_single_host_run(tmp_path, scenario, out, router_endpoint)

@@ -19,11 +19,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 import zenoh
-from pandas.testing import assert_frame_equal
-from test_e2e import children_of, launch, monitor_credentials, run_ok, wait_for
+from test_e2e import assert_same_tables, children_of, launch, monitor_credentials, run_ok, wait_for
 
 from pvcosim.bus import schema, security
 from pvcosim.bus.codec import decode, encode
@@ -81,6 +79,9 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkey
             # PV's own process gone bad: its forgeries go over direct links to the services,
             # which refuse them by the same access control as the router (not counted).
             "pv-peer": adversary(router_endpoint, "case1", pv_cred, "--peer"),
+            # The monitor's keys as a peer (an edited monitor.json): its certificate is of the
+            # readers' CA, which the services' peer ports do not trust.
+            "monitor-peer": adversary(router_endpoint, "case1", mon_cred, "--peer"),
         }
         seen = {}
         for who, a in attacks.items():
@@ -97,6 +98,7 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkey
     for who, s in seen.items():
         assert s["anonymous"].startswith("refused"), (who, s)
     assert seen["pv-peer"]["peer_links"] >= 1, seen["pv-peer"]  # it did link up directly
+    assert seen["monitor-peer"]["peer_links"] == 0, seen["monitor-peer"]  # a reader cannot
     assert seen["pv-peer"]["minute"] < 1400 and seen["pv-peer"]["forged"], seen["pv-peer"]
     assert set(seen["pv-peer"]["received"]) == {"data/weather"}, seen["pv-peer"]
     for who in ("monitor", "pv"):
@@ -104,9 +106,11 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkey
         assert seen[who]["no_certificate"].startswith("refused"), seen[who]
         assert seen[who]["minute"] < 1400, "the attack came too late to prove anything"
         assert seen[who]["still_connected"], "the router had gone: its refusals prove nothing"
-    # The monitor reads the whole run; the PV identity only what PV consumes.
-    assert seen["monitor"]["received"].get("data/houses", 0) >= 1
-    assert seen["monitor"]["received"].get("ctl/status", 0) >= 1
+    # The monitor reads the whole run, as the readers' copy alone (pvcosim.bus.mirror); the
+    # PV identity only what PV consumes.
+    assert seen["monitor"]["received"].get("mirror/data/houses", 0) >= 1
+    assert seen["monitor"]["received"].get("mirror/ctl/status", 0) >= 1
+    assert all(t.startswith("mirror/") for t in seen["monitor"]["received"]), seen["monitor"]
     assert set(seen["pv"]["received"]) == {"data/weather"}
     # Nobody asked a forged answer, nobody answered what it may not read, and PV's identity
     # got the weather it consumes when it asked (the asking works; it is the rights that
@@ -124,12 +128,7 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkey
         assert f"for {data} of step {step}: asked" in logs, lost
 
     # Nothing forged reached a service: same tables as the unattacked run, completed.
-    for table in ("bus", "house", "system"):
-        assert_frame_equal(
-            pd.read_parquet(reference / f"{table}.parquet"),
-            pd.read_parquet(out / f"{table}.parquet"),
-            check_exact=True,
-        )
+    assert_same_tables(reference, out)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "completed"
     assert "fakehost" not in json.dumps(manifest["services"])

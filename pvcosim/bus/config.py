@@ -10,6 +10,8 @@ hosts must not use it).
 from __future__ import annotations
 
 import json
+import os
+import socket
 
 import zenoh
 
@@ -60,5 +62,62 @@ def zenoh_config(
 
 
 def open_session(conf: zenoh.Config) -> zenoh.Session:
-    """Open a session; use it in a ``with`` block so it is always closed."""
-    return zenoh.open(conf)
+    """Open a session; use it in a ``with`` block so it is always closed. A session that
+    listens (the router, a peer) has its listeners' accepting deferred (:func:`defer_accept`)."""
+    session = zenoh.open(conf)
+    if json.loads(conf.get_json("listen/endpoints")):
+        defer_accept()
+    return session
+
+
+#: How long a new connection to a pvcosim listener may stay silent before the kernel drops it
+#: without handing it to Zenoh (:func:`defer_accept`) [s].
+DEFER_ACCEPT_S = 5
+
+
+def defer_accept(seconds: int = DEFER_ACCEPT_S) -> int:
+    """Have the kernel hand this process's listening TCP sockets (Zenoh's) a connection only
+    once its first bytes have come (``TCP_DEFER_ACCEPT``), and drop it after ``seconds`` of
+    silence.
+
+    A half-open connection (connected, then silent) otherwise reaches Zenoh's TLS listener,
+    which gives up on it after 10 s and then pauses its accept loop for 100 ms (zenoh-link-tls's
+    ``TLS_ACCEPT_THROTTLE_TIME``, fixed when Zenoh is built): 300 of them shut a new session out
+    for 30 s (docs/security.md). Call it once the session listens. Linux only; elsewhere (no
+    ``/proc``) it does nothing.
+
+    Returns
+    -------
+    int
+        The number of listening sockets set.
+    """
+    listening = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            rows = open(table).read().splitlines()[1:]  # noqa: SIM115 - a small kernel table
+        except OSError:
+            continue
+        for row in rows:
+            cols = row.split()
+            if len(cols) > 9 and cols[3] == "0A":  # state LISTEN; column 9 is the inode
+                listening.add(f"socket:[{cols[9]}]")
+    done = 0
+    try:
+        fds = os.listdir("/proc/self/fd")
+    except OSError:
+        return 0
+    for fd in fds:
+        try:
+            if os.readlink(f"/proc/self/fd/{fd}") not in listening:
+                continue
+            sock = socket.socket(fileno=os.dup(int(fd)))
+        except OSError:
+            continue
+        try:
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_DEFER_ACCEPT, int(seconds))
+            done += 1
+        except OSError:
+            pass
+        finally:
+            sock.close()
+    return done

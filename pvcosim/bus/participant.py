@@ -41,6 +41,7 @@ from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
 from pvcosim.bus.security import (
     LAUNCHER,
+    PEER_LOG_FILTER,
     CredentialsError,
     access_control,
     client_config,
@@ -695,6 +696,8 @@ def session_config(args: argparse.Namespace, plan: Plan) -> zenoh.Config:
         )
     ident = replace(ident, router=args.router)
     if ident.mode == "peer":
+        # Its listener's refusals go to its log, where the launcher counts them.
+        zenoh.init_log_from_env_or(PEER_LOG_FILTER)
         acl = access_control(plan, [LAUNCHER], by="cert_common_names", peer=True)
         return peer_config(ident, acl, connect_timeout_s=args.timeout)
     return client_config(ident, connect_timeout_s=args.timeout)

@@ -5,10 +5,11 @@ CONFIG is a JSON file the launcher writes (0600, in its private folder): ``liste
 run, which the services watch), ``dictionary_file`` (the ``user:password`` lines, or null
 where certificates prove the identities), ``peers`` (tell the peers of each other),
 ``access_control`` (the policy of :func:`pvcosim.bus.security.access_control`), ``tls`` (CA,
-certificate and key paths, or empty), ``log_file`` (what the router refused and its
-warnings), ``refused_file`` (written at the end: the refusals counted, JSON), ``parent`` (the
-launcher's pid) and
-``remove_when_orphaned`` (paths).
+certificate and key paths, or empty), ``mirror`` (the run's keys the readers' copy follows,
+:mod:`pvcosim.bus.mirror`), ``log_file`` (what the router refused and its warnings),
+``refused_file`` (written at the end, JSON: ``refused``, the refusals counted, and
+``readers``, the copies sent to readers and dropped for them), ``parent`` (the launcher's pid)
+and ``remove_when_orphaned`` (paths).
 
 The router tells the launcher it listens with one line on its original standard output and
 writes nothing there afterwards. Zenoh's log (:data:`~pvcosim.bus.security.ROUTER_LOG_FILTER`,
@@ -35,6 +36,8 @@ from pathlib import Path
 import zenoh
 
 from pvcosim.bus import topics
+from pvcosim.bus.config import open_session
+from pvcosim.bus.mirror import Mirror
 from pvcosim.bus.security import ROUTER, ROUTER_LOG_FILTER, RefusalLog, router_config
 
 
@@ -93,12 +96,15 @@ def main(argv: list[str] | None = None) -> int:
     for s in (signal.SIGTERM, signal.SIGINT):
         signal.signal(s, lambda *_: stop.set())
     try:
-        session = zenoh.open(conf)
+        session = open_session(conf)  # half-open connections never reach its listener
     except zenoh.ZError as exc:
         print(f"router: cannot listen on {cfg['listen']}: {exc}", file=to_launcher, flush=True)
         return 3
     parent = int(cfg.get("parent") or os.getppid())
+    mirror = None
     try:
+        if cfg.get("mirror"):
+            mirror = Mirror(session, cfg["mirror"])
         if cfg.get("run_id"):
             # The services watch it: peers with direct links leave when the router does.
             key = topics.alive(cfg["run_id"], ROUTER, socket.gethostname(), os.getpid())
@@ -115,6 +121,10 @@ def main(argv: list[str] | None = None) -> int:
                         path.unlink(missing_ok=True)
                 break
     finally:
+        readers = {}
+        if mirror is not None:
+            mirror.close()
+            readers = mirror.summary()
         session.close()
         sys.stdout.flush()
         sys.stderr.flush()
@@ -123,7 +133,8 @@ def main(argv: list[str] | None = None) -> int:
         reader.join(timeout=10)
         if cfg.get("refused_file"):
             try:
-                Path(cfg["refused_file"]).write_text(json.dumps(refused.summary()))
+                summary = {"refused": refused.summary(), "readers": readers}
+                Path(cfg["refused_file"]).write_text(json.dumps(summary))
             except OSError:
                 pass
     return 0

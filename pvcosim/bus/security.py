@@ -45,7 +45,7 @@ from typing import Any
 
 import zenoh
 
-from pvcosim.bus import topics
+from pvcosim.bus import mirror, topics
 from pvcosim.bus.config import zenoh_config
 
 LAUNCHER = "launcher"
@@ -230,6 +230,12 @@ def router_config(
         path = json.dumps(str(Path(dictionary_file).resolve()))
         conf.insert_json5("transport/auth/usrpwd/dictionary_file", path)
     conf.insert_json5("access_control", json.dumps(acl))
+    # The readers' copy (pvcosim.bus.mirror): room for a reader's bursts, then dropped for it.
+    conf.insert_json5("transport/link/tx/queue/size/data_low", str(mirror.QUEUE_BATCHES))
+    conf.insert_json5(
+        "transport/link/tx/queue/congestion_control/drop/wait_before_drop",
+        str(mirror.WAIT_BEFORE_DROP_US),
+    )
     _tls_link(conf, tls, listen=True)
     if peers:
         _gossip(conf, "router")
@@ -275,7 +281,9 @@ def rights(plan, name: str) -> dict[str, list[str]]:
     run = plan.run_id
     b = topics.base(run)
     if name == MONITOR or name == LAUNCHER or name.startswith(LAUNCHER + "-"):
-        subs = [f"{b}/**"] if name == MONITOR else [
+        # The monitor reads the readers' copy alone (pvcosim.bus.mirror): no reader can hold
+        # up a producer.
+        subs = [topics.mirror_all(run)] if name == MONITOR else [
             topics.status(run), topics.stop(run), topics.report_all(run)
         ]  # fmt: skip
         return {"publish": [], "subscribe": subs, "token": [], "watch": [f"{b}/alive/**"],
@@ -302,6 +310,12 @@ def rights(plan, name: str) -> dict[str, list[str]]:
         "serve": [k for k in publish if k.startswith(data)],
         "pull": [k for k in subs if k.startswith(data)],
     }
+
+
+def mirrored(plan) -> list[str]:
+    """The run's keys the readers' copy follows (:mod:`pvcosim.bus.mirror`): everything its
+    participants publish."""
+    return sorted({k for p in plan.participants for k in rights(plan, p["name"])["publish"]})
 
 
 def identities(plan, launchers: list[str]) -> list[str]:
@@ -348,6 +362,8 @@ def access_control(
         policies.append({"id": f"policy:{ROUTER}", "rules": ["router:all"],
                          "subjects": [f"user:{ROUTER}"]})  # fmt: skip
     for name in identities(plan, launchers):
+        if peer and name == MONITOR:
+            continue  # a reader links to the router alone (and reads the readers' copy)
         r = rights(plan, name)
         mine = ["learn"]
         if r["publish"]:
@@ -405,7 +421,13 @@ _TLS_HANDSHAKE = {
     "UnknownIssuer": "a client with a certificate not of this run (wrong key)",
     "BadSignature": "a client with a certificate not of this run (wrong key)",
     "InvalidContentType": "a client speaking plain TCP to the TLS port",
+    "Timeout during TLS handshake": "a client that never finished its TLS handshake",
 }
+#: Any other failed handshake of Zenoh's TLS listener ends with this hint.
+_TLS_FAILED = "Hint: increase the system open file limit"
+#: Zenoh's log filter of a peer service: its TLS listener's refusals (counted by the launcher
+#: from the service's log, :func:`peer_port_refusals`), nothing else.
+PEER_LOG_FILTER = "off,zenoh_link_tls=warn"
 
 
 class RefusalLog:
@@ -459,6 +481,9 @@ class RefusalLog:
                 if needle in line:
                     self._count(f"connection attempt of {text}")
                     return True
+            if _TLS_FAILED in line:
+                self._count("connection attempt that failed its TLS handshake")
+                return True
         if "UsrPwd" in line:
             for needle, text in _HANDSHAKE.items():
                 if needle in line:
@@ -471,3 +496,23 @@ class RefusalLog:
         """One line per kind of refusal, with a count, e.g. ``"put on pvcosim/r/ctl/stop by
         monitor (2 times)"``."""
         return [f"{t} ({n} time{'s' if n != 1 else ''})" for t, n in self.counts.items()]
+
+
+def peer_port_refusals(logs: dict[str, Path]) -> list[str]:
+    """What the peers' own TLS listeners refused (a connection to a service's peer port that
+    is not one of the run's: garbage, a stranger, a reader), from their logs
+    (:data:`PEER_LOG_FILTER`), e.g. ``"connection attempt of a client speaking plain TCP to
+    the TLS port on pool-1's peer port (3 times)"``."""
+    out = []
+    for name, path in logs.items():
+        log = RefusalLog()
+        try:
+            with open(path, errors="replace") as f:
+                for line in f:
+                    if "zenoh_link_tls" in line:
+                        log.feed(line.rstrip("\n"))
+        except OSError:
+            continue
+        out += [f"{t} on {name}'s peer port ({n} time{'s' if n != 1 else ''})"
+                for t, n in log.counts.items()]  # fmt: skip
+    return out

@@ -66,3 +66,26 @@ def parse_alive(key: str) -> tuple[str, str, int]:
     if len(parts) != 6 or parts[0] != ROOT or parts[2] != "alive":
         raise ValueError(f"not a pvcosim liveliness key: {key}")
     return parts[3], parts[4], int(parts[5])
+
+
+#: The readers' copy of a run's keys (:mod:`pvcosim.bus.mirror`): ``pvcosim/<run>/mirror/...``.
+MIRROR = "mirror"
+
+
+def mirror(key: str) -> str:
+    """The readers' copy of a run's key: ``pvcosim/<run>/data/grid/grid`` ->
+    ``pvcosim/<run>/mirror/data/grid/grid`` (key expressions too)."""
+    root, run, rest = key.split("/", 2)
+    return f"{root}/{run}/{MIRROR}/{rest}"
+
+
+def unmirror(key: str) -> str:
+    """The run's key of a readers' copy (:func:`mirror` undone); other keys unchanged."""
+    parts = key.split("/", 3)
+    if len(parts) == 4 and parts[2] == MIRROR:
+        return f"{parts[0]}/{parts[1]}/{parts[3]}"
+    return key
+
+
+def mirror_all(run_id: str) -> str:
+    return f"{ROOT}/{run_id}/{MIRROR}/**"

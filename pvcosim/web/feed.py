@@ -427,20 +427,24 @@ class LiveFeed:
         import zenoh
         from zenoh.handlers import RingChannel
 
+        from pvcosim.bus import topics
         from pvcosim.bus.config import open_session
         from pvcosim.bus.security import client_config
 
         session = open_session(client_config(ident, connect_timeout_s=10))
         try:
             run = ident.run_id
+            # The readers' copy of the run (pvcosim.bus.mirror): a dashboard never holds it up.
+            keys = {
+                "grid": (topics.data_all(run, "grid"), RING),
+                "flex": (topics.data_all(run, "flex"), RING),
+                "houses": (topics.data_all(run, "houses"), RING_HOUSES),
+                "status": (topics.status(run), 256),
+                "stop": (topics.stop(run), 16),
+            }
             subs = {
-                "grid": session.declare_subscriber(f"pvcosim/{run}/data/grid/*", RingChannel(RING)),
-                "flex": session.declare_subscriber(f"pvcosim/{run}/data/flex/*", RingChannel(RING)),
-                "houses": session.declare_subscriber(
-                    f"pvcosim/{run}/data/houses/*", RingChannel(RING_HOUSES)
-                ),
-                "status": session.declare_subscriber(f"pvcosim/{run}/ctl/status", RingChannel(256)),
-                "stop": session.declare_subscriber(f"pvcosim/{run}/ctl/stop", RingChannel(16)),
+                what: session.declare_subscriber(topics.mirror(key), RingChannel(n))
+                for what, (key, n) in keys.items()
             }
         except zenoh.ZError:
             session.close()
