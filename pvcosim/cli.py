@@ -508,7 +508,8 @@ def build_parser() -> argparse.ArgumentParser:
             type=float,
             default=30.0,
             metavar="SECONDS",
-            help="how long a silent service may hold up the run before it stops naming it",
+            help="how long a silent service may hold up the run before it stops naming it, "
+            "and the time to connect to the router: 2-3600 s",
         )
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -558,7 +559,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FACTOR",
         help="hold every recorded step to its wall-clock slot (run.realtime): FACTOR simulated "
         "seconds per second, 1 = the wall clock; the lag of every step goes to realtime.csv and "
-        "the run stops once a step ends run.realtime_tolerance_s (0.5) after its slot",
+        "the run stops once a step ends run.realtime_tolerance_s (0.5) after its slot; a slot "
+        "(step_s / FACTOR) must be 0.001-3600 s and FACTOR at most 10000",
     )
     r.add_argument(
         "--device",
@@ -768,6 +770,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("--houses", int, "N"), ("--minutes", int, "M"), ("--days", int, "D"),
         ("--checkpoint-every", int, "MINUTES"), ("--pools", int, "K"),
         ("--warmup", int, "MINUTES"), ("--seed", int, "SEED"), ("--step-s", int, "SECONDS"),
+        ("--realtime", float, "FACTOR"),
     ):  # fmt: skip
         v.add_argument(flag, type=kind, default=None, metavar=metavar, help="as for run")
     v.add_argument("--out", default=None, help="results folder, as for run")

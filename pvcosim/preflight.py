@@ -6,8 +6,15 @@
 - the scenario (:func:`pvcosim.scenario.load`: every key, its type, finite numbers, physical
   ranges, bus numbers on the feeder, key-safe names), and the file it is in (exists, is a file,
   is UTF-8 TOML, not huge);
-- the feeder file (:func:`pvcosim.grid.feeders.load_feeder`, every table whole) and the
-  weather: the run's whole weather is built from the file (every line of a measured file read);
+- the feeder file (:func:`pvcosim.grid.feeders.load_feeder`, every table whole), its power
+  flow solved once at the heaviest and the lightest loading the run can meet
+  (:func:`power_flow_problems`), and the weather: the run's whole weather is built from the
+  file (every line of a measured file read);
+- every file a run reads (scenario, compose, feeder, weather, FMU) only from a regular file
+  of at most its kind's size (:mod:`pvcosim.userfiles`), a user strategy imported first in a
+  child process with a time limit (:func:`pvcosim.control.strategies.import_problem`);
+- ``--timeout`` and ``run.realtime`` in their physical ranges (:data:`TIMEOUT_MIN_S` ..
+  :data:`TIMEOUT_MAX_S`; a paced step's wall time :data:`pvcosim.scenario.REALTIME_SLOT_S`);
 - the run plan (participants, houses in exactly one pool, names) and the run id;
 - the router endpoint (``tcp/HOST:PORT`` or ``tls/HOST:PORT``);
 - the results folder (can be made and written, and has room for the tables the run writes);
@@ -68,6 +75,53 @@ def weather_problems(s: dict[str, Any], minutes_from_0: int) -> list[str]:
     return []
 
 
+def power_flow_problems(s: dict[str, Any], plan: Plan) -> list[str]:
+    """Solve the feeder's power flow once at each end of what the grid service will meet,
+    with the scenario's own solver settings (``grid.tolerance_kva``, ``max_iterations``): a
+    network that cannot carry its loads is a problem of ``grid.feeder`` before minute 0, not
+    a run stopped at step 0.
+
+    The two loadings: (1) the heaviest: every house at ``houses.house_peak_kw`` scaled as the
+    grid service scales them (``houses.peak_share_of_bus`` of each bus's capacity), plus the
+    feeder's standard loads on top as a margin, no PV; (2) the lightest: no house load and
+    the PV at its nameplate (``pv.penetration`` of each bus's capacity). The output of the
+    generation buses (``grid.generation_buses``) is in both.
+    """
+    import numpy as np
+
+    from pvcosim.grid import placement
+    from pvcosim.grid.powerflow import PowerFlowError, PowerFlowModel
+    from pvcosim.plan import feeder_of
+
+    feeder = feeder_of(s)
+    g, h = s["grid"], s["houses"]
+    index = {int(b): i for i, b in enumerate(feeder.bus)}
+    house_bus_index = np.array([index[int(b)] for b in plan.house_bus], dtype=np.int64)
+    scale = placement.house_load_scale(
+        plan.house_bus, feeder.bus, feeder.s_kva, h["peak_share_of_bus"],
+        h["house_peak_kw"], g["power_factor"],
+    )  # fmt: skip
+    p_peak, q_peak = placement.bus_loads(
+        np.full(plan.n_houses, float(h["house_peak_kw"])), house_bus_index, scale,
+        g["power_factor"],
+    )  # fmt: skip
+    p_fixed, q_fixed = feeder.fixed_loads()
+    cases = (  # (the standard loads hold the generation buses' output)
+        ("its standard loads plus every house at its peak (houses.house_peak_kw)",
+         p_peak + feeder.p_kw, q_peak + feeder.q_kvar),
+        ("no house load and the PV at its nameplate (pv.penetration)",
+         p_fixed - s["pv"]["penetration"] * feeder.s_kva, q_fixed),
+    )  # fmt: skip
+    model = PowerFlowModel(feeder)
+    for what, p, q in cases:
+        res = model.solve(p, q, tol_kva=g["tolerance_kva"], max_iter=g["max_iterations"])
+        try:
+            res.raise_if_failed(f"feeder {feeder.name!r} with {what}")
+        except PowerFlowError as exc:
+            return [f"grid.feeder: {exc}; the grid service would stop at the first step"]
+    return []
+
+
 def out_problems(out: Path, s: dict[str, Any], n_bus: int) -> list[str]:
     """The results folder: a folder (or one that can be made), writable, with room for the
     run's tables. Nothing is created here (``pvcosim validate`` checks the same)."""
@@ -96,13 +150,33 @@ def _size(n: float) -> str:
     return f"{n / 1e9:.2f} GB" if n >= 1e9 else f"{n / 1e6:.1f} MB"
 
 
+#: The range of ``--timeout`` [s]. It is also every service's time to connect to the router
+#: and the recorder's to confirm the last step: below 2 s a loaded machine's connection or
+#: last write is taken for a dead router or a hung service (a 10-house run on 2 busy cores
+#: stopped at 1 s with "recorder did not confirm the last step"); above an hour a hung
+#: service holds the run that long.
+TIMEOUT_MIN_S = 2.0
+TIMEOUT_MAX_S = 3600.0
+
+
 def timeout_problems(timeout_s: Any) -> list[str]:
+    """``--timeout`` must be a number of seconds in [:data:`TIMEOUT_MIN_S`,
+    :data:`TIMEOUT_MAX_S`]."""
     import math
 
     if not isinstance(timeout_s, int | float) or not math.isfinite(timeout_s) or timeout_s <= 0:
         return [f"--timeout: must be a finite number of seconds > 0, got {timeout_s}"]
-    if timeout_s > 3600:
-        return [f"--timeout: {timeout_s:g} s is over an hour; a hung service would hold the run"]
+    if timeout_s < TIMEOUT_MIN_S:
+        return [
+            f"--timeout: {timeout_s:g} s is below {TIMEOUT_MIN_S:g} s, too short for a service "
+            f"to connect to the router and report a step (it must be in [{TIMEOUT_MIN_S:g}, "
+            f"{TIMEOUT_MAX_S:g}] s)"
+        ]
+    if timeout_s > TIMEOUT_MAX_S:
+        return [
+            f"--timeout: {timeout_s:g} s is over an hour; a hung service would hold the run "
+            f"that long (it must be in [{TIMEOUT_MIN_S:g}, {TIMEOUT_MAX_S:g}] s)"
+        ]
     return []
 
 
@@ -124,16 +198,19 @@ def check_run(
     ScenarioError
         With every problem found.
     """
-    if isinstance(scenario, dict):  # a scenario built in code (pvcosim.run)
-        from pvcosim.scenario import from_dict
-
-        s = from_dict(scenario, overrides, source="scenario (dict)", base_dir=base_dir)
-        scenario = "scenario (dict)"
-    else:
-        s = load(scenario, overrides)  # raises with every problem of the scenario itself
     errors: list[str] = timeout_problems(timeout_s)
     if router is not None:
         errors += endpoint_problems(router, "--router")
+    try:
+        if isinstance(scenario, dict):  # a scenario built in code (pvcosim.run)
+            from pvcosim.scenario import from_dict
+
+            s = from_dict(scenario, overrides, source="scenario (dict)", base_dir=base_dir)
+            scenario = "scenario (dict)"
+        else:
+            s = load(scenario, overrides)  # every problem of the scenario itself
+    except ScenarioError as exc:  # with those of the options
+        raise ScenarioError(exc.errors + errors, exc.source) from None
     rid = run_id or s["run"]["name"]
     if not key_safe(rid):
         errors.append(f"--run-id: {rid!r} must be 1-64 letters, digits, '-' or '_'")
@@ -145,6 +222,8 @@ def check_run(
         plan = make_plan(s, rid, out_dir=str(out))
     except PlanError as exc:
         errors += exc.errors
+    if plan is not None:
+        errors += power_flow_problems(s, plan)
     if not errors:
         from pvcosim.plan import feeder_of
 
@@ -221,6 +300,7 @@ def check_compose(
         plan = make_plan(s, run_id, services=services, out_dir=str(Path(out).resolve()))
     except PlanError as exc:
         raise PlanError(exc.errors, str(path)) from None
+    errors += power_flow_problems(s, plan)
     hosts = sorted({p["host"] for p in plan.participants})
     if comp["router_host"] not in hosts:
         errors.append(f"router_host: {comp['router_host']!r} runs no service (hosts: {hosts})")

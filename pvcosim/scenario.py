@@ -178,6 +178,11 @@ DEFAULTS: dict[str, Any] = {
     },
     "grid": {
         "feeder": "ieee33",  # built-in "ieee33" or "ieee69", or a feeder file (docs/grid.md)
+        # Buses of the feeder whose standard load is negative (p_kw < 0) and is a generator's
+        # output: it is added to every step's power flow, and the bus gets no houses and no
+        # PV. A negative standard load on a bus not listed here is an error (a standard load
+        # is the capacity the houses and the PV of its bus are scaled to).
+        "generation_buses": [],
         "power_factor": 0.9,  # paper sec 2.2.1: building loads at pf 0.9, PV at unity
         "monitored_bus": 33,
         "tolerance_kva": 1e-6,  # largest P or Q mismatch at any bus [kW, kvar]
@@ -333,6 +338,11 @@ RANGES: dict[str, tuple[float, float, bool]] = {
 }
 
 
+#: The wall-clock time one step of a paced run (``run.realtime`` > 0) may take [s]: a slot
+#: below a millisecond is below the release's own timing, and one above an hour makes every
+#: service's wait for the next step (a slot more than unpaced) useless as a hang detector.
+REALTIME_SLOT_S = (0.001, 3600.0)
+
 #: Keys of earlier versions, with what replaces them.
 RENAMED = {
     "grid.svr.delay_min": "use grid.svr.delay_s, in seconds (delay_min = 1 is delay_s = 60)",
@@ -458,7 +468,8 @@ def _house_model_problems(s: dict[str, Any]) -> list[str]:
 
 
 def _period_problems(s: dict[str, Any]) -> list[str]:
-    """``controller.period_s`` and ``record.every_s`` against the step."""
+    """``controller.period_s``, ``record.every_s`` and ``run.realtime``'s slot
+    (:data:`REALTIME_SLOT_S`) against the step."""
     from pvcosim.timebase import STEP_S_ALLOWED
 
     step_s = s["run"]["step_s"]
@@ -474,6 +485,15 @@ def _period_problems(s: dict[str, Any]) -> list[str]:
     if type(every) is int and every > 0 and (every % step_s or 86_400 % every):
         errors.append(f"record.every_s: {every} s is not a whole number of run.step_s = "
                       f"{step_s} s steps that divides a day (0: every step)")  # fmt: skip
+    factor = s["run"]["realtime"]
+    lo, hi = REALTIME_SLOT_S
+    if isinstance(factor, float) and factor > 0 and not lo <= step_s / factor <= hi:
+        errors.append(
+            f"run.realtime: {factor:g} makes every {step_s} s step take {step_s / factor:g} s "
+            f"of wall clock (run.step_s / run.realtime); a paced step must take {lo:g} to "
+            f"{hi:g} s, so with {step_s} s steps run.realtime must be 0 (unpaced) or in "
+            f"[{step_s / hi:g}, {min(step_s / lo, RANGES['run.realtime'][1]):g}]"
+        )
     return errors
 
 
@@ -590,7 +610,10 @@ def validate(s: dict[str, Any]) -> list[str]:
 
     try:
         feeder = get_feeder(s["grid"]["feeder"], s["grid"]["base_dir"])
-    except (FeederFileError, OSError, ValueError) as exc:
+    except FeederFileError as exc:  # a line a problem, each naming the file
+        errors += [f"grid.feeder: {exc.source}: {p}" for p in exc.problems]
+        feeder = ieee33()
+    except (OSError, ValueError) as exc:
         errors.append(
             f"grid.feeder: {s['grid']['feeder']!r} is neither a built-in feeder "
             f"({', '.join(BUILT_IN)}) nor a readable feeder file: {exc}"
@@ -626,6 +649,7 @@ def validate(s: dict[str, Any]) -> list[str]:
         bus = _get(s, key)
         if bus not in buses:
             errors.append(f"{key}: bus {bus} is not on feeder {feeder.name!r}")
+    errors.extend(_generation_problems(s["grid"], feeder))
     for i, bus in enumerate(s["houses"]["extra_house_buses"]):
         if bus not in load_buses:
             errors.append(
@@ -653,6 +677,34 @@ def validate(s: dict[str, Any]) -> list[str]:
     start, minutes = s["run"]["start_minute"], s["run"]["minutes"]
     weather_minutes = start + minutes if all(type(v) is int for v in (start, minutes)) else None
     errors.extend(weather_mod.validate_weather_spec(dict(s["weather"]), weather_minutes))
+    return errors
+
+
+def _generation_problems(grid: dict[str, Any], feeder: Any) -> list[str]:
+    """``grid.generation_buses`` against the feeder: every bus with a negative standard load
+    is listed, and every listed one has one."""
+    declared = grid["generation_buses"]
+    if any(type(b) is not int for b in declared):
+        bad = next(b for b in declared if type(b) is not int)
+        return [f"grid.generation_buses: every item must be a bus number (int), got {bad!r}"]
+    errors = []
+    p_of = dict(zip(feeder.bus.tolist(), feeder.p_kw.tolist(), strict=True))
+    for i, bus in enumerate(declared):
+        if bus not in p_of:
+            errors.append(f"grid.generation_buses[{i}]: bus {bus} is not on feeder {feeder.name!r}")
+        elif p_of[bus] >= 0:
+            errors.append(
+                f"grid.generation_buses[{i}]: bus {bus}'s standard load on feeder "
+                f"{feeder.name!r} is {p_of[bus]:g} kW, not generation (a negative p_kw)"
+            )
+    for bus in feeder.generation_buses.tolist():
+        if bus not in declared:
+            errors.append(
+                f"grid.feeder: bus {bus} of feeder {feeder.name!r} has a negative standard load "
+                f"(p_kw = {p_of[bus]:g}); a standard load is the capacity its bus's houses and "
+                "PV are scaled to, so a generator's output must be declared: list the bus in "
+                "grid.generation_buses (its output is then added to every step's power flow)"
+            )
     return errors
 
 
@@ -765,22 +817,26 @@ def load(path: str | Path, overrides: dict[str, Any] | None = None) -> dict[str,
 
 
 def read_toml(
-    path: Path, error: type | None = None, limit_bytes: int = 16 * 2**20
+    path: Path,
+    error: type | None = None,
+    limit_bytes: int | None = None,
 ) -> dict[str, Any]:
     """Read a TOML file; every way it can fail is one clear ``error`` (ScenarioError by
-    default) naming the file: missing, a folder, unreadable, too large, not UTF-8 text (a
-    binary file), not TOML."""
+    default) naming the file: missing, a folder, a named pipe or a device (only regular files
+    are read), unreadable, too large (``limit_bytes``, by default
+    :data:`pvcosim.userfiles.SCENARIO_LIMIT_BYTES`, checked before it is read), not UTF-8
+    text (a binary file), not TOML."""
+    from pvcosim.userfiles import SCENARIO_LIMIT_BYTES, UserFileError, read_bytes
+
     error = error or ScenarioError
     try:
-        if path.is_dir():
-            raise error([f"{path} is a folder, not a file"], str(path))
-        size = path.stat().st_size
-        if size > limit_bytes:
-            raise error([f"file of {size} bytes is too large (at most {limit_bytes})"], str(path))
-        text = path.read_bytes().decode("utf-8")
+        limit = limit_bytes or SCENARIO_LIMIT_BYTES
+        text = read_bytes(path, limit, "a scenario or compose file").decode("utf-8")
         if "\x00" in text:
             raise error(["not a text file (it holds NUL bytes)"], str(path))
         return tomllib.loads(text)
+    except UserFileError as exc:
+        raise error([str(exc)], str(path)) from None
     except FileNotFoundError:
         raise error([f"file not found: {path}"], str(path)) from None
     except UnicodeDecodeError as exc:

@@ -10,6 +10,7 @@ can only come from that change (``test_the_bases_are_valid`` checks the bases pa
 from __future__ import annotations
 
 import gzip
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +20,15 @@ MIDC = ROOT / "tests" / "data" / "UAT_Tucson_MIDC_1min_20181018.txt"
 TMY3 = ROOT / "tests" / "data" / "AZ-Tucson_International_Ap_0713-0716.tmy3"
 
 DIR = object()  # a file entry that is a folder
+FIFO = object()  # a named pipe (a reader of it waits for a writer forever)
+ZERO = object()  # a symlink to /dev/zero (it never ends)
+
+
+@dataclass(frozen=True)
+class Sparse:
+    """A file entry that is a sparse file of ``size_bytes`` (a hole: no disk, no memory)."""
+
+    size_bytes: int
 
 
 @dataclass
@@ -29,6 +39,7 @@ class Broken:
     entry: str = "s.toml"
     args: tuple[str, ...] = ()
     compose: bool = False
+    pythonpath: bool = False  # the folder is on the run's PYTHONPATH (user strategies)
 
     @property
     def kind(self) -> str:
@@ -258,8 +269,8 @@ scen("weather-unknown-key", '[weather]\nsource = "synthetic"\nsite = "x"\n', "we
 scen("weather-midc-no-path", '[weather]\nsource = "midc"\n', "weather.path: missing")
 scen("weather-midc-missing", '[weather]\nsource = "midc"\npath = "nofile.txt"\n',
      "weather.path: file not found")  # fmt: skip
-scen("weather-midc-folder", '[weather]\nsource = "midc"\npath = "w"\n', "weather.path: not a file",
-     files={"w": DIR})  # fmt: skip
+scen("weather-midc-folder", '[weather]\nsource = "midc"\npath = "w"\n', "weather.path",
+     "w is a folder, not a file", files={"w": DIR})  # fmt: skip
 scen("weather-midc-garbage", '[weather]\nsource = "midc"\npath = "w.txt"\n', "w.txt: missing column 'Year'",
      files={"w.txt": "this is not a MIDC file\n1,2,3\n"})  # fmt: skip
 scen("weather-midc-binary", '[weather]\nsource = "midc"\npath = "w.txt"\n', "cannot parse as a MIDC CSV file",
@@ -462,6 +473,86 @@ comp("compose-timeout-nan", COMPOSE, "--timeout", host="main")
 CORPUS[-1].args += ("--timeout", "nan")
 
 
+# -- inputs that passed this check once and then hung, crashed or misled the run --------------
+# Files that are not regular files, or too large: refused before a byte is read.
+add("scenario-dev-zero", {"s.toml": ZERO}, "s.toml -> /dev/zero is a character device",
+    "read from regular files only")  # fmt: skip
+add("scenario-named-pipe", {"s.toml": FIFO}, "s.toml is a named pipe, not a file")
+comp("compose-named-pipe", "", "c.toml is a named pipe", files={"c.toml": FIFO})
+comp("compose-scenario-dev-zero", COMPOSE, "scenario s.toml", "is a character device",
+     files={"s.toml": ZERO})  # fmt: skip
+feeder("feeder-named-pipe", FIFO, "f.toml is a named pipe, not a file")
+feeder("feeder-dev-zero", ZERO, "f.toml -> /dev/zero is a character device")
+feeder("feeder-sparse-huge", Sparse(2**31), "too large for a feeder file (at most 67.1 MB)")
+scen("weather-epw-named-pipe", '[weather]\nsource = "epw"\npath = "x.epw"\n',
+     "weather.path", "x.epw is a named pipe", files={"x.epw": FIFO})  # fmt: skip
+scen("weather-tmy3-dev-zero", '[weather]\nsource = "tmy3"\npath = "x.tmy3"\n',
+     "weather.path", "x.tmy3 -> /dev/zero is a character device", files={"x.tmy3": ZERO})  # fmt: skip
+scen("weather-midc-named-pipe", '[weather]\nsource = "midc"\npath = "w.txt"\n',
+     "weather.path", "w.txt is a named pipe", files={"w.txt": FIFO})  # fmt: skip
+scen("weather-epw-sparse-2gb", '[weather]\nsource = "epw"\npath = "x.epw"\n', "weather.path",
+     "file of 2.15 GB is too large for a weather file (at most 269.8 MB)",
+     files={"x.epw": Sparse(2**31)})  # fmt: skip
+scen("weather-midc-sparse-2gb", '[weather]\nsource = "midc"\npath = "w.txt"\n', "weather.path",
+     "too large for a weather file", files={"w.txt": Sparse(2**31)})  # fmt: skip
+scen_text("fmu-named-pipe", sub("houses", 'model = "fmu"') + '[houses.fmu]\npath = "h.fmu"\n',
+          "houses.fmu.path", "h.fmu is a named pipe", files={"h.fmu": FIFO})  # fmt: skip
+
+# User strategies that exit, hang or raise on import: imported first in a child process
+STRATEGY = '[controller]\nmode = "voltage_support"\nstrategy = "{}:Strategy"\n'
+for name, source, expect in (
+    ("exits", "import sys\nsys.exit(0)\n", "it calls sys.exit(0) on import"),
+    ("hangs", "import time\nwhile True:\n    time.sleep(0.1)\n",
+     "its import did not finish within 4 s"),
+    ("ctrl-c", "raise KeyboardInterrupt\n", "it raises KeyboardInterrupt on import"),
+    ("os-exit", "import os\nos._exit(3)\n", "its import ended the process with exit code 3"),
+    ("named-pipe", FIFO, "No module named"),  # Python's finder takes regular files only
+):  # fmt: skip
+    module = f"pvcosim_strategy_{name.replace('-', '_')}"
+    add(f"strategy-import-{name}", {"s.toml": BASE + STRATEGY.format(module), f"{module}.py": source},
+        "controller.strategy", f"cannot import module {module!r}", expect, pythonpath=True)  # fmt: skip
+
+# Pacing and timeouts out of their physical ranges
+scen("cli-realtime-tiny", "", "run.realtime: 1e-09 makes every 60 s step take 6e+10 s",
+     "[0.0166667, 10000]", args=("--realtime", "1e-9"))  # fmt: skip
+scen("cli-realtime-fast-steps", "", "run.realtime: 5000 makes every 1 s step take 0.0002 s",
+     "[0.000277778, 1000]", args=("--realtime", "5000", "--step-s", "1"))  # fmt: skip
+scen_text("realtime-slot-over-an-hour", sub("run", "realtime = 0.01"),
+          "run.realtime: 0.01 makes every 60 s step take 6000 s")  # fmt: skip
+scen("cli-timeout-tiny", "", "--timeout: 0.001 s is below 2 s", "[2, 3600] s",
+     args=("--timeout", "0.001"))  # fmt: skip
+comp("compose-timeout-tiny", COMPOSE, "--timeout: 0.5 s is below 2 s")
+CORPUS[-1].args += ("--timeout", "0.5")
+
+# Feeders that cannot carry their loads, loads and impedances beyond any feeder, generators
+for id, (old, new), *expect in (
+    ("feeder-load-1e30", ("[3, 100.0, 60.0]", "[3, 1e30, 60.0]"),
+     "bus 3: p_kw = 1e+30 kW is larger than 1e+06 kW"),
+    ("feeder-q-1e9", ("[2, 100.0, 60.0]", "[2, 100.0, -1e9]"),
+     "bus 2: q_kvar = -1e+09 kvar is larger than 1e+06 kvar"),
+    ("feeder-r-1e6", ("[2, 3, 0.0922", "[2, 3, 1e6"),
+     "branch 1 (2-3): impedance r=1e+06 ohm, x=0.047 ohm beyond 1000 ohm"),
+    ("feeder-no-convergence", ("[2, 3, 0.0922", "[2, 3, 500.0"),
+     "power flow did not converge (feeder 'f' with its standard loads plus every house at its "
+     "peak", "at bus 3", "the grid service would stop at the first step"),
+    ("feeder-negative-load", ("[3, 100.0, 60.0]", "[3, -5000.0, 60.0]"),
+     "bus 3 of feeder 'f' has a negative standard load (p_kw = -5000)",
+     "list the bus in grid.generation_buses"),
+):  # fmt: skip
+    feeder(id, FEEDER.replace(old, new), *expect)
+scen("grid-one-iteration", "[grid]\nmax_iterations = 1\n", "grid.feeder: power flow did not "
+     "converge (feeder 'ieee33' with its standard loads", "max_iter=1 reached")  # fmt: skip
+for id, buses, expect in (
+    ("generation-bus-a-load", "[2]",
+     "grid.generation_buses[0]: bus 2's standard load on feeder 'f' is 100 kW, not generation"),
+    ("generation-bus-unknown", "[9]", "grid.generation_buses[0]: bus 9 is not on feeder 'f'"),
+    ("generation-buses-text", '["3"]',
+     "grid.generation_buses: every item must be a bus number (int), got '3'"),
+):  # fmt: skip
+    text = FEEDER_BASE.replace("[grid]\n", f"[grid]\ngeneration_buses = {buses}\n")
+    add(id, {"s.toml": text, "f.toml": FEEDER}, expect)
+
+
 def _special(name: str, d: Path) -> bytes | None:
     """The files made from shipped data (a truncated measured file, an excerpt, keys)."""
     if name.startswith("MIDC-"):
@@ -506,6 +597,13 @@ def materialize(b: Broken, d: Path) -> tuple[Path, list[str]]:
         path = d / name
         if content is DIR:
             path.mkdir(exist_ok=True)
+        elif content is FIFO:
+            os.mkfifo(path)
+        elif content is ZERO:
+            path.symlink_to("/dev/zero")
+        elif isinstance(content, Sparse):
+            with open(path, "wb") as f:
+                f.truncate(content.size_bytes)
         elif isinstance(content, bytes):
             path.write_bytes(content)
         else:

@@ -632,13 +632,49 @@ def test_another_published_feeder_runs_end_to_end(tmp_path, router_endpoint):
     assert (bus[bus.bus.isin(feeder.load_buses)].p_pv_kw > 0).all()
 
 
+def test_a_generation_bus_injects_its_output_every_step(tmp_path, router_endpoint):
+    """grid.generation_buses: a negative standard load (a generator) is added to every step's
+    power flow, in p_load_kw / q_load_kvar (the recorded voltages are those of the recorded
+    powers); its bus gets no houses and no PV."""
+    import dataclasses
+
+    from pvcosim.grid.feeders import ieee33, write_feeder
+    from pvcosim.grid.powerflow import PowerFlowModel
+
+    base = ieee33()
+    gen = base.bus == 18
+    feeder = dataclasses.replace(base, name="gen18", p_kw=np.where(gen, -300.0, base.p_kw),
+                                 q_kvar=np.where(gen, 50.0, base.q_kvar))  # fmt: skip
+    write_feeder(feeder, tmp_path / "gen18.toml")
+    scenario = variant(
+        tmp_path / "gen.toml",
+        CASE1,
+        ('feeder = "ieee33"', 'feeder = "gen18.toml"\ngeneration_buses = [18]'),
+        ("minutes = 1440", "minutes = 10\nstart_minute = 720"),
+    )
+    out = run_ok(scenario, tmp_path / "o", router_endpoint, "--houses", "40", "--warmup", "10")
+    bus = pd.read_parquet(out / "bus.parquet")
+    at18 = bus[bus.bus == 18]
+    assert len(at18) == 10
+    assert (at18.p_load_kw == -300.0).all() and (at18.q_load_kvar == 50.0).all()
+    assert (at18.p_pv_kw == 0).all() and (bus[~bus.bus.isin([1, 18])].p_pv_kw > 0).all()
+    assert 18 not in set(pd.read_parquet(out / "house.parquet").bus)
+    model = PowerFlowModel(feeder)
+    for _minute, rows in bus.groupby("minute"):
+        rows = rows.set_index("bus").loc[feeder.bus]
+        res = model.solve((rows.p_load_kw - rows.p_pv_kw).to_numpy(), rows.q_load_kvar.to_numpy())
+        np.testing.assert_allclose(res.v_pu, rows.v_pu.to_numpy(), atol=1e-6)
+
+
 def test_a_power_flow_that_does_not_converge_stops_the_run(tmp_path, router_endpoint):
     """No stale result after non-convergence (pandapower #705): the run stops, naming the grid,
-    the minute and the worst mismatch. (One Newton-Raphson iteration from a flat start cannot
-    reach the 1e-6 kVA tolerance; an overload far past the feeder's loadability would need a
-    house reference peak outside its physical range, which is refused before minute 0.)"""
+    the minute and the worst mismatch. (The preflight solves the feeder with every house at
+    houses.house_peak_kw, so a feeder or solver setting that cannot carry that is refused
+    before minute 0: tests/broken_inputs.py. A reference peak of 0.1 kW, some 30 times below
+    what a house draws, scales the houses far past the feeder's loadability at the first
+    step.)"""
     scenario = variant(
-        tmp_path / "one_iteration.toml", CASE1, ("[grid]", "[grid]\nmax_iterations = 1")
+        tmp_path / "tiny_peak.toml", CASE1, ("count = 100", "count = 100\nhouse_peak_kw = 0.1")
     )
     res = cli(
         "run",

@@ -603,10 +603,27 @@ def test_validate_tmy_files(tmp_path):
         "weather.path: must be a file path string, got 3"
     ]
     assert validate_weather_spec({"source": "epw", "path": str(tmp_path)}) == [
-        f"weather.path: not a file: {tmp_path}"
+        f"weather.path: {tmp_path} is a folder, not a file (a weather file is read from regular "
+        "files only)"
     ]
     p = validate_weather_spec({"source": "epw", "cloud": "sunny"})
     assert p == ["weather.cloud: must be a table, got str"]
+
+
+def test_a_gzipped_weather_file_is_held_to_the_limit_once_decompressed(tmp_path, monkeypatch):
+    """A gzip file small on disk but past the limit once decompressed (a gzip bomb) is refused
+    naming the limit; here at a limit of 1 MB, for 2 MB of zeros in 2 kB."""
+    import gzip
+
+    from pvcosim import userfiles
+
+    monkeypatch.setattr(userfiles, "WEATHER_LIMIT_BYTES", 10**6)
+    bomb = tmp_path / "bomb.epw.gz"
+    bomb.write_bytes(gzip.compress(b"0" * 2 * 10**6))
+    assert bomb.stat().st_size < 10**4
+    p = validate_weather_spec({"source": "epw", "path": str(bomb)})
+    assert p == [f"weather.path: {bomb}: decompresses to more than 1.0 MB, too large for a "
+                 "weather file"]  # fmt: skip
 
 
 def test_validate_tmy_run_past_the_end_of_the_year():

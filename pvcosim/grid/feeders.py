@@ -60,6 +60,14 @@ def _ro(a, dtype) -> np.ndarray:
     return arr
 
 
+#: Largest standard load of a bus, in kW and in kvar (1 GW): beyond any distribution bus, so
+#: a larger one is a typo or a unit error (W for kW).
+LOAD_MAX_KVA = 1e6
+#: Largest series resistance or reactance of a branch [ohm]: 100 km of the thinnest overhead
+#: conductor is about 100 ohm.
+R_X_MAX_OHM = 1000.0
+
+
 @dataclass(frozen=True, eq=False)
 class Feeder:
     """A radial distribution feeder.
@@ -125,16 +133,31 @@ class Feeder:
 
     @property
     def s_kva(self) -> np.ndarray:
-        """Apparent power of each bus's standard load [kVA] = the bus's nominal capacity.
+        """Apparent power of each bus's standard load [kVA] = the bus's nominal capacity (the
+        houses and the PV of a bus are scaled to it); 0 at a generation bus.
 
         For :func:`ieee33` the sum is 4548.5 kVA, the paper's "4.55 MVA nominal capacity".
         """
-        return np.hypot(self.p_kw, self.q_kvar)
+        return np.where(self.p_kw < 0.0, 0.0, np.hypot(self.p_kw, self.q_kvar))
 
     @property
     def load_buses(self) -> np.ndarray:
         """Bus numbers that carry a standard load (``s_kva > 0``), in ``bus`` order."""
         return self.bus[self.s_kva > 0.0]
+
+    @property
+    def generation_buses(self) -> np.ndarray:
+        """Bus numbers whose standard load is negative (``p_kw < 0``): a generator's output
+        (a pandapower static generator, say). A scenario must declare them
+        (``grid.generation_buses``); the grid adds them to every step's loads
+        (:meth:`fixed_loads`) and they carry no houses and no PV."""
+        return self.bus[self.p_kw < 0.0]
+
+    def fixed_loads(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(p_kw, q_kvar)`` that every step's power flow adds to the houses' loads: the
+        standard load of each generation bus (negative: it injects), 0 elsewhere."""
+        gen = self.p_kw < 0.0
+        return np.where(gen, self.p_kw, 0.0), np.where(gen, self.q_kvar, 0.0)
 
     @property
     def z_base_ohm(self) -> float:
@@ -188,8 +211,10 @@ class Feeder:
 
         Checks array shapes, unique bus numbers, the slack, unknown buses and self-loops in
         branches, duplicate (parallel) branches, finite non-negative impedances that are not
-        both zero, finite loads, zero load at the slack, positive bases, and that the branches
-        form a tree spanning every bus (connected and radial: ``n_branch == n_bus - 1``).
+        both zero and at most :data:`R_X_MAX_OHM`, finite loads of at most
+        :data:`LOAD_MAX_KVA` (kW and kvar), zero load at the slack, positive bases, and that
+        the branches form a tree spanning every bus (connected and radial:
+        ``n_branch == n_bus - 1``).
         """
         problems: list[str] = []
         n = self.bus.size
@@ -206,6 +231,14 @@ class Feeder:
             elif not np.all(np.isfinite(a)):
                 problems.append(
                     f"{f} is not finite at bus(es) {self.bus[~np.isfinite(a)].tolist()}"
+                )
+            elif np.any(big := np.abs(a) > LOAD_MAX_KVA):
+                i = int(np.flatnonzero(big)[0])
+                unit = {"p_kw": "kW", "q_kvar": "kvar"}[f]
+                problems.append(
+                    f"bus {self.bus[i]}: {f} = {a[i]:g} {unit} is larger than {LOAD_MAX_KVA:g} "
+                    f"{unit} in magnitude (1 GW: no distribution bus carries that; "
+                    f"{int(big.sum())} bus(es) in all)"
                 )
         nb = self.from_bus.size
         for f in ("to_bus", "r_ohm", "x_ohm"):
@@ -240,6 +273,11 @@ class Feeder:
                 problems.append(f"{label}: negative impedance (r={r} ohm, x={x} ohm)")
             elif r == 0 and x == 0:
                 problems.append(f"{label}: zero impedance (r = x = 0)")
+            elif max(r, x) > R_X_MAX_OHM:
+                problems.append(
+                    f"{label}: impedance r={r:g} ohm, x={x:g} ohm beyond {R_X_MAX_OHM:g} ohm "
+                    "(no line or cable of a distribution feeder has that much)"
+                )
         pairs = {}
         for k in range(nb):
             key = tuple(sorted((int(self.from_bus[k]), int(self.to_bus[k]))))
@@ -582,6 +620,8 @@ def load_feeder(path) -> Feeder:
         and every :meth:`Feeder.validate` finding), one per line.
     FileNotFoundError
         If the file does not exist.
+    UnicodeDecodeError
+        If it is not UTF-8 text.
 
     Notes
     -----
@@ -604,8 +644,13 @@ def load_feeder(path) -> Feeder:
 
     The JSON form is the same document as an object.
     """
+    from pvcosim.userfiles import FEEDER_LIMIT_BYTES, UserFileError, read_bytes
+
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = read_bytes(path, FEEDER_LIMIT_BYTES, "a feeder file").decode("utf-8")
+    except UserFileError as exc:
+        raise FeederFileError(str(path), [str(exc)]) from None
     try:
         doc = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:

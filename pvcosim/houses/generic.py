@@ -46,9 +46,15 @@ def _model_description(path: str | os.PathLike):
 
 def fmu_problems(path: str, variables: Mapping[str, str]) -> list[str]:
     """Every problem of a house FMU and its map, before minute 0 (empty when it fits)."""
+    from pvcosim.userfiles import FMU_LIMIT_BYTES, UserFileError, check_regular
+
     p = pathlib.Path(path)
-    if not p.is_file():
+    try:
+        check_regular(p, FMU_LIMIT_BYTES, "a house FMU")
+    except FileNotFoundError:
         return [f"houses.fmu.path: no such file: {path}"]
+    except (UserFileError, OSError) as exc:
+        return [f"houses.fmu.path: {exc}"]
     try:
         md = _model_description(p)
     except Exception as exc:  # fmpy raises several kinds for a broken file

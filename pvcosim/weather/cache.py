@@ -47,7 +47,7 @@ def folder() -> Path | None:
 
 #: The modules outside this package that the weather code imports (tests/test_weather_cache.py
 #: checks that none is missing).
-OTHER_MODULES = ("rand.py", "timebase.py")
+OTHER_MODULES = ("rand.py", "timebase.py", "userfiles.py")
 
 
 def code_files() -> list[Path]:

@@ -993,14 +993,19 @@ def read_midc(
     Raises
     ------
     ValueError
-        Naming the file and the column if a needed column is absent, or on bad time stamps.
+        Naming the file and the column if a needed column is absent, or on bad time stamps;
+        a :class:`pvcosim.userfiles.UserFileError` if it is not a regular file or larger
+        than a year of minutes (:data:`pvcosim.userfiles.WEATHER_LIMIT_BYTES`).
     """
     import pandas as pd
     import pvlib
 
+    from pvcosim.userfiles import WEATHER_LIMIT_BYTES, check_regular
+
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise FileNotFoundError(f"MIDC file not found: {path}")
+    check_regular(path, WEATHER_LIMIT_BYTES, "a weather file")
     try:
         header = pd.read_csv(path, nrows=0)
     except (ValueError, UnicodeDecodeError) as exc:
@@ -1182,11 +1187,7 @@ def validate_weather_spec(spec: dict, minutes: int | None = None) -> list[str]:
         elif not isinstance(spec["path"], (str, Path)) or str(spec["path"]) == "":
             problems.append(f"weather.path: must be a file path string, got {spec['path']!r}")
         else:
-            p = _resolve(spec)
-            if p.exists() and not p.is_file():
-                problems.append(f"weather.path: not a file: {p}")
-            elif not p.is_file():
-                problems.append(f"weather.path: file not found: {p}")
+            problems.extend(_file_problems(_resolve(spec)))
     elif tmy_source:
         file_problems, year = _validate_tmy_file(spec, source)
         problems.extend(file_problems)
@@ -1196,6 +1197,22 @@ def validate_weather_spec(spec: dict, minutes: int | None = None) -> list[str]:
         problems.append(f"weather.base_dir: must be a directory path, got {spec['base_dir']!r}")
 
     return problems
+
+
+def _file_problems(p: Path) -> list[str]:
+    """``weather.path`` must be a regular file of at most a year of minutes
+    (:data:`pvcosim.userfiles.WEATHER_LIMIT_BYTES`), checked before it is read."""
+    from pvcosim.userfiles import WEATHER_LIMIT_BYTES, UserFileError, check_regular
+
+    try:
+        check_regular(p, WEATHER_LIMIT_BYTES, "a weather file")
+    except FileNotFoundError:
+        return [f"weather.path: file not found: {p}"]
+    except UserFileError as exc:
+        return [f"weather.path: {exc}"]
+    except OSError as exc:
+        return [f"weather.path: {p}: cannot read: {exc.strerror or exc}"]
+    return []
 
 
 def _validate_tmy_span(year: Any, tmy_day: tuple[int, int], minutes: int | None) -> list[str]:
@@ -1235,10 +1252,9 @@ def _validate_tmy_file(spec: dict[str, Any], source: str) -> tuple[list[str], An
     if "base_dir" in spec and not isinstance(spec["base_dir"], (str, Path)):
         return [], None  # reported on its own key
     p = _tmy_path(spec)
-    if not p.exists():
-        return [f"weather.path: file not found: {p}"], None
-    if not p.is_file():
-        return [f"weather.path: not a file: {p}"], None
+    bad = _file_problems(p)
+    if bad:
+        return bad, None
     try:
         return [], tmy.read_typical_year(p, source)
     except tmy.TypicalYearError as exc:

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import functools
-import gzip
 import io
 import logging
 import math
@@ -258,9 +257,11 @@ def default_path() -> Path:
 
 
 def _text_buffer(path: Path) -> io.StringIO:
-    raw = path.read_bytes()
+    from pvcosim.userfiles import WEATHER_LIMIT_BYTES, gunzip_limited, read_bytes
+
+    raw = read_bytes(path, WEATHER_LIMIT_BYTES, "a weather file")
     if raw[:2] == b"\x1f\x8b":
-        raw = gzip.decompress(raw)
+        raw = gunzip_limited(raw, path, WEATHER_LIMIT_BYTES, "a weather file")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
@@ -337,10 +338,12 @@ def read_typical_year(path: str | Path, kind: str = "epw") -> TypicalYear:
     Raises
     ------
     TypicalYearError
-        Naming the file: unreadable, its rows not the hours 1 .. 24 of consecutive whole days
-        of a non-leap year in order (all 8760, or an excerpt), a needed column entirely
-        missing, or a bad site in the header. Isolated missing values (EPW 99.9 / 9999, TMY3
-        -9900) are filled by linear interpolation in time and counted in ``n_filled``.
+        Naming the file: not a regular file, larger than a year of minutes (also once
+        decompressed; :data:`pvcosim.userfiles.WEATHER_LIMIT_BYTES`), unreadable, its rows
+        not the hours 1 .. 24 of consecutive whole days of a non-leap year in order (all
+        8760, or an excerpt), a needed column entirely missing, or a bad site in the header.
+        Isolated missing values (EPW 99.9 / 9999, TMY3 -9900) are filled by linear
+        interpolation in time and counted in ``n_filled``.
 
     References
     ----------
@@ -351,24 +354,30 @@ def read_typical_year(path: str | Path, kind: str = "epw") -> TypicalYear:
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    from pvcosim.userfiles import WEATHER_LIMIT_BYTES, UserFileError, check_regular
+
     path = Path(path)
     try:
-        st = path.stat()
+        st = check_regular(path, WEATHER_LIMIT_BYTES, "a weather file")
+    except UserFileError as exc:
+        raise TypicalYearError(str(exc)) from None
     except OSError as exc:
         raise TypicalYearError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    if not path.is_file():
-        raise TypicalYearError(f"{path}: not a file")
     return _read_cached(str(path), kind, st.st_size, st.st_mtime_ns)
 
 
 @functools.lru_cache(maxsize=8)
 def _read_cached(path_str: str, kind: str, size: int, mtime_ns: int) -> TypicalYear:
+    from pvcosim.userfiles import UserFileError
+
     path = Path(path_str)
     label = {"epw": "an EPW", "tmy3": "a TMY3", "psm3": "a PSM3"}[kind]
     try:
         month, day, hour, year, columns, station, site, temp_stamp_h = _pvlib_read(path, kind)
     except TypicalYearError:
         raise
+    except UserFileError as exc:  # grown past the limit, or a gzip bomb
+        raise TypicalYearError(str(exc)) from None
     except Exception as exc:  # a parser on arbitrary input: any failure means "not this format"
         text = str(exc).strip()
         msg = f"{type(exc).__name__}: {text.splitlines()[0]}" if text else type(exc).__name__

@@ -2,15 +2,17 @@
 LinDistFlow surrogate beside it.
 
 Subscribes to the house states of every building pool and to the PV, scales the houses of each
-bus to the bus's capacity, solves, applies the step voltage regulator when the scenario has one
-(re-solving the step with the new ratio after a tap move; its time delay and mechanism in
-seconds, :func:`pvcosim.grid.svr.svr_step_s`), evaluates the linear surrogate on
-the same injections (shadow mode: its voltage error against Newton-Raphson at every bus) and
-publishes the voltages, the per-bus powers the solve used, the tap, the surrogate's error and
-the sensitivities of the control bus voltage to every bus's injection (for the controller).
-With ``grid.svr.coordination = "flexibility_first"`` (Case 3) it also takes the controller's
-report of the step before and lets the regulator move only once the controller's flexibility
-in the needed direction is exhausted (or the backstop ``grid.svr.wait_max_s`` runs out).
+bus to the bus's capacity, adds the output of the generation buses (``grid.generation_buses``:
+negative standard loads, in ``p_load_kw`` and ``q_load_kvar``), solves, applies the step voltage
+regulator when the scenario has one (re-solving the step with the new ratio after a tap move;
+its time delay and mechanism in seconds, :func:`pvcosim.grid.svr.svr_step_s`), evaluates the
+linear surrogate on the same injections (shadow mode: its voltage error against Newton-Raphson
+at every bus) and publishes the voltages, the per-bus powers the solve used, the tap, the
+surrogate's error and the sensitivities of the control bus voltage to every bus's injection (for
+the controller). With ``grid.svr.coordination = "flexibility_first"`` (Case 3) it also takes the
+controller's report of the step before and lets the regulator move only once the controller's
+flexibility in the needed direction is exhausted (or the backstop ``grid.svr.wait_max_s`` runs
+out).
 A power flow that does not converge stops the run with the step and the worst mismatch.
 """
 
@@ -37,6 +39,8 @@ class GridService(Participant):
         self.index = {int(b): i for i, b in enumerate(self.feeder.bus)}
         hb = self.plan.house_bus
         self.house_bus_index = np.array([self.index[int(b)] for b in hb], dtype=np.int64)
+        # the output of the generation buses (grid.generation_buses), every step
+        self.p_fixed, self.q_fixed = self.feeder.fixed_loads()
         self.scale = placement.house_load_scale(
             hb,
             self.feeder.bus,
@@ -99,6 +103,7 @@ class GridService(Participant):
         p_load, q_load = placement.bus_loads(
             p_house, self.house_bus_index, self.scale, self.cfg["power_factor"]
         )
+        p_load, q_load = p_load + self.p_fixed, q_load + self.q_fixed
         pv = next(iter(inputs["pv"].values()))
         p_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["p_pv_kw"], float)
         p_net = p_load - p_pv

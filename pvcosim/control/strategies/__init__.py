@@ -12,12 +12,20 @@ Built-in names (``controller.strategy``):
 - ``"precool"``: the priority controller plus pre-cooling ahead of a forecast PV drop
   (:mod:`~pvcosim.control.strategies.precool`).
 
-Any other name is ``"package.module:ClassName"``, imported from the run's environment.
+Any other name is ``"package.module:ClassName"``, imported from the run's environment. The
+check before a run (:func:`check`) imports such a module first in a child process of its own
+(``python -P``, as the controller service runs), killed after :data:`IMPORT_LIMIT_S`: a module
+that exits, hangs or raises ``KeyboardInterrupt`` on import is a problem of
+``controller.strategy`` naming it, not the end of ``pvcosim validate`` or ``run``.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
+import signal
+import subprocess
+import sys
 from typing import Any
 
 from pvcosim.bus.participant import SetupError
@@ -40,8 +48,10 @@ class StrategyError(SetupError, ValueError):
     """A strategy that cannot be found or set up; the message says which and why."""
 
 
-def resolve(spec: str) -> type:
-    """The strategy class that ``controller.strategy`` names.
+def resolve(spec: str, first_in_child: bool = False) -> type:
+    """The strategy class that ``controller.strategy`` names; with ``first_in_child`` a
+    user module is imported first in a child process (:func:`import_problem`), so that
+    one which exits, hangs or raises on import is a :class:`StrategyError` naming it.
 
     Raises
     ------
@@ -59,6 +69,8 @@ def resolve(spec: str) -> type:
             f"{spec!r} is not a built-in strategy ({', '.join(BUILT_IN)}) nor "
             "'package.module:ClassName'"
         )
+    if first_in_child and (problem := import_problem(module_name)) is not None:
+        raise StrategyError(f"{spec!r}: {problem}")
     try:
         module = importlib.import_module(module_name)
     except Exception as exc:  # noqa: BLE001 - any import failure is the user's to read
@@ -74,6 +86,81 @@ def resolve(spec: str) -> type:
     ):
         raise StrategyError(f"{spec!r}: must be a class with setup() and step() methods")
     return cls
+
+
+#: Longest a user strategy's module may take to import in the check's child process [s]:
+#: a module of a few imports (numpy, pvcosim's own) takes well under a second; one that
+#: waits on a network, a lock or a prompt is refused.
+IMPORT_LIMIT_S = 4.0
+
+# The child: import the module, write what happened to the pipe, and leave at once (a
+# module's threads or exit handlers do not hold it). BaseException: a module's sys.exit()
+# and KeyboardInterrupt are what this child is for.
+_IMPORT_CHILD = """
+import importlib, os, sys
+def say(text):
+    os.write(int(sys.argv[2]), text.encode("utf-8", "replace")[:2000])
+    os._exit(0)
+try:
+    importlib.import_module(sys.argv[1])
+except BaseException as exc:
+    say("%s: %s" % (type(exc).__name__, exc))
+say("ok")
+"""
+
+
+def import_problem(module_name: str, limit_s: float = IMPORT_LIMIT_S) -> str | None:
+    """Why ``module_name`` cannot be imported, found in a child process (``python -P``, the
+    environment's ``PYTHONPATH``) killed with its process group after ``limit_s``; None if
+    it imports.
+
+    Returns
+    -------
+    str or None
+        The problem in words, e.g. ``"cannot import module 'slow' (its import did not
+        finish within 4 s ...)"`` or ``"cannot import module 'x' (ModuleNotFoundError: No
+        module named 'x'); it must be importable from the run's environment ..."``.
+    """
+    r, w = os.pipe()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-P", "-c", _IMPORT_CHILD, module_name, str(w)],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            pass_fds=(w,), start_new_session=True,
+        )  # fmt: skip
+    finally:
+        os.close(w)
+    said, code = "", None
+    try:
+        try:
+            code = proc.wait(timeout=limit_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        else:
+            os.set_blocking(r, False)  # a process the module started may hold the pipe open
+            try:
+                said = os.read(r, 4096).decode("utf-8", "replace")
+            except BlockingIOError:
+                pass
+    finally:
+        os.close(r)
+    what = f"cannot import module {module_name!r}"
+    kind, _, text = said.partition(": ")
+    if said == "ok":
+        return None
+    if code is None:
+        return (f"{what} (its import did not finish within {limit_s:g} s; a strategy module "
+                "must not wait or loop on import)")  # fmt: skip
+    if kind == "SystemExit":
+        return f"{what} (it calls sys.exit({text}) on import)"
+    if kind == "KeyboardInterrupt":
+        return f"{what} (it raises KeyboardInterrupt on import)"
+    if said:
+        return (f"{what} ({said}); it must be importable from the run's environment "
+                "(installed, or on PYTHONPATH)")  # fmt: skip
+    how = f"signal {-code}" if code < 0 else f"exit code {code}"
+    return f"{what} (its import ended the process with {how})"
 
 
 def declared_options(cls: type) -> dict[str, Any]:
@@ -92,7 +179,7 @@ def check(spec: str, options: dict[str, Any], hvac_mode: str | None = None) -> l
     """Every problem of ``controller.strategy`` and ``controller.options`` (empty if none);
     given ``hvac_mode`` (``houses.hvac_mode``), also whether the strategy handles it."""
     try:
-        cls = resolve(spec)
+        cls = resolve(spec, first_in_child=True)
     except StrategyError as exc:
         return [f"controller.strategy: {exc}"]
     problems = []
