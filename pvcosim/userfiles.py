@@ -10,8 +10,8 @@ the kind and are named in the message:
 =====================  ===========  =====================================================
 kind                   limit        why
 =====================  ===========  =====================================================
-scenario, compose      4 MiB        a scenario of every key is under 20 kB
-feeder file            64 MiB       a 100,000-bus feeder's rows take about 8 MB
+scenario, compose      4 MiB        the shipped scenarios are under 2 kB each
+feeder file            64 MiB       the 1,000-bus synthetic feeder takes 105 kB
 weather file           270 MB       a leap year of 1-minute rows of 512 bytes (a MIDC
                                     file of 19 columns takes 134 bytes a minute); a gzip
                                     file is held to it before and after decompressing
@@ -110,9 +110,8 @@ def check_regular(path: str | os.PathLike, limit_bytes: int, what: str) -> os.st
 def read_bytes(path: str | os.PathLike, limit_bytes: int, what: str) -> bytes:
     """The content of a regular file of at most ``limit_bytes`` (see :func:`check_regular`).
 
-    The file is checked before it is opened and again on the open descriptor (opened without
-    blocking, so a file swapped for a named pipe in between is refused, not waited on), and
-    at most ``limit_bytes + 1`` bytes are read (a file that grows meanwhile is refused too).
+    The file is checked before it is opened, opened without blocking, checked again on the
+    descriptor, and at most ``limit_bytes + 1`` bytes are read from it.
 
     Raises
     ------

@@ -497,6 +497,9 @@ scen("weather-midc-sparse-2gb", '[weather]\nsource = "midc"\npath = "w.txt"\n', 
      "too large for a weather file", files={"w.txt": Sparse(2**31)})  # fmt: skip
 scen_text("fmu-named-pipe", sub("houses", 'model = "fmu"') + '[houses.fmu]\npath = "h.fmu"\n',
           "houses.fmu.path", "h.fmu is a named pipe", files={"h.fmu": FIFO})  # fmt: skip
+scen_text("fmu-sparse-huge", sub("houses", 'model = "fmu"') + '[houses.fmu]\npath = "h.fmu"\n',
+          "houses.fmu.path", "file of 2.15 GB is too large for a house FMU (at most 1.07 GB)",
+          files={"h.fmu": Sparse(2**31)})  # fmt: skip
 
 # User strategies that exit, hang or raise on import: imported first in a child process
 STRATEGY = '[controller]\nmode = "voltage_support"\nstrategy = "{}:Strategy"\n'
