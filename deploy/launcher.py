@@ -313,8 +313,17 @@ class BusAccess:
         return security.write_private(self.dir / "router.json", json.dumps(cfg, indent=1))
 
     def write_monitor(self) -> None:
+        """The monitor's credentials file; one that cannot be written (a full disk) is said
+        on stderr and the run goes on without it."""
         if self.monitor_file is not None and security.MONITOR in self.passwords:
-            security.write_identity(self.monitor_file, self.identity(security.MONITOR))
+            try:
+                security.write_identity(self.monitor_file, self.identity(security.MONITOR))
+            except OSError as exc:
+                self.monitor_file.with_name(self.monitor_file.name + ".tmp").unlink(missing_ok=True)
+                sys.stderr.write(
+                    f"pvcosim: cannot write {self.monitor_file} ({exc}): no monitor can "
+                    "follow this run\n"
+                )
 
     def close(self) -> None:
         shutil.rmtree(self.dir, ignore_errors=True)
@@ -445,6 +454,8 @@ def stop_children(children: list[Child], grace_s: float = GRACE_S) -> None:
     for c in children:
         if c.proc.poll() is None:
             c.proc.send_signal(signal.SIGTERM)
+            if process_state(c) == "T":  # stopped (SIGSTOP): let it take the SIGTERM
+                c.proc.send_signal(signal.SIGCONT)
     deadline = time.monotonic() + grace_s
     for c in children:
         left = max(0.0, deadline - time.monotonic())
@@ -462,6 +473,13 @@ class Watch:
     waits for ``ctl/stop``; the first cause of a failure wins: a stop that is not ok, the
     router gone, a service that exited non-zero (or 0 but no stop came within 5 s), or an
     orchestrator silent past 1.5x the timeout (named as stopped if its process is).
+
+    The router stopped (SIGSTOP) silences the orchestrator for the launcher, not for the
+    services, which exchange their data over direct links: the launcher then waits for the
+    services (their own timeouts end a run that cannot go on) and names the router in a
+    failure. An orchestrator that exited 0 ended a completed run (it exits 0 for nothing
+    else): whose stop did not reach the launcher is reported completed, with ``note`` saying
+    why the launcher did not hear it.
     """
 
     def __init__(self, plan: Plan, bus: Bus, status, children: list[Child], timeout_s: float):
@@ -477,6 +495,9 @@ class Watch:
         self.heard = time.monotonic()  # the orchestrator's last status
         self.started = False
         self.orch = next((c for c in children if c.kind == "orchestrator"), None)
+        self.router: Child | None = None  # the router's process, on its host
+        #: Why the launcher did not hear the stop of a run that completed (None: it did).
+        self.note: str | None = None
         #: Peak resident memory of every service [MiB] (``VmHWM``, sampled while it runs).
         self.peak_rss_mib: dict[str, float] = {}
 
@@ -514,6 +535,10 @@ class Watch:
             # A service that exits 0 has seen the stop; ours may still be on its way.
             self.exited_ok_since = time.monotonic()
         late = self.exited_ok_since is not None and time.monotonic() - self.exited_ok_since > 5
+        if late and not bad and self.orch in self.children and self.orch.proc.poll() is None:
+            # its stop may be on the way, or the orchestrator still waits (its grace) for the
+            # others to leave, which a stopped router does not tell it
+            late = self._router_stopped() is None
         first = (bad or exited)[0]
         if (bad or late) and self.orch is not None and process_state(self.orch) == "T":
             # the services gave up waiting: the stopped orchestrator is the cause
@@ -523,15 +548,49 @@ class Watch:
         if bad or (late and first.kind != "recorder"):
             code = first.proc.returncode
             how = f"killed by signal {-code}" if code < 0 else f"exited with code {code}"
-            return (
+            text = (
                 f"service {first.name} ({first.kind}, pid {first.proc.pid}) {how} "
                 f"{where(self.plan, self.steps_done)}\n{first.tail()}"
             )
+            return f"{self._router_stopped()}; then {text}" if self._router_stopped() else text
         return None
+
+    def _router_stopped(self) -> str | None:
+        """The failure text of this host's router if its process is stopped, else None."""
+        if self.router is None or process_state(self.router) != "T":
+            return None
+        return (
+            f"the router (pid {self.router.proc.pid}) is stopped (SIGSTOP?) "
+            f"{where(self.plan, self.steps_done)}: nothing reaches the launcher or the "
+            "services' new links through it"
+        )
+
+    def _completed_unheard(self) -> bool:
+        """Whether the orchestrator exited 0 (a completed run) and its stop cannot come any
+        more: the router is stopped, or 5 s passed; then ``note`` says so."""
+        if self.orch is None or self.orch.proc.poll() != 0:
+            return False
+        if self.exited_ok_since is None:
+            self.exited_ok_since = time.monotonic()
+        stopped = self._router_stopped()
+        if stopped is None and time.monotonic() - self.exited_ok_since <= 5:
+            return False
+        why = (
+            f"the router (pid {self.router.proc.pid}) is stopped (SIGSTOP?); the services, "
+            "linked directly, finished without it"
+            if stopped
+            else "it did not come through the router within 5 s"
+        )
+        self.note = (
+            f"the run completed (the orchestrator, pid {self.orch.proc.pid}, exited 0), but "
+            f"its stop did not reach the launcher: {why}"
+        )
+        return True
 
     def run(self, bar: Progress, router_child: Child | None) -> None:
         """Watch until the run stops or fails (``failure``, ``stop_msg``)."""
         self.exited_ok_since: float | None = None
+        self.router = router_child
         dead_since: float | None = None
         while True:
             # The orchestrator names a silent participant after timeout_s and stops the
@@ -540,7 +599,8 @@ class Watch:
             limit = 1.5 * self.timeout_s + (0.0 if self.started else self.plan.join_timeout_s)
             limit += self.plan.slot_s  # a paced run's orchestrator waits a slot a step
             silent = time.monotonic() - self.heard
-            if self.failure is None and silent > limit:
+            # (a stopped router explains the silence: the services go on without it)
+            if self.failure is None and silent > limit and self._router_stopped() is None:
                 self.failure = silent_orchestrator(self.orch, silent, self.plan, self.steps_done)
                 return
             try:
@@ -564,6 +624,9 @@ class Watch:
                     f"{where(self.plan, self.steps_done)}\n{router_child.tail()}"
                 )
                 return
+            if self.failure is None and self._completed_unheard():
+                self.stop_msg = {"ok": True, "reason": "completed", "wall_s": None, "roster": []}
+                break
             if self.failure is None and (why := self._exited()) is not None:
                 self.failure = why
                 dead_since = time.monotonic()
@@ -674,7 +737,26 @@ def supervise(
             raise Interrupted(failure, int(interrupted))
         raise LaunchError(failure)
     assert watch is not None and watch.stop_msg is not None
+    if watch.note is not None:
+        sys.stderr.write(f"pvcosim: {watch.note}\n")
     return watch.stop_msg, refused
+
+
+def write_first_manifest(out: Path, plan: Plan) -> None:
+    """``manifest.json`` before any service starts (status ``starting``, the launcher's host
+    and pid): a run stopped before its recorder wrote its own (a disk full from the start)
+    still leaves a folder ``recover`` and ``report`` recognise, and :func:`settle_results`
+    writes why it stopped into it, within the room it reserves
+    (:func:`pvcosim.services.recorder.results.write_manifest`). The recorder replaces it."""
+    import platform
+
+    sc = plan.scenario
+    write_manifest(out, {
+        "run_id": plan.run_id, "scenario": sc, "seed": sc["run"]["seed"],
+        "participants": plan.participants, "services": None,
+        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "status": "starting", "launcher": {"host": platform.node(), "pid": os.getpid()},
+    })  # fmt: skip
 
 
 def settle_results(out: Path, failure: str, plan: Plan | None = None,
@@ -689,6 +771,14 @@ def settle_results(out: Path, failure: str, plan: Plan | None = None,
 
     reason = failure.splitlines()[0]
     try:
+        if (out / "manifest.json").exists() and read_manifest(out).get("status") == "starting":
+            data = read_manifest(out)  # no recorder wrote its own: this launcher's
+            data.update(
+                status="aborted",
+                abort_reason=reason,
+                finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            )
+            write_manifest(out, data)
         if needs_recovery(out):
             recover(out, reason=reason)
         if not (out / "manifest.json").exists() and plan is not None:
@@ -834,7 +924,14 @@ def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, prog
     plan_path = out / "plan.json"
     access = dashboard = None
     try:
-        plan.save(plan_path)
+        try:
+            plan.save(plan_path)
+            if plan.resume_step is None:  # a resumed run's manifest holds its history
+                write_first_manifest(out, plan)
+        except OSError as exc:
+            raise LaunchError(
+                f"launcher: cannot write into {out}: {exc} (nothing was started)"
+            ) from None
         if progress:  # the first words at once: the services' start and pre-warm-up take seconds
             sc = plan.scenario
             sys.stderr.write(
@@ -897,22 +994,29 @@ def resume_run(
     results_dir: str | Path,
     *,
     pools: int | None = None,
+    step: int | None = None,
     router: str = DEFAULT_ROUTER,
     log_level: str = "INFO",
     timeout_s: float = 30.0,
     progress: bool = True,
 ) -> Path:
     """``pvcosim resume DIR``: go on with a stopped or crashed run from its newest complete
-    checkpoint, on this machine, with ``pools`` building pools (default: as before); returns
-    the results folder. The tables are cut after the checkpoint's minute and continued, so
-    they end as an uninterrupted run's would.
+    checkpoint (``step``: from the complete checkpoint of that step), on this machine, with
+    ``pools`` building pools (default: as before); returns the results folder.
+
+    Before any service starts, the checkpoint's ``COMPLETE.json`` is read and every file it
+    lists is checked against its recorded size and SHA-256
+    (:func:`pvcosim.checkpoint.verify`); the tables are cut after the checkpoint's minute
+    only after that, by the recorder, and continued, so they end as an uninterrupted run's
+    would. A refused resume changes nothing in the folder.
 
     Raises
     ------
     ScenarioError
-        No such run, a run still going, or no complete checkpoint (every problem named).
+        No such run, a run still going, no complete checkpoint (of ``step``), or one that does
+        not verify: every bad file named with what is wrong, and the older complete
+        checkpoint that verifies offered (``--step K``).
     """
-    from pvcosim import checkpoint
     from pvcosim.recover import recorder_alive
 
     out = Path(results_dir).resolve()
@@ -931,12 +1035,7 @@ def resume_run(
     if manifest.get("status") == "completed":
         raise ScenarioError([f"{out}: its run completed; nothing to resume"], where)
     ckpt = out / "checkpoints"
-    found = checkpoint.latest_complete(ckpt) if ckpt.is_dir() else None
-    if found is None:
-        raise ScenarioError(
-            [f"{out}: no complete checkpoint in {ckpt} (run with --checkpoint-every MINUTES, "
-             "and let it pass a checkpoint)"], where)  # fmt: skip
-    k, _info = found
+    k, info = _verified_checkpoint(ckpt, step, where)
     scenario = json.loads(json.dumps(old.scenario))  # a copy, read again as given
     base_dir = scenario["weather"].pop("base_dir", ".")
     scenario["grid"].pop("base_dir", None)
@@ -953,11 +1052,50 @@ def resume_run(
              "so the checkpoint holds them by pool: resume with the pools of the run "
              f"({len(old_pools)})"], where)  # fmt: skip
     plan.data["checkpoint_dir"] = str(ckpt)
-    plan.data["resume"] = {"step": k}
+    plan.data["resume"] = {"step": k, "wall_s": info.get("wall_s")}
     old.save(out / f"plan-{old.run_id}.json")
     if progress:
-        sys.stderr.write(f"  resuming after step {k} (checkpoint {ckpt / f'step{k}'})\n")
+        sys.stderr.write(
+            f"  resuming after step {k} (checkpoint {ckpt / f'step{k}'}, "
+            f"{len(info['files'])} files verified)\n"
+        )
     return _launch(plan, out, router, log_level, timeout_s, progress, [])
+
+
+def _verified_checkpoint(ckpt: Path, step: int | None, where: str) -> tuple[int, dict]:
+    """The checkpoint a resume starts from: of ``step`` or the newest complete one, its every
+    file verified (:func:`pvcosim.checkpoint.verify`); returns ``(step, COMPLETE.json)``.
+
+    Raises
+    ------
+    ScenarioError
+        None there, or one that does not verify (every problem, and the older complete
+        checkpoint that verifies, if any).
+    """
+    from pvcosim import checkpoint
+
+    out = ckpt.parent
+    steps = checkpoint.complete_steps(ckpt) if ckpt.is_dir() else []
+    if not steps:
+        raise ScenarioError(
+            [f"{out}: no complete checkpoint in {ckpt} (run with --checkpoint-every MINUTES, "
+             "and let it pass a checkpoint)"], where)  # fmt: skip
+    if step is not None and step not in steps:
+        raise ScenarioError(
+            [f"--step {step}: {ckpt} holds no complete checkpoint of step {step} (complete: "
+             f"{', '.join(map(str, steps))})"], where)  # fmt: skip
+    k = steps[0] if step is None else step
+    info, problems = checkpoint.verify(ckpt, k)
+    if not problems:
+        return k, info
+    older = next((o for o in steps if o < k and not checkpoint.verify(ckpt, o)[1]), None)
+    problems.append(
+        f"the checkpoint of step {k} is refused; nothing was started or changed"
+        + (f"; the older complete checkpoint of step {older} verifies: resume from it with "
+           f"`pvcosim resume {out} --step {older}`" if older is not None
+           else "; no older complete checkpoint verifies")
+    )  # fmt: skip
+    raise ScenarioError(problems, where)
 
 
 def _pools_lagged(plan) -> bool:

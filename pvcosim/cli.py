@@ -68,6 +68,7 @@ def _resume(args: argparse.Namespace) -> int:
     out = resume_run(
         args.results,
         pools=args.pools,
+        step=args.step,
         router=args.router,
         log_level=args.log_level,
         timeout_s=args.timeout,
@@ -129,7 +130,9 @@ def metrics_lines(metrics: dict, command_s: float | None = None) -> list[str]:
         ("SVR tap operations", "no SVR" if taps is None else f"{taps}"),
         ("HVAC cycles per unit", num("hvac_cycles_per_unit", ".1f")),
         ("comfort excursion", num("zone_temp_excursion_max_c", ".2f", " °C") + " (largest)"),
-        ("lockstep wall time", num("wall_s", ".1f", " s") + " (warm-up included)"),
+        ("lockstep wall time", num("wall_s", ".1f", " s") + " (warm-up included"
+         + ("" if "wall_s_resumed" not in metrics
+            else f"; {num('wall_s_resumed', '.1f', ' s')} of it since the last resume") + ")"),
     ]  # fmt: skip
     if command_s is not None:
         rows.append(("this command", f"{command_s:.1f} s (set-up, start-up and results too)"))
@@ -236,8 +239,15 @@ def results_folder(path: str, command: str) -> str:
         raise UsageError(
             f"{command}: {path} is not the results folder of a run (no manifest.json in it)"
         )
-    if not (d / "bus.parquet").exists() and not (d / "parts").exists():
-        raise UsageError(f"{command}: {path}: the run recorded nothing (no bus.parquet)")
+    bus = d / "bus.parquet"
+    recorded = bus.is_file() or any(bus.glob("day-*.parquet"))
+    if not recorded and not (d / "parts").exists():
+        try:
+            m = json.loads((d / "manifest.json").read_text())
+            why = f": {m['status']}: {m['abort_reason']}" if m.get("abort_reason") else ""
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
+            why = ""
+        raise UsageError(f"{command}: {path}: the run recorded nothing (no bus.parquet){why}")
     return path
 
 
@@ -250,6 +260,7 @@ def _report(args: argparse.Namespace) -> int:
     if needs_recovery(args.results):  # a recorder that never finished: say so first
         m = recover(args.results)
         print(f"{args.results}: {m['status']}: {m.get('abort_reason')}", file=sys.stderr)
+        results_folder(args.results, "report")  # its streams may have held no whole minute
     for path in make_report(args.results, args.figures, formats, log=_note):
         print(path)
     return 0
@@ -747,6 +758,14 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("results", help="the results folder of a run made with --checkpoint-every")
     rs.add_argument(
         "--pools", type=int, default=None, help="number of building pools (default: as before)"
+    )
+    rs.add_argument(
+        "--step",
+        type=int,
+        default=None,
+        metavar="K",
+        help="resume from the complete checkpoint of step K (checkpoints/stepK; the newest two "
+        "are kept) instead of the newest",
     )
     common(rs)
     rs.set_defaults(func=_resume)

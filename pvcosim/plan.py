@@ -222,6 +222,13 @@ class Plan:
         return None if r is None else int(r["step"])
 
     @property
+    def resume_wall_s(self) -> float | None:
+        """The lockstep wall time a resumed run's earlier parts took up to the checkpoint it
+        resumes from (its ``COMPLETE.json``'s ``wall_s``) [s]; None if not a resume."""
+        r = self.data.get("resume")
+        return None if r is None or r.get("wall_s") is None else float(r["wall_s"])
+
+    @property
     def start_stepping(self) -> int:
         """The first step this run steps: ``first_step``, or the one after the checkpoint
         it resumes from."""

@@ -11,6 +11,7 @@ runs it on such a folder before it draws anything.
 
 from __future__ import annotations
 
+import os
 import platform
 import time
 from pathlib import Path
@@ -37,12 +38,29 @@ def recorder_alive(manifest: dict[str, Any]) -> bool | None:
     return b"pvcosim.services.recorder" in cmdline
 
 
+def launcher_alive(manifest: dict[str, Any]) -> bool | None:
+    """For a manifest the launcher wrote before any service started (status ``starting``):
+    True/False if that launcher (another process than this one) runs on this host or not;
+    None if it ran elsewhere."""
+    rec = manifest.get("launcher") or {}
+    if rec.get("host") != platform.node():
+        return None
+    pid = rec.get("pid")
+    try:
+        if int(pid) == os.getpid():
+            return False
+        cmdline = Path(f"/proc/{int(pid)}/cmdline").read_bytes()
+    except (OSError, TypeError, ValueError):
+        return False
+    return b"pvcosim" in cmdline
+
+
 def needs_recovery(out_dir: str | Path) -> bool:
     d = Path(out_dir)
     if (d / "parts").exists():
         return True
     try:
-        return read_manifest(d).get("status") == "running"
+        return read_manifest(d).get("status") in ("running", "starting")
     except (OSError, ValueError):
         return False
 
@@ -66,6 +84,20 @@ def recover(out_dir: str | Path, reason: str | None = None, force: bool = False)
         raise RecoverError(
             f"{d}: no readable manifest.json ({exc}): not a results folder"
         ) from None
+    if manifest.get("status") == "starting":  # no recorder wrote into it: the launcher's
+        alive = launcher_alive(manifest)
+        pid = (manifest.get("launcher") or {}).get("pid")
+        if alive:
+            raise RecoverError(f"{d}: its launcher (pid {pid}) is still starting the run")
+        if alive is None and not force:
+            raise RecoverError(
+                f"{d}: its launcher ran on host {(manifest.get('launcher') or {}).get('host')!r}; "
+                "make sure it stopped, then run again with --force"
+            )
+        manifest["status"] = "aborted"
+        manifest["abort_reason"] = reason or (
+            f"the run stopped before its recorder started (its launcher, pid {pid}, is gone)"
+        )
     running = manifest.get("status") == "running"
     if running:
         alive = recorder_alive(manifest)

@@ -1,10 +1,16 @@
 """Checkpoint and resume: a run stopped by a SIGKILL of any service and resumed from its
 newest checkpoint ends with the tables of an uninterrupted run, value for value, also on
-another split of the houses into pools."""
+another split of the houses into pools. A checkpoint proves itself: a file flipped, truncated
+or missing, or a garbled ``COMPLETE.json``, is refused by name before any service starts,
+leaving the recorded minutes untouched, and the older complete checkpoint it offers resumes
+to the same tables."""
 
 from __future__ import annotations
 
+import hashlib
 import json
+import pickle
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -23,6 +29,8 @@ WINTER = ROOT / "deploy" / "scenarios" / "winter.toml"
 # an hour of warm-up, checkpoints every 4 hours (after minutes -1, 239, ..., 1199).
 SHORT = ["--days", "1", "--warmup", "60", "--set", "houses.prewarm_days=0"]
 EVERY = ["--checkpoint-every", "240"]
+#: Every kind of participant that writes a checkpoint file.
+KINDS = {"building_pool", "grid", "pv", "controller", "recorder"}
 
 
 def _cmd(*args) -> list[str]:
@@ -46,8 +54,9 @@ def _assert_same_results(a: Path, b: Path) -> None:
     for name in ta:
         assert_frame_equal(ta[name], tb[name], check_exact=True, obj=name)
     ma, mb = (json.loads((d / "metrics.json").read_text()) for d in (a, b))
-    assert {k: v for k, v in ma.items() if k != "wall_s"} == {
-        k: v for k, v in mb.items() if k != "wall_s"
+    wall = ("wall_s", "wall_s_resumed")
+    assert {k: v for k, v in ma.items() if k not in wall} == {
+        k: v for k, v in mb.items() if k not in wall
     }
     assert (a / "days.csv").read_text() == (b / "days.csv").read_text()
 
@@ -66,12 +75,19 @@ def test_checkpoints_leave_the_results_unchanged(uninterrupted, tmp_path):
     assert res.returncode == 0, res.stderr
     _assert_same_results(uninterrupted, plain)
     assert not (plain / "checkpoints").exists()
-    # only the newest complete checkpoint is kept, with every participant's state
+    # the newest two complete checkpoints are kept, with every participant's state and the
+    # SHA-256 and size of every file
     ck = uninterrupted / "checkpoints"
-    assert [d.name for d in ck.iterdir()] == ["step1199"]
+    assert sorted(d.name for d in ck.iterdir()) == ["step1199", "step959"]
     k, info = checkpoint.latest_complete(ck)
     assert k == 1199 and info["pools"] == {"pool-1": list(range(1, 11))}
     assert {f.stem for f in (ck / "step1199").glob("*.pkl")} == set(info["kinds"])
+    assert set(info["kinds"].values()) == KINDS  # the orchestrator keeps no state of its own
+    for name, rec in info["files"].items():
+        data = (ck / "step1199" / f"{name}.pkl").read_bytes()
+        assert rec == {"sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data)}
+    assert checkpoint.verify(ck, 1199)[1] == checkpoint.verify(ck, 959)[1] == []
+    assert 0 < checkpoint.read_complete(ck, 959)["wall_s"] < info["wall_s"]
 
 
 @pytest.mark.parametrize(
@@ -93,6 +109,7 @@ def test_a_run_killed_mid_day_resumes_to_the_same_tables(uninterrupted, tmp_path
     assert manifest["status"] == "aborted"
     stopped_at = len(pd.read_parquet(out / "system.parquet"))
     assert 60 + 480 < stopped_at + 60 < 60 + 1440, "killed between two checkpoints"
+    before = checkpoint.read_complete(out / "checkpoints", 479)["wall_s"]  # up to the checkpoint
 
     args = ["resume", out, "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet"]
     res = subprocess.run(_cmd(*args, *(["--pools", pools] if pools else [])),
@@ -102,6 +119,12 @@ def test_a_run_killed_mid_day_resumes_to_the_same_tables(uninterrupted, tmp_path
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "completed"
     assert [r["after_minute"] for r in manifest["resumed"]] == [479]
+    # the lockstep time of the whole run (up to the checkpoint, then resumed) beside the
+    # resumed part's, also in the summary
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["wall_s"] == pytest.approx(before + metrics["wall_s_resumed"])
+    assert metrics["wall_s_resumed"] > 0 and before > 0
+    assert f"{metrics['wall_s_resumed']:.1f} s of it since the last resume" in res.stdout
     pools_now = [p for p in manifest["participants"] if p["kind"] == "building_pool"]
     assert len(pools_now) == (pools or 1)
 
@@ -123,6 +146,170 @@ def test_resume_refuses_what_it_cannot_continue(uninterrupted, tmp_path):
     res = subprocess.run(_cmd("resume", fake, "--quiet"), capture_output=True, text=True,
                          timeout=60)  # fmt: skip
     assert res.returncode == 2 and "no complete checkpoint" in res.stderr, res.stderr
+
+
+@pytest.fixture(scope="module")
+def stopped(tmp_path_factory) -> tuple[Path, int, int]:
+    """A run killed (pool-1) mid-day after its third checkpoint: ``(folder, newest, older)``,
+    the two complete checkpoints it keeps."""
+    out = tmp_path_factory.mktemp("ckpt") / "stopped"
+    router = f"tcp/127.0.0.1:{free_port()}"
+    cmd = _cmd("run", WINTER, "--out", out, "--router", router, "--quiet", *SHORT, *EVERY)
+    returncode, err = run_killed_after_checkpoint(cmd, out, 719, "pool-1")
+    assert returncode == 1, err
+    steps = checkpoint.complete_steps(out / "checkpoints")
+    assert len(steps) == 2 and steps[0] >= 719, steps  # the newest two are kept
+    return out, steps[0], steps[1]
+
+
+def _snapshot(d: Path) -> dict[str, str]:
+    """The SHA-256 of every file under ``d`` (the recorded minutes and everything else)."""
+    return {
+        str(f.relative_to(d)): hashlib.sha256(f.read_bytes()).hexdigest()
+        for f in sorted(d.rglob("*"))
+        if f.is_file()
+    }
+
+
+def _resume(out: Path, *extra) -> subprocess.CompletedProcess:
+    args = ["resume", out, "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet", *extra]
+    return subprocess.run(_cmd(*args), capture_output=True, text=True, timeout=300)
+
+
+def _flip(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    path.write_bytes(bytes(data))
+
+
+def _of_kind(step_dir: Path, kind: str) -> str:
+    kinds = json.loads((step_dir / checkpoint.COMPLETE).read_text())["kinds"]
+    return next(n for n, k in sorted(kinds.items()) if k == kind)
+
+
+def _truncate(path: Path) -> None:
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
+# (what is done to the newest checkpoint, the file it names, what the message says)
+DAMAGE = [
+    *[(f"flip-{kind}", kind, _flip, "its SHA-256 is not the one COMPLETE.json records")
+      for kind in sorted(KINDS)],
+    ("truncated-pool", "building_pool", _truncate, "COMPLETE.json records"),
+    ("missing-grid", "grid", Path.unlink, "missing (listed in COMPLETE.json)"),
+    ("garbled-index", None, lambda p: p.write_text('{"step": 7, "kinds": {'), "garbled (not JSON"),
+    ("index-not-text", None, lambda p: p.write_bytes(b"\xff\xfe\x00"), "garbled (not text)"),
+    ("index-without-digests", None,
+     lambda p: p.write_text(json.dumps({k: v for k, v in json.loads(p.read_text()).items()
+                                        if k != "files"})),
+     "records no digests of its files"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("damage", "kind", "do", "says"), DAMAGE, ids=[d[0] for d in DAMAGE])
+def test_a_damaged_checkpoint_is_refused_by_name_and_nothing_is_touched(
+    stopped, tmp_path, damage, kind, do, says
+):
+    """Before any service starts: exit 2, one line naming the file and what is wrong, the
+    older complete checkpoint offered; every file of the folder (the recorded minutes, the
+    manifest, the checkpoints) as it was."""
+    src, newest, older = stopped
+    out = tmp_path / "run"
+    shutil.copytree(src, out)
+    d = checkpoint.step_dir(out / "checkpoints", newest)
+    target = d / (checkpoint.COMPLETE if kind is None else f"{_of_kind(d, kind)}.pkl")
+    do(target)
+    if damage.startswith("truncated"):
+        says = f"bytes, {says}"
+    before = _snapshot(out)
+    res = _resume(out)
+    assert res.returncode == 2, res.stderr
+    assert "Traceback" not in res.stderr
+    line = next(ln for ln in res.stderr.splitlines() if str(target) in ln)
+    assert says in line, res.stderr
+    assert f"pvcosim resume {out} --step {older}" in res.stderr, res.stderr
+    assert _snapshot(out) == before
+
+
+def test_resume_refuses_a_step_that_is_not_there_or_does_not_verify(stopped, tmp_path):
+    src, newest, older = stopped
+    out = tmp_path / "run"
+    shutil.copytree(src, out)
+    res = _resume(out, "--step", "5")
+    assert (
+        res.returncode == 2
+        and f"--step 5: {out / 'checkpoints'} holds no complete "
+        f"checkpoint of step 5 (complete: {newest}, {older})"
+        in res.stderr
+    ), res.stderr
+    # both kept checkpoints damaged: nothing to offer
+    for k in (newest, older):
+        _flip(checkpoint.step_dir(out / "checkpoints", k) / "pv.pkl")
+    before = _snapshot(out)
+    for extra in ((), ("--step", str(older))):
+        res = _resume(out, *extra)
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        k = older if extra else newest
+        assert f"step{k}/pv.pkl: its SHA-256" in res.stderr, res.stderr
+        assert "no older complete checkpoint verifies" in res.stderr, res.stderr
+    assert _snapshot(out) == before
+
+
+def test_a_run_resumes_from_the_older_checkpoint_to_the_same_tables(
+    uninterrupted, stopped, tmp_path
+):
+    """The newest checkpoint damaged: ``--step`` the older one resumes to the uninterrupted
+    run's tables; the run passes the damaged one again and writes it anew, verified."""
+    src, newest, older = stopped
+    out = tmp_path / "run"
+    shutil.copytree(src, out)
+    d = checkpoint.step_dir(out / "checkpoints", newest)
+    _flip(d / f"{_of_kind(d, 'building_pool')}.pkl")
+    res = _resume(out, "--step", older)
+    assert res.returncode == 0, res.stderr
+    _assert_same_results(uninterrupted, out)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "completed"
+    assert [r["after_minute"] for r in manifest["resumed"]] == [older]
+    assert checkpoint.complete_steps(out / "checkpoints") == [1199, 959]
+    assert checkpoint.verify(out / "checkpoints", 1199)[1] == []
+
+
+def test_a_file_is_checked_before_a_byte_of_it_is_unpickled(tmp_path):
+    """``load`` refuses a file whose bytes are not those recorded, without unpickling it:
+    a pickle that would create a file when loaded creates none."""
+    ck = tmp_path / "checkpoints"
+    checkpoint.save_state(ck, 9, "pv", "pv", {"x": 1.0})
+    checkpoint.mark_complete(ck, 9, {"kinds": {"pv": "pv"}})
+    info = checkpoint.read_complete(ck, 9)
+    assert checkpoint.load(ck, 9, "pv", info)["state"] == {"x": 1.0}
+    marker = tmp_path / "unpickled"
+
+    class Touch:
+        def __reduce__(self):
+            return (Path.touch, (marker,))
+
+    (checkpoint.step_dir(ck, 9) / "pv.pkl").write_bytes(pickle.dumps(Touch()))
+    with pytest.raises(checkpoint.CheckpointError, match=r"pv\.pkl: .*COMPLETE\.json records"):
+        checkpoint.load(ck, 9, "pv", info)
+    assert not marker.exists()
+
+
+def test_marking_checks_every_file_against_its_writer_and_keeps_the_newest_two(tmp_path):
+    ck = tmp_path / "checkpoints"
+    for k in (239, 479, 719):
+        checkpoint.save_state(ck, k, "grid", "grid", k)
+        checkpoint.mark_complete(ck, k, {"kinds": {"grid": "grid"}})
+    assert sorted(p.name for p in ck.iterdir()) == ["step479", "step719"]
+    # a file changed between its writing and the mark: the checkpoint stays incomplete
+    checkpoint.save_state(ck, 959, "grid", "grid", 959)
+    _flip(checkpoint.step_dir(ck, 959) / "grid.pkl")
+    with pytest.raises(checkpoint.CheckpointError, match="its SHA-256 is not the one its writer"):
+        checkpoint.mark_complete(ck, 959, {"kinds": {"grid": "grid"}})
+    assert checkpoint.complete_steps(ck) == [719, 479]
+    # a resume from 479 writing 719 again: its old COMPLETE.json goes with the first file
+    checkpoint.save_state(ck, 719, "grid", "grid", "again")
+    assert checkpoint.complete_steps(ck) == [479]
 
 
 def test_a_pool_state_moves_to_another_split_of_the_houses():

@@ -144,10 +144,12 @@ def wait_for(cond, timeout: float, what: str) -> None:
         time.sleep(0.05)
 
 
-def start_and_reach(cleanup, out: Path, router: str, houses: int, minute: int, timeout=10.0):
-    """Start a full-day run and return (launcher, {service: pid}) once ``minute`` is done."""
+def start_and_reach(cleanup, out: Path, router: str, houses: int, minute: int, timeout=10.0,
+                    args=("--minutes", "1440")):  # fmt: skip
+    """Start a run (a full day, or ``args``) and return (launcher, {service: pid}, the router
+    included) once ``minute`` is done."""
     procs, pids = cleanup
-    proc = launch(out, router, "--houses", str(houses), "--minutes", "1440", timeout=timeout)
+    proc = launch(out, router, "--houses", str(houses), *args, timeout=timeout)
     procs.append(proc)
     watcher = Watcher(out)
     try:
@@ -345,6 +347,49 @@ def test_services_that_exit_0_before_the_launcher_reads_the_stop_do_not_fail_it(
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err
     assert json.loads((out / "manifest.json").read_text())["status"] == "completed"
+
+
+def test_a_stopped_router_lets_the_run_complete_and_is_named(tmp_path, router_endpoint, cleanup):
+    """SIGSTOP of the router mid-run: the services, linked directly, finish the run; the
+    launcher, which hears the orchestrator only through the router, reports it completed
+    (exit 0) and says why it did not hear the stop; the tables equal an unstopped run's."""
+    out = tmp_path / "run"
+    args = ("--minutes", "400", "--warmup", "0", "--set", "houses.prewarm_days=0")
+    proc, roster = start_and_reach(cleanup, out, router_endpoint, 10, 30, args=args)
+    router = roster["router"]
+    os.kill(router, signal.SIGSTOP)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert f"the router (pid {router}) is stopped (SIGSTOP?)" in err, err
+    assert "the run completed" in err and "exited with code" not in err, err
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "completed"
+    assert 30 < len(pd.read_parquet(out / "system.parquet")) == 400
+    assert not pid_alive(router)
+    plain = run_ok(
+        CASE1, tmp_path / "plain", f"tcp/127.0.0.1:{free_port()}", "--houses", "10", *args
+    )
+    for t in ("bus", "house", "system"):
+        a, b = (pd.read_parquet(d / f"{t}.parquet") for d in (out, plain))
+        assert_frame_equal(a, b, check_exact=True, obj=t)
+
+
+def test_a_run_that_fails_while_the_router_is_stopped_names_the_router(
+    tmp_path, router_endpoint, cleanup
+):
+    """The router stopped, then a service killed: the launcher, which hears nothing through
+    the router, names the stopped router first and then the service that died."""
+    out = tmp_path / "run"
+    proc, roster = start_and_reach(cleanup, out, router_endpoint, houses=10, minute=5, timeout=3.0)
+    os.kill(roster["router"], signal.SIGSTOP)
+    os.kill(roster["grid"], signal.SIGKILL)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1, err
+    first = err.splitlines()[0]
+    assert f"the router (pid {roster['router']}) is stopped (SIGSTOP?)" in first, err
+    assert "; then service grid (grid, pid" in first and "killed by signal 9" in first, err
+    for name, pid in roster.items():
+        assert not pid_alive(pid), f"{name} (pid {pid}) left behind"
 
 
 def test_a_recorder_killed_with_its_launcher_is_found_out_later(tmp_path, router_endpoint, cleanup):
@@ -1015,51 +1060,108 @@ def test_no_unit_is_switched_against_its_band_over_a_full_day(tmp_path, router_e
         assert order["backstop"] == 0, order
 
 
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 16 MB tmpfs (root only), unmounted at the end."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(disk)], check=True)
+    yield disk
+    subprocess.run(["umount", "-l", str(disk)], check=False)
+
+
+def fill(disk: Path) -> None:
+    """Fill ``disk`` with ``disk/filler`` as another program would (unbuffered: nothing is left
+    to flush at the close, which raised ENOSPC in one fresh-clone CI when the last write had
+    filled a buffer)."""
+    with open(disk / "filler", "wb", buffering=0) as f:
+        try:
+            while True:
+                f.write(b"\0" * 65536)
+        except OSError:
+            pass
+
+
 @pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root (CI runs as root)")
-def test_a_full_disk_stops_the_run_and_keeps_every_whole_minute(tmp_path, router_endpoint, cleanup):
+def test_a_disk_full_before_any_service_starts_leaves_a_manifest_saying_why(
+    small_disk, router_endpoint, cleanup
+):
+    """The disk fills between the launcher's first manifest and the start of the services
+    (the launcher held by SIGSTOP while something else fills it): the recorder updates that
+    manifest in the room it keeps, the run stops naming the full disk, and `recover` and
+    `report` recognise the folder and say why it stopped."""
+    disk = small_disk
+    procs, _pids = cleanup
+    out = disk / "run"
+    proc = launch(out, router_endpoint, "--houses", "5", "--minutes", "60", "--warmup", "0",
+                  "--set", "houses.prewarm_days=0")  # fmt: skip
+    procs.append(proc)
+    manifest = out / "manifest.json"
+    deadline = time.monotonic() + 60
+    while not manifest.exists():
+        assert time.monotonic() < deadline and proc.poll() is None, "no first manifest"
+        time.sleep(0.001)
+    proc.send_signal(signal.SIGSTOP)
+    try:
+        assert children_of(proc.pid) == [], "a service started before the disk was full"
+        assert json.loads(manifest.read_text())["status"] == "starting"
+        fill(disk)
+    finally:
+        proc.send_signal(signal.SIGCONT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert "No space left on device" in err and "Traceback" not in err, err
+    m = json.loads(manifest.read_text())
+    assert m["status"] == "aborted", m
+    assert "No space left on device" in m["abort_reason"], m
+    (disk / "filler").unlink()
+    rec = cli("recover", out, timeout=60)
+    assert rec.returncode == 0, rec.stderr
+    rep = cli("report", out, timeout=120)
+    assert "not the results folder" not in rep.stderr, rep.stderr
+    assert "Traceback" not in rep.stderr, rep.stderr
+    if any((out / "bus.parquet").glob("day-*.parquet")):
+        assert rep.returncode == 0, rep.stderr
+    else:  # nothing recorded: report says so, and why
+        assert rep.returncode == 2 and "the run recorded nothing" in rep.stderr, rep.stderr
+        assert "No space left on device" in rep.stderr, rep.stderr
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root (CI runs as root)")
+def test_a_full_disk_stops_the_run_and_keeps_every_whole_minute(
+    small_disk, router_endpoint, cleanup
+):
     """The results folder on a 16 MB file system, enough for the run (the launcher checks that
     before minute 0), which something else then fills mid-run: the recorder cannot write, the
     run stops with that error, the manifest says "aborted" and why, and once there is room
     `pvcosim recover` merges every whole minute (no torn batch)."""
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(disk)], check=True)
+    disk = small_disk
     procs, _pids = cleanup
+    out = disk / "run"
+    proc = launch(out, router_endpoint, "--houses", "20", "--minutes", "900", "--warmup",
+                  "0", "--set", "houses.prewarm_days=0")  # fmt: skip
+    procs.append(proc)
+    watcher = Watcher(out)
     try:
-        out = disk / "run"
-        proc = launch(out, router_endpoint, "--houses", "20", "--minutes", "900", "--warmup",
-                      "0", "--set", "houses.prewarm_days=0")  # fmt: skip
-        procs.append(proc)
-        watcher = Watcher(out)
-        try:
-            wait_for(lambda: watcher.recorded() >= 20, 60, "the recorder to write minute 20")
-        finally:
-            watcher.close()
-        # another program fills the disk (unbuffered: nothing is left to flush at the close,
-        # which raised ENOSPC in one fresh-clone CI when the last write had filled a buffer)
-        with open(disk / "filler", "wb", buffering=0) as f:
-            try:
-                while True:
-                    f.write(b"\0" * 65536)
-            except OSError:
-                pass
-        _, err = proc.communicate(timeout=120)
-        assert proc.returncode == 1, err
-        assert "recorder" in err and "No space left on device" in err, err
-        assert "Traceback" not in err, err
-        manifest = json.loads((out / "manifest.json").read_text())
-        assert manifest["status"] == "aborted", manifest["status"]
-        assert "No space left on device" in str(manifest.get("abort_reason")), manifest
-        # The user makes room; the folder is then settled.
-        (disk / "filler").unlink()
-        if (out / "parts").exists():
-            rec = cli("recover", out, timeout=60)
-            assert rec.returncode == 0, rec.stderr
-        tables = {t: pd.read_parquet(out / f"{t}.parquet") for t in ("bus", "house", "system")}
-        minutes = tables["system"].minute.tolist()
-        assert minutes == list(range(minutes[0], minutes[0] + len(minutes))) and len(minutes) > 10
-        assert len(tables["house"]) == 20 * len(minutes) and len(tables["bus"]) == 33 * len(minutes)
-        assert not (out / "parts").exists()
-        assert json.loads((out / "manifest.json").read_text())["status"] == "aborted"
+        wait_for(lambda: watcher.recorded() >= 20, 60, "the recorder to write minute 20")
     finally:
-        subprocess.run(["umount", "-l", str(disk)], check=False)
+        watcher.close()
+    fill(disk)  # another program fills the disk
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert "recorder" in err and "No space left on device" in err, err
+    assert "Traceback" not in err, err
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "aborted", manifest["status"]
+    assert "No space left on device" in str(manifest.get("abort_reason")), manifest
+    # The user makes room; the folder is then settled.
+    (disk / "filler").unlink()
+    if (out / "parts").exists():
+        rec = cli("recover", out, timeout=60)
+        assert rec.returncode == 0, rec.stderr
+    tables = {t: pd.read_parquet(out / f"{t}.parquet") for t in ("bus", "house", "system")}
+    minutes = tables["system"].minute.tolist()
+    assert minutes == list(range(minutes[0], minutes[0] + len(minutes))) and len(minutes) > 10
+    assert len(tables["house"]) == 20 * len(minutes) and len(tables["bus"]) == 33 * len(minutes)
+    assert not (out / "parts").exists()
+    assert json.loads((out / "manifest.json").read_text())["status"] == "aborted"

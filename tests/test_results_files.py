@@ -212,3 +212,34 @@ def test_a_stream_left_by_a_recorder_of_before_the_day_files_is_kept(tmp_path):
     assert finalize_tables(tmp_path) == {"bus": 9, "house": 6, "system": 3}
     assert pd.read_parquet(tmp_path / "house.parquet")["minute"].tolist() == [0, 0, 1, 1, 2, 2]
     assert not (tmp_path / "parts").exists()
+
+
+def test_a_folder_its_launcher_left_before_any_service_is_recovered(tmp_path):
+    """A manifest the launcher wrote before any service started (``starting``): `recover`
+    refuses while that launcher runs, and once it is gone marks the folder aborted, saying
+    the run stopped before its recorder started."""
+    import platform
+    import subprocess
+    import sys
+
+    from pvcosim.recover import RecoverError, needs_recovery, recover
+
+    # a live process with "pvcosim" on its command line, as a launcher has
+    code = "import sys; print('up', flush=True); sys.stdin.read()"
+    live = subprocess.Popen([sys.executable, "-c", code, "pvcosim"], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE)  # fmt: skip
+    try:
+        assert live.stdout.readline() == b"up\n"  # running its own command line
+        launcher = {"host": platform.node(), "pid": live.pid}
+        write_manifest(tmp_path, {"run_id": "t", "status": "starting", "launcher": launcher})
+        assert needs_recovery(tmp_path)
+        with pytest.raises(RecoverError, match=rf"its launcher \(pid {live.pid}\) is still"):
+            recover(tmp_path)
+    finally:
+        live.communicate(b"")
+    m = recover(tmp_path)
+    assert m["status"] == "aborted"
+    assert m["abort_reason"] == (
+        f"the run stopped before its recorder started (its launcher, pid {live.pid}, is gone)"
+    )
+    assert json.loads((tmp_path / "manifest.json").read_text())["status"] == "aborted"

@@ -378,14 +378,13 @@ class ParticipantLoop:
 
     def _resume(self, k: int) -> None:
         """Start after the checkpoint of step ``k``: the model's state, and the inputs of
-        step ``k`` it needs at ``k + 1`` (those of a lag of one step)."""
+        step ``k`` it needs at ``k + 1`` (those of a lag of one step), each file checked
+        against the digest ``COMPLETE.json`` records before it is unpickled."""
         from pvcosim import checkpoint
 
-        info = checkpoint.latest_complete(self.plan.checkpoint_dir) or (None, {})
-        if info[0] != k:
-            raise checkpoint.CheckpointError(f"no complete checkpoint of step {k}")
-        names = [n for n, kind in info[1]["kinds"].items() if kind == self.model.kind]
-        saved = [checkpoint.load(self.plan.checkpoint_dir, k, n) for n in sorted(names)]
+        info = checkpoint.read_complete(self.plan.checkpoint_dir, k)
+        names = [n for n, kind in info["kinds"].items() if kind == self.model.kind]
+        saved = [checkpoint.load(self.plan.checkpoint_dir, k, n, info) for n in sorted(names)]
         self.model.restore_state([f["state"] for f in saved])
         for (topic, sender), msg in (saved[0]["inputs"] if saved else {}).items():
             self.store.setdefault((topic, sender), {})[k] = msg

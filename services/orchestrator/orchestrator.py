@@ -101,6 +101,7 @@ class Orchestrator:
         self.released = start - 1
         self.recorded = start - 1
         self.checkpoints_due: list[int] = []  # saved by the services, not yet marked complete
+        self.t0: float | None = None  # when the lockstep began (its wall time counts from it)
         self.step: int | None = None
         self.t_start = time.monotonic()
         self.check = schema.InboundCheck(plan, "orchestrator", ahead_steps=0)
@@ -282,7 +283,7 @@ class Orchestrator:
         """
         plan = self.plan
         slot, tol = plan.slot_s, plan.realtime_tolerance_s
-        t_start = time.monotonic()
+        t_start = self.t0 = time.monotonic()
         paced_from = max(plan.record_from, plan.start_stepping)
         t0 = t_start
         for k in range(plan.start_stepping, plan.last_step + 1):
@@ -333,7 +334,7 @@ class Orchestrator:
         self.join()
         if self.plan.realtime > 0:
             return self.run_paced()
-        t0 = time.monotonic()
+        t0 = self.t0 = time.monotonic()
         last = self.plan.last_step
         start = self.plan.start_stepping
         self.release(start - 1 + self.plan.release_ahead_steps)
@@ -381,7 +382,10 @@ class Orchestrator:
         """Mark complete every due checkpoint whose files are all written: each service writes
         its file for step c before it steps (records) c + 1, so once every simulator reported
         c + 1 and the recorder recorded it, they are there (an external participant writes
-        none: its run's checkpoints stay incomplete)."""
+        none: its run's checkpoints stay incomplete). Each file is hashed and compared with
+        its writer's digest, and the digests go into ``COMPLETE.json``
+        (:func:`pvcosim.checkpoint.mark_complete`); a file that differs leaves the checkpoint
+        incomplete."""
         from pvcosim import checkpoint
 
         kinds = {
@@ -397,10 +401,21 @@ class Orchestrator:
                 log.warning("checkpoint of step %d incomplete: no state of %s", c, missing)
                 continue
             pools = {p["name"]: p["houses"] for p in self.plan.participants if "houses" in p}
-            checkpoint.mark_complete(self.plan.checkpoint_dir, c, {
-                "run_id": self.plan.run_id, "kinds": kinds, "pools": pools,
-            })  # fmt: skip
+            try:
+                checkpoint.mark_complete(self.plan.checkpoint_dir, c, {
+                    "run_id": self.plan.run_id, "kinds": kinds, "pools": pools,
+                    "wall_s": self.wall_s(),
+                })  # fmt: skip
+            except checkpoint.CheckpointError as exc:
+                log.warning("checkpoint of step %d not marked complete: %s", c, exc)
+                continue
             log.info("checkpoint of step %d complete", c)
+
+    def wall_s(self) -> float:
+        """The lockstep wall time so far [s], a resumed run's earlier parts up to its
+        checkpoint included (what ``COMPLETE.json`` records as ``wall_s``)."""
+        before = self.plan.resume_wall_s or 0.0
+        return before + (0.0 if self.t0 is None else time.monotonic() - self.t0)
 
     def stop(self, ok: bool, reason: str, wall_s: float | None = None, grace_s: float = 5.0):
         """Publish ``ctl/stop`` and wait (at most ``grace_s``) until every participant has left.

@@ -431,7 +431,13 @@ class Metrics:
             exc = np.maximum(lo - t, t - hi)
         self.zone_exc = max(self.zone_exc, float(np.max(exc, initial=0.0)))
 
-    def as_dict(self, wall_s: float | None) -> dict[str, Any]:
+    def as_dict(self, wall_s: float | None, wall_s_before: float | None = None) -> dict[str, Any]:
+        """The metrics; ``wall_s``: this run's lockstep wall time [s], ``wall_s_before``: a
+        resumed run's earlier parts' up to its checkpoint (then ``wall_s`` is the whole run's,
+        their sum, and ``wall_s_resumed`` this part's)."""
+        resumed = {} if wall_s_before is None else {"wall_s_resumed": wall_s}
+        if wall_s_before is not None and wall_s is not None:
+            wall_s = wall_s_before + wall_s
         return {
             "n_houses": self.n_houses,
             "minutes": self.minutes,
@@ -452,6 +458,7 @@ class Metrics:
             "commands_refused": self.refused,
             "surrogate_error_max_pu": self.lin_err_max,
             "wall_s": wall_s,
+            **resumed,
         }
 
 

@@ -193,20 +193,26 @@ class Recorder:
 
     def _resume(self, k: int) -> None:
         """Take up the checkpoint of step ``k``: the tables cut after ``k``, the metrics of
-        then, the manifest kept (with this resume added)."""
+        then, the manifest kept (with this resume added). The tables are cut only once the
+        recorder's file matched its digest and was read (the launcher verified every file of
+        the checkpoint before any service started)."""
         from pvcosim import checkpoint
 
-        saved = checkpoint.load(self.plan.checkpoint_dir, k, self.bus.name)["state"]
+        try:
+            info = checkpoint.read_complete(self.plan.checkpoint_dir, k)
+            saved = checkpoint.load(self.plan.checkpoint_dir, k, self.bus.name, info)["state"]
+        except checkpoint.CheckpointError as exc:  # before the tables are touched
+            raise BusError(f"{self.bus.name}: cannot resume: {exc}") from None
         self.metrics, self.daily, self.day = saved["metrics"], saved["daily"], saved["day"]
         self.daily.path = self.out / "days.csv"
         self.record_names = saved["record_names"]
-        self.writers = cut_tables_after(self.out, self.plan.t_s(k), self.day)
-        self.next_step = k + 1
-        self.written = k
         try:
             self.manifest = read_manifest(self.out)
         except (OSError, ValueError) as exc:
             raise BusError(f"{self.bus.name}: cannot resume in {self.out}: {exc}") from None
+        self.writers = cut_tables_after(self.out, self.plan.t_s(k), self.day)
+        self.next_step = k + 1
+        self.written = k
         self.manifest.setdefault("resumed", []).append(
             {
                 "after_minute": k,
@@ -538,7 +544,8 @@ class Recorder:
         self.manifest["finished_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         try:
             write_manifest(self.out, self.manifest)
-            metrics = self.metrics.as_dict(stop.get("wall_s") if stop else None)
+            metrics = self.metrics.as_dict(stop.get("wall_s") if stop else None,
+                                           self.plan.resume_wall_s)  # fmt: skip
             if paced is not None:
                 metrics["realtime_lag_max_s"] = paced["lag_max_s"]
             write_json(self.out / "metrics.json", metrics)
@@ -556,7 +563,11 @@ def main(argv: list[str] | None = None) -> int:
     conf = session_config(args, plan)
     stop = error = None
     with open_session(conf) as session:
-        rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
+        try:
+            rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
+        except BusError as exc:  # a resume it cannot take up: nothing was written
+            log.error("%s", exc)
+            return 1
         try:
             stop = rec.run(idle_s=max(3 * args.timeout, 30.0) + plan.slot_s,
                            before_s=plan.start_wait_s(args.timeout))  # fmt: skip
