@@ -779,8 +779,8 @@ def settle_results(out: Path, failure: str, plan: Plan | None = None,
                 finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             )
             write_manifest(out, data)
-        if needs_recovery(out):
-            recover(out, reason=reason)
+        if needs_recovery(out) or _stopped_without_reason(out):
+            recover(out, reason=reason)  # (which also names the cause the recorder did not know)
         if not (out / "manifest.json").exists() and plan is not None:
             sc = plan.scenario
             write_manifest(out, {
@@ -795,6 +795,18 @@ def settle_results(out: Path, failure: str, plan: Plan | None = None,
                 write_manifest(out, data)
     except (RecoverError, OSError, ValueError) as exc:
         sys.stderr.write(f"pvcosim: the results in {out} could not be settled: {exc}\n")
+
+
+def _stopped_without_reason(out: Path) -> bool:
+    """Whether the recorder finished the folder knowing only that it was stopped (no stop
+    from the orchestrator came: the launcher knows why)."""
+    try:
+        m = read_manifest(out)
+    except (OSError, ValueError):
+        return False
+    return m.get("status") == "aborted" and "no stop from the orchestrator" in str(
+        m.get("abort_reason")
+    )
 
 
 def peak_rss_mib(pid: int) -> float | None:

@@ -275,6 +275,37 @@ def test_a_run_resumes_from_the_older_checkpoint_to_the_same_tables(
     assert checkpoint.verify(out / "checkpoints", 1199)[1] == []
 
 
+def test_a_resume_that_fails_after_the_check_keeps_every_recorded_minute(stopped, tmp_path):
+    """A checkpoint that verifies but that a pool cannot take up (a state of another pvcosim,
+    its digests recorded anew): the resume fails before its first step, and the tables,
+    ``days.csv`` and ``metrics.json`` are as the stopped run left them (the recorder cuts the
+    tables only when it records the first step after the checkpoint)."""
+    src, newest, _older = stopped
+    out = tmp_path / "run"
+    shutil.copytree(src, out)
+    ck = out / "checkpoints"
+    d = checkpoint.step_dir(ck, newest)
+    info = checkpoint.read_complete(ck, newest)
+    pool = _of_kind(d, "building_pool")
+    record = checkpoint.load(ck, newest, pool, info)
+    checkpoint.save_state(ck, newest, pool, "building_pool", {"not": "a pool's state"},
+                          record["inputs"])  # fmt: skip
+    checkpoint.mark_complete(ck, newest, {k: v for k, v in info.items() if k != "files"})
+    kept = {"days.csv", "metrics.json"}
+    recorded = {
+        k: v for k, v in _snapshot(out).items() if k.split("/")[0].endswith(".parquet") or k in kept
+    }
+    res = _resume(out)
+    assert res.returncode == 1, res.stderr
+    assert pool in res.stderr and "before the first step" in res.stderr, res.stderr
+    after = _snapshot(out)
+    assert {k: after.get(k) for k in recorded} == recorded
+    assert not (out / "parts").exists()
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "aborted" and pool in manifest["abort_reason"], manifest
+    assert [r["after_minute"] for r in manifest["resumed"]] == [newest]
+
+
 def test_a_file_is_checked_before_a_byte_of_it_is_unpickled(tmp_path):
     """``load`` refuses a file whose bytes are not those recorded, without unpickling it:
     a pickle that would create a file when loaded creates none."""

@@ -12,6 +12,7 @@ metrics.json (also when the run was aborted: what was computed is kept).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.metadata
 import logging
 import os
@@ -148,6 +149,8 @@ class Recorder:
         #: a paced run's lag per step (realtime.csv; results.LagLog)
         self.lags = LagLog(self.out / "realtime.csv", plan.step_s) if plan.realtime else None
         self.day: int | None = None  # the day being recorded (t_s // 86400)
+        #: A resumed recorder's cut, ``(t_s, day)``, not made yet (:meth:`_take_up_tables`).
+        self.cut_after: tuple[int, int | None] | None = None
         sc = plan.scenario
         self.metrics = Metrics(
             plan.n_houses,
@@ -192,10 +195,12 @@ class Recorder:
         checkpoint.save_state(self.plan.checkpoint_dir, k, self.bus.name, "recorder", state)
 
     def _resume(self, k: int) -> None:
-        """Take up the checkpoint of step ``k``: the tables cut after ``k``, the metrics of
-        then, the manifest kept (with this resume added). The tables are cut only once the
-        recorder's file matched its digest and was read (the launcher verified every file of
-        the checkpoint before any service started)."""
+        """Take up the checkpoint of step ``k``: the metrics of then, the manifest kept (with
+        this resume added), the tables to be cut after ``k`` when the first step after it is
+        recorded (:meth:`_take_up_tables`): a resume that fails before (a service that cannot
+        take up its state) leaves every recorded minute. The launcher verified every file of
+        the checkpoint before any service started; the recorder's own is checked again here,
+        before it is unpickled."""
         from pvcosim import checkpoint
 
         try:
@@ -210,7 +215,7 @@ class Recorder:
             self.manifest = read_manifest(self.out)
         except (OSError, ValueError) as exc:
             raise BusError(f"{self.bus.name}: cannot resume in {self.out}: {exc}") from None
-        self.writers = cut_tables_after(self.out, self.plan.t_s(k), self.day)
+        self.cut_after = (self.plan.t_s(k), self.day)
         self.next_step = k + 1
         self.written = k
         self.manifest.setdefault("resumed", []).append(
@@ -223,9 +228,21 @@ class Recorder:
         )
         self.manifest.update(status="running", participants=self.plan.participants,
                              recorder={"host": platform.node(), "pid": os.getpid()})  # fmt: skip
-        for key in ("abort_reason", "finished_utc", "rows", "tables"):
+        for key in ("abort_reason", "finished_utc"):
             self.manifest.pop(key, None)
         write_manifest(self.out, self.manifest)
+
+    def _take_up_tables(self) -> None:
+        """A resumed recorder about to record its first step: cut the tables after the
+        checkpoint's step (:func:`cut_tables_after`) now. The orchestrator released the step
+        only once every participant had joined, each after taking up its checkpoint."""
+        if self.cut_after is None:
+            return
+        t_s, day = self.cut_after
+        self.writers = cut_tables_after(self.out, t_s, day)
+        self.cut_after = None
+        for key in ("rows", "tables"):  # of the stopped run's tables
+            self.manifest.pop(key, None)
 
     def wire(self) -> None:
         run = self.plan.run_id
@@ -354,6 +371,7 @@ class Recorder:
                 return  # the strategy's columns come with the controller's first message
             k = self.next_step
             with self.whole_step:
+                self._take_up_tables()
                 if self.plan.saves_checkpoint(k - 1):
                     self._flush()  # the tables hold every step up to the checkpoint's
                     self._checkpoint(k - 1)
@@ -502,23 +520,13 @@ class Recorder:
                 log.error("%s: not recorded: %s", self.bus.name, exc)
             except OSError as exc:
                 self.write_error = f"cannot write the results in {self.out}: {exc}"
-        for w in self.writers.values():
-            try:
-                w.close()
-            except OSError as exc:
-                log.error("%s: %s", self.bus.name, exc)
-        try:
-            self.daily.end(self.metrics)  # the last day, however far it got
-        except OSError as exc:
-            log.error("%s: cannot write days.csv: %s", self.bus.name, exc)
-        try:
-            rows = finalize_tables(self.out)
-        except OSError as exc:
-            rows = None
-            self.manifest["tables"] = (
-                f"not merged ({exc}): the complete steps are in parts/; "
-                f"`pvcosim recover {self.out}` merges them once there is room"
-            )
+        # a resume that recorded no step leaves the tables, days.csv and metrics.json as the
+        # stopped run left them
+        untouched = self.cut_after is not None
+        rows = self.manifest.get("rows") if untouched else self._close_tables()
+        if untouched:
+            with contextlib.suppress(OSError):  # made by the writers of __init__, if empty
+                (self.out / "parts").rmdir()
         ok = bool(stop and stop.get("ok")) and self.write_error is None
         self.manifest["status"] = "completed" if ok else "aborted"
         if not ok:
@@ -548,9 +556,31 @@ class Recorder:
                                            self.plan.resume_wall_s)  # fmt: skip
             if paced is not None:
                 metrics["realtime_lag_max_s"] = paced["lag_max_s"]
-            write_json(self.out / "metrics.json", metrics)
+            if not untouched:
+                write_json(self.out / "metrics.json", metrics)
         except OSError as exc:
             log.error("%s: cannot write manifest.json or metrics.json: %s", self.bus.name, exc)
+
+    def _close_tables(self) -> dict[str, int] | None:
+        """Write the last part files and the last day's row, merge the tables; returns their
+        rows (None: not merged, the manifest then says what to do)."""
+        for w in self.writers.values():
+            try:
+                w.close()
+            except OSError as exc:
+                log.error("%s: %s", self.bus.name, exc)
+        try:
+            self.daily.end(self.metrics)  # the last day, however far it got
+        except OSError as exc:
+            log.error("%s: cannot write days.csv: %s", self.bus.name, exc)
+        try:
+            return finalize_tables(self.out)
+        except OSError as exc:
+            self.manifest["tables"] = (
+                f"not merged ({exc}): the complete steps are in parts/; "
+                f"`pvcosim recover {self.out}` merges them once there is room"
+            )
+            return None
 
 
 def main(argv: list[str] | None = None) -> int:
