@@ -1157,6 +1157,7 @@ def up(
     if records:
         out.mkdir(parents=True, exist_ok=True)
         clear_earlier_run(out)
+        write_first_manifest(out, plan)
     # this host's plan and logs: beside the results (on a host without the recorder, the same
     # folder holds only these)
     work = Path(work_dir or out / "hosts" / host).resolve()
