@@ -25,7 +25,7 @@ examples:
   pvcosim run deploy/scenarios/case1.toml --out out/case1   the paper's Case 1, a day
   pvcosim monitor --credentials out/case1/monitor.json      watch it while it runs
   pvcosim monitor --web 5006 --credentials out/case1/monitor.json
-                                                  the same in the browser, http://127.0.0.1:5006/
+                                                  the same in the browser (the URL printed)
   pvcosim report out/case1 --format png,pdf                 its figures
   pvcosim cases --out out/cases                             the paper's five cases
   pvcosim COMMAND --help                                    a command's options
@@ -702,7 +702,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="[HOST:]PORT",
         help="serve a live dashboard of the run in the browser instead of the lines, e.g. 5006 "
-        "(http://127.0.0.1:5006/) or 0.0.0.0:5006 for other machines (docs/dashboard.md)",
+        "(http://127.0.0.1:5006/?token=..., the URL printed) or 0.0.0.0:5006 for other "
+        "machines (docs/dashboard.md)",
     )
     mo.add_argument(
         "--results",

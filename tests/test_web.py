@@ -13,26 +13,33 @@ skip, saying why, where there is no Chromium.
 
 from __future__ import annotations
 
+import http.client
 import json
 import os
 import re
 import shutil
 import signal
 import socket
+import stat
 import subprocess
 import sys
 import tempfile
 import time
 import urllib.request
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import numpy as np
 import pandas as pd
 import pytest
+from bokeh.client import pull_session
+from bokeh.document import Document
 from procs import free_port
 
-from pvcosim.web import parse_address
+from pvcosim.web import parse_address, token_file
 from pvcosim.web.feed import Board
+from pvcosim.web.page import REFUSED, new_token, token_of
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE3 = ROOT / "deploy" / "scenarios" / "case3.toml"
@@ -190,9 +197,10 @@ def finished_run(live_run):
 def open_page(browser, url: str):
     """A page on ``url``; every URL it asked for is in ``page.requested``."""
     page = browser.new_page(viewport={"width": 1500, "height": 1300})
-    page.requested = []
+    page.requested, page.statuses = [], []
     page.on("request", lambda r: page.requested.append(r.url))
-    page.goto(url, timeout=90_000)
+    page.on("response", lambda r: page.statuses.append((r.status, r.url)))
+    page.first = page.goto(url, timeout=90_000)
     return page
 
 
@@ -211,15 +219,20 @@ def test_the_page_follows_a_live_run_in_chromium(live_run):
     assert live_run["run"].poll() is None, "the run ended before the page showed it"
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "dashboard.png"), full_page=True, timeout=60_000)
-    requested = list(page.requested)
+    requested, statuses = list(page.requested), list(page.statuses)
     page.close()
     assert "running" in head and f"of {MINUTES} recorded steps" in head, head
-    # nothing came from anywhere but the dashboard (BokehJS is the wheel's)
-    ws = "ws" + url.removeprefix("http")  # the page's websocket: to the dashboard too
-    assert requested and all(u.startswith((url, ws)) for u in requested), requested
+    # nothing came from anywhere but the dashboard (BokehJS is the wheel's), every request
+    # (the page, BokehJS's files, the websocket) with the token, none refused
+    base = url.split("?")[0]
+    ws = "ws" + base.removeprefix("http")  # the page's websocket: to the dashboard too
+    assert requested and all(u.startswith((base, ws)) for u in requested), requested
+    token = token_of(url)
+    assert all(token_of(u) == token for u in requested), requested
+    assert statuses and all(s < 400 for s, _ in statuses), statuses
     html = urllib.request.urlopen(url, timeout=10).read().decode()
     assert "/static/js/bokeh" in html
-    foreign = [u for u in re.findall(r"(?:https?:)?//[\w.:-]+", html) if url.rstrip("/") not in u]
+    foreign = [u for u in re.findall(r"(?:https?:)?//[\w.:-]+", html) if base.rstrip("/") not in u]
     assert not foreign, foreign
     # every value shown is the run's recorded one, at its time of day
     run = live_run["run"]
@@ -290,6 +303,154 @@ def test_a_results_folder_is_served_with_the_runs_tables(finished_run, tmp_path)
     last = bus[bus.t_s == bus.t_s.max()].sort_values("bus")
     np.testing.assert_allclose(data["profile"], last["v_pu"], atol=1e-12)
     assert "metrics.json" in data["metrics"] and "hvac_cycles_total" in data["metrics"]
+
+
+def test_a_browser_without_the_token_gets_403_and_nothing_of_the_run(live_run):
+    """The dashboard beside the run (on its monitor.json, as ``pvcosim monitor --web``), in
+    Chromium, while the run goes: without its token, or with another of the same length,
+    every request of the page is refused (403, the refusal's text only: no BokehJS, no
+    document); its URL with the token is in dashboard-PORT.json beside monitor.json, 0600."""
+    url = live_run["side_url"]
+    base = url.split("?")[0]
+    for bad in (base, f"{base}?token={new_token()}"):
+        page = open_page(live_run["browser"], bad)
+        try:
+            assert page.first.status == 403
+            assert page.evaluate("() => document.body.innerText").strip() == REFUSED.strip()
+            assert page.evaluate("() => typeof window.Bokeh") == "undefined"
+            assert page.statuses and all(s == 403 for s, _ in page.statuses), page.statuses
+        finally:
+            page.close()
+    path = token_file(live_run["out"], urlsplit(url).port)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o600
+    assert json.loads(path.read_text())["url"] == url
+
+
+# -- the token, without a browser ------------------------------------------------------------
+#: Every kind of path the Bokeh server answers: the page, its websocket, the session's
+#: metadata, the autoload script, BokehJS's files, the icon, and a path it does not know.
+PATHS = ("", "ws", "metadata", "autoload.js", "static/js/bokeh.min.js", "favicon.ico", "nothing")
+
+
+def request(method: str, url: str, headers: dict | None = None) -> tuple[int, bytes]:
+    """A real HTTP request: (status, body)."""
+    u = urlsplit(url)
+    conn = http.client.HTTPConnection(u.hostname, u.port, timeout=10)
+    try:
+        conn.request(method, u.path + (f"?{u.query}" if u.query else ""), headers=headers or {})
+        resp = conn.getresponse()
+        return resp.status, resp.read() if resp.status != 101 else b""
+    finally:
+        conn.close()
+
+
+def upgrade(url: str) -> int:
+    """The status of a websocket handshake (the one BokehJS makes, subprotocol and all)."""
+    headers = {
+        "Connection": "Upgrade",
+        "Upgrade": "websocket",
+        "Sec-WebSocket-Version": "13",
+        "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ==",
+        "Sec-WebSocket-Protocol": "bokeh, x",
+    }
+    return request("GET", url, headers)[0]
+
+
+def assert_refused_without_token(url: str) -> None:
+    """Every path, by every method the refusal knows, with no token, an empty one, another of
+    the same length, the token less its last character, the token under another name, or in
+    a cookie or an Authorization header: 403 and :data:`REFUSED`, nothing else; the
+    websocket's handshake and a Bokeh client too; a method it does not know: 405."""
+    base, token = url.split("?")[0], token_of(url)
+    queries = ("", "?token=", f"?token={new_token()}", f"?token={token[:-1]}",
+               f"?Token={token}", f"?x={token}")  # fmt: skip
+    for path in PATHS:
+        for query in queries:
+            for method in ("GET", "HEAD", "POST", "PUT", "DELETE", "PATCH", "OPTIONS"):
+                status, body = request(method, base + path + query)
+                expected = b"" if method == "HEAD" else REFUSED.encode()
+                assert (status, body) == (403, expected), (method, path, query, status, body)
+        status, body = request("GET", base + path, {"Cookie": f"token={token}",
+                                                    "Authorization": f"token {token}"})  # fmt: skip
+        assert (status, body) == (403, REFUSED.encode()), (path, status, body)
+    assert upgrade(f"{base}ws{queries[2]}") == 403
+    status, body = request("TRACE", base)
+    assert status == 405 and b"bokeh" not in body.lower(), body
+    with pytest.raises(OSError, match="403"):  # a Bokeh client, through the websocket
+        pulled(url, token=new_token())
+
+
+def pulled(url: str, token: str | None = None) -> Document:
+    """The page's document as a Bokeh client pulls it through the websocket, with ``token``
+    (default: the URL's). In a thread of its own: its event loop cannot run in a thread
+    that has one (playwright's, when a browser test ran before)."""
+    base = url.split("?")[0]
+
+    def pull() -> Document:
+        with pull_session(url=base, arguments={"token": token or token_of(url)}) as session:
+            return session.document
+
+    with ThreadPoolExecutor(1) as pool:
+        return pool.submit(pull).result(timeout=60)
+
+
+def test_without_its_token_a_dashboard_serves_nothing(tmp_path, router_endpoint):
+    """Real runs, real HTTP: ``pvcosim run --web`` prints its dashboard's URL with the token
+    once and writes it 0600 beside monitor.json while the run goes; without the token (or
+    with a wrong one) the page, the websocket and every other path answer 403 and nothing
+    else, while with it a Bokeh client gets the run's document; no log holds the token, and
+    the file goes with the dashboard. Then ``pvcosim monitor --web 0.0.0.0:0 --results``
+    serves the folder on every interface behind a token of its own: with it, the recorded
+    voltages; without, 403."""
+    out = tmp_path / "run"
+    # 3 houses, 20 minutes paced at 80 simulated seconds a second (15 s after the start-up)
+    cmd = [sys.executable, "-m", "pvcosim", "run", str(CASE3), "--out", str(out), "--houses",
+           "3", "--minutes", "20", "--warmup", "0", "--set", "houses.prewarm_days=0",
+           "--realtime", "80", "--set", "run.realtime_tolerance_s=60", "--router",
+           router_endpoint, "--web", "127.0.0.1:0"]  # fmt: skip
+    err_file = tmp_path / "run.err"
+    with open(err_file, "wb") as e:
+        run = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=e, start_new_session=True)
+    procs = [run]
+    try:
+        url = wait_line(err_file, r"dashboard: (http://\S+)", run, 120)
+        token, port = token_of(url), urlsplit(url).port
+        assert url == f"http://127.0.0.1:{port}/?token={token}" and len(token) >= 43, url
+        path = token_file(out, port)
+        assert stat.S_IMODE(path.stat().st_mode) == 0o600
+        assert json.loads(path.read_text())["url"] == url
+        assert_refused_without_token(url)
+        status, body = request("GET", url)
+        assert status == 200 and b"/static/js/bokeh.min.js" in body
+        assert request("GET", f"{url.split('?')[0]}nothing?token={token}")[0] == 404
+        doc = pulled(url)
+        assert doc.title == "pvcosim case3" and doc.get_model_by_name("grid_source") is not None
+        assert run.poll() is None, "the run ended before the checks"
+        assert run.wait(120) == 0, err_file.read_text()
+        assert err_file.read_text().count(token) == 1  # printed once
+        assert not path.exists()  # gone with the dashboard
+        log = (out / "logs" / "web.log").read_text()
+        assert "403 GET /ws" in log and "404 GET /nothing" in log
+        assert token[:-1] not in log  # neither the token nor a near miss of it
+        # the folder, on every interface, behind another token
+        mon_err = tmp_path / "monitor.err"
+        with open(mon_err, "wb") as e:
+            mon = subprocess.Popen([sys.executable, "-m", "pvcosim", "monitor", "--results",
+                                    str(out), "--web", "0.0.0.0:0", "--seconds", "120"],
+                                   stdout=subprocess.DEVNULL, stderr=e,
+                                   start_new_session=True)  # fmt: skip
+        procs.append(mon)
+        url2 = wait_line(mon_err, r" at (http://\S+) \(Ctrl-C stops\)", mon, 60)
+        assert token_of(url2) != token and token_file(out, urlsplit(url2).port).exists()
+        assert_refused_without_token(url2)
+        shown = pulled(url2).get_model_by_name("grid_source").data["v_ctl_pu"]
+        system = system_table(out)
+        np.testing.assert_allclose(shown, system["v_control_pu"], rtol=0, atol=1e-12)
+        stop(mon)
+        assert not token_file(out, urlsplit(url2).port).exists()
+    finally:
+        for proc in procs:
+            stop(proc)
 
 
 # -- without a browser ------------------------------------------------------------------------

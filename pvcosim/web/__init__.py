@@ -17,12 +17,16 @@ Use::
     python -m pvcosim.web --credentials out/case3/monitor.json --web 5006
     python -m pvcosim.web --results out/case3 --web 0.0.0.0:5006
 
-and open ``http://127.0.0.1:5006/``.
+and open the URL it prints, ``http://127.0.0.1:5006/?token=...``: each dashboard makes a
+secret token when it starts, prints the URL with it once, writes it (0600) to
+``dashboard-PORT.json`` beside ``monitor.json`` (or in the results folder served), and answers
+every request without it with 403 (docs/dashboard.md, "Who can read the page").
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import select
@@ -72,7 +76,11 @@ def serve(
     ready: Callable[[str], None] | None = None,
 ) -> None:
     """Serve the dashboard of ``source`` at ``http://address:port/`` until ``seconds`` passed
-    (forever by default), SIGINT or SIGTERM.
+    (forever by default), SIGINT or SIGTERM, behind a new token (every request without it
+    gets 403, :func:`pvcosim.web.page.run_server`). The URL with the token goes to ``ready``
+    and to :func:`token_file` (0600) in the folder of the credentials file, the results
+    folder served, or ``results`` (for an Identity without ``results``: no file), removed
+    when the dashboard stops.
 
     Parameters
     ----------
@@ -94,7 +102,8 @@ def serve(
     seconds : float, optional
         Stop serving after this long [s].
     ready : callable, optional
-        Called with the page's URL once the server listens.
+        Called with the page's URL, token included (``http://HOST:PORT/?token=...``), once
+        the server listens.
 
     Raises
     ------
@@ -112,16 +121,19 @@ def serve(
         folder = Path(results) if results is not None else None
         board = Board(ident.run_id, read_json(folder / "plan.json") if folder else None)
         feed = LiveFeed(board, identity=ident, results=folder)
+        beside = folder
     else:
         path = Path(source)
         if path.is_dir():
             board = load_results(path)
+            beside = path
         else:
             if path.exists() or not wait:
                 run_id = read_identity(path).run_id  # a clear error for a bad file
             else:
                 run_id = "?"
-            folder = Path(results) if results is not None else path.resolve().parent
+            beside = path.resolve().parent
+            folder = Path(results) if results is not None else beside
             if results is None and not (folder / "plan.json").exists() and path.exists():
                 folder = None
             plan = read_json(folder / "plan.json") if folder is not None else None
@@ -133,11 +145,47 @@ def serve(
             feed = LiveFeed(board, credentials=path, connect=connect, results=folder)
     from pvcosim.web.page import run_server
 
+    written: list[Path] = []
+
+    def listening(url: str) -> None:
+        if beside is not None:
+            written.extend(write_token_file(beside, url))
+        if ready is not None:
+            ready(url)
+
     try:
-        run_server(board, feed.poll if feed else None, address, port, seconds=seconds, ready=ready)
+        run_server(board, feed.poll if feed else None, address, port, seconds=seconds,
+                   ready=listening)  # fmt: skip
     finally:
         if feed is not None:
             feed.close()
+        for f in written:
+            f.unlink(missing_ok=True)
+
+
+def token_file(folder: str | Path, port: int) -> Path:
+    """Where the dashboard serving on ``port`` keeps its URL and token: ``dashboard-PORT.json``
+    in ``folder`` (beside the run's ``monitor.json``, or in the results folder served)."""
+    return Path(folder) / f"dashboard-{int(port)}.json"
+
+
+def write_token_file(folder: str | Path, url: str) -> list[Path]:
+    """Write the dashboard's ``url`` (with its token) to :func:`token_file`, readable by its
+    owner only (0600); returns ``[the file]``, or ``[]`` when it cannot be written, said in
+    one line on stderr (the printed URL is then the only copy)."""
+    from urllib.parse import urlsplit
+
+    from pvcosim.bus.security import write_private
+    from pvcosim.web.page import token_of
+
+    path = token_file(folder, urlsplit(url).port)
+    text = json.dumps({"url": url, "token": token_of(url), "pid": os.getpid()}, indent=1)
+    try:
+        return [write_private(path, text + "\n")]
+    except OSError as exc:
+        print(f"pvcosim web: cannot write {path} ({exc.strerror or exc}): the URL printed is the "
+              "only copy of the page's token", file=sys.stderr, flush=True)  # fmt: skip
+        return []
 
 
 def _with_router(ident, router: str):
@@ -178,7 +226,8 @@ def start_dashboard(
 
     It waits for ``credentials`` (the run's ``monitor.json``) to appear and follows it; its
     log goes to ``log_file``. Returns once the page is served (the process says so on its
-    standard output); stop it with :meth:`Dashboard.stop` when the run ends.
+    standard output, with the URL and its token: :attr:`Dashboard.url`); stop it with
+    :meth:`Dashboard.stop` when the run ends.
 
     Raises
     ------

@@ -10,11 +10,14 @@ last update into its plots, or starts them again when the board was reset (a new
 from __future__ import annotations
 
 import asyncio
+import hmac
 import html
 import math
+import secrets
 import signal
 import threading
 from collections.abc import Callable
+from urllib.parse import parse_qs, parse_qsl, urlencode, urlsplit
 
 import numpy as np
 from bokeh.application import Application
@@ -39,7 +42,10 @@ from bokeh.server.server import BaseServer
 from bokeh.server.tornado import BokehTornado
 from bokeh.server.util import bind_sockets
 from tornado.httpserver import HTTPServer
+from tornado.httputil import HTTPServerRequest
 from tornado.ioloop import IOLoop, PeriodicCallback
+from tornado.log import access_log
+from tornado.web import RequestHandler
 
 from pvcosim.web.feed import ANSI_HIGH_PU, ANSI_LOW_PU, Board, WebError
 
@@ -465,18 +471,29 @@ def run_server(
     address: str,
     port: int,
     *,
+    token: str | None = None,
     seconds: float | None = None,
     ready: Callable[[str], None] | None = None,
 ) -> None:
     """Serve ``board`` on ``address:port`` until ``seconds`` passed, SIGINT or SIGTERM;
     ``poll`` (the live feed's) is called every :data:`POLL_S`, ``ready(url)`` once the
-    server listens.
+    server listens, with the page's URL and its token (``http://HOST:PORT/?token=...``).
+
+    Every request (the page, its websocket, BokehJS's files, any other path) must carry
+    ``token`` as its ``token`` query argument (:func:`token_of`); any other gets
+    403 and :data:`REFUSED`, nothing of the run.
+
+    Parameters
+    ----------
+    token : str, optional
+        The page's secret (default: a new one, :func:`new_token`).
 
     Raises
     ------
     WebError
         The address cannot be listened on.
     """
+    token = token or new_token()
     loop = asyncio.new_event_loop()
     asyncio.set_event_loop(loop)
     io_loop = IOLoop.current()
@@ -492,6 +509,7 @@ def run_server(
         raise WebError(f"--web: cannot listen on {address}:{port}: {exc.strerror or exc}") from None
     app = _Tornado(
         {"/": Application(FunctionHandler(make_doc))},
+        token=token,
         extra_websocket_origins=_origins(address, port),
         check_unused_sessions_milliseconds=2000,
         unused_session_lifetime_milliseconds=5000,
@@ -518,7 +536,7 @@ def run_server(
             host = "[" + address + "]" if ":" in address else address
             if address in ("", "0.0.0.0", "::"):
                 host = "127.0.0.1"
-            io_loop.add_callback(ready, f"http://{host}:{port}/")
+            io_loop.add_callback(ready, f"http://{host}:{port}/?token={token}")
         io_loop.start()
     finally:
         for cb in callbacks:
@@ -531,14 +549,89 @@ def run_server(
         asyncio.set_event_loop(None)
 
 
+def new_token() -> str:
+    """A new secret for a dashboard: 32 random bytes, URL-safe (43 characters)."""
+    return secrets.token_urlsafe(32)
+
+
+def token_of(url: str) -> str | None:
+    """The ``token`` query argument of a dashboard's URL (None: it has none)."""
+    values = parse_qs(urlsplit(url).query).get("token")
+    return values[-1] if values else None
+
+
+#: The whole answer to a request without the dashboard's token (status 403).
+REFUSED = (
+    "403 Forbidden: this dashboard serves only requests with its token; open the URL it "
+    "printed when it started (http://HOST:PORT/?token=...), also in dashboard-PORT.json "
+    "beside the run's monitor.json (readable by its owner only)\n"
+)
+
+
+class _Refused(RequestHandler):
+    """The answer to every request without the token: 403 and :data:`REFUSED`, whatever the
+    path or method (a websocket's upgrade included)."""
+
+    SUPPORTED_METHODS = ("GET", "HEAD", "POST", "DELETE", "PATCH", "PUT", "OPTIONS")
+
+    def prepare(self) -> None:
+        self.set_status(403)
+        self.set_header("Content-Type", "text/plain; charset=utf-8")
+        self.finish(REFUSED)
+
+
 class _Tornado(BokehTornado):
-    """The Bokeh server's application, serving only the parts of BokehJS the page uses (the
-    core and the widgets, for the texts): no WebGL, tables or MathJax bundles to load."""
+    """The Bokeh server's application, behind the page's token, serving only the parts of
+    BokehJS the page uses (the core and the widgets, for the texts): no WebGL, tables or
+    MathJax bundles to load.
+
+    Every request is checked before Bokeh routes it (:meth:`find_handler`): one without the
+    token's ``token`` query argument (compared in constant time) goes to :class:`_Refused`;
+    one with it has the argument taken out of its URL, so that no log, Bokeh session or
+    error page holds it. The page's websocket carries the page's own query (BokehJS adds
+    ``window.location.search`` to it), and BokehJS's files the token through their URLs
+    (:meth:`resources`)."""
+
+    def __init__(self, *args, token: str, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._token = token
+
+    def find_handler(self, request: HTTPServerRequest, **kwargs):
+        given = request.query_arguments.get("token", [])
+        if not any(hmac.compare_digest(v, self._token.encode()) for v in given):
+            return self.get_handler_delegate(request, _Refused)
+        rest = [(k, v) for k, v in parse_qsl(request.query, keep_blank_values=True) if k != "token"]
+        request.query = urlencode(rest)
+        request.uri = request.path + ("?" + request.query if request.query else "")
+        request.query_arguments.pop("token")
+        request.arguments.pop("token", None)
+        return super().find_handler(request, **kwargs)
+
+    def log_request(self, handler: RequestHandler) -> None:
+        """Tornado's access log line of a request, with its path only: a refused request's
+        query may hold a near miss of the token."""
+        status, req = handler.get_status(), handler.request
+        log = (
+            access_log.info
+            if status < 400
+            else access_log.warning
+            if status < 500
+            else access_log.error
+        )
+        log("%d %s %s (%s) %.2fms", status, req.method, req.path, req.remote_ip,
+            1000.0 * req.request_time())  # fmt: skip
 
     def resources(self, absolute_url: str | bool | None = None) -> Resources:
         res = super().resources(absolute_url)
         res.components = ["bokeh", "bokeh-widgets"]
+        versioned = res.path_versioner or (lambda path: path)
+        arg = urlencode({"token": self._token})
+        res.path_versioner = lambda path: _with_query(versioned(path), arg)
         return res
+
+
+def _with_query(url: str, arg: str) -> str:
+    return url + ("&" if "?" in url else "?") + arg
 
 
 def _origins(address: str, port: int) -> list[str]:
