@@ -243,15 +243,18 @@ def results_folder(path: str, command: str) -> str:
 
 def _report(args: argparse.Namespace) -> int:
     from pvcosim.recover import needs_recovery, recover
-    from pvcosim.report import make_report
+    from pvcosim.report import NothingRecorded, make_report
 
     results_folder(args.results, "report")
     formats = _formats(args.format)
     if needs_recovery(args.results):  # a recorder that never finished: say so first
         m = recover(args.results)
         print(f"{args.results}: {m['status']}: {m.get('abort_reason')}", file=sys.stderr)
-    for path in make_report(args.results, args.figures, formats, log=_note):
-        print(path)
+    try:
+        for path in make_report(args.results, args.figures, formats, log=_note):
+            print(path)
+    except NothingRecorded as exc:
+        raise UsageError(f"report: {exc}") from None
     return 0
 
 

@@ -11,6 +11,7 @@ runs it on such a folder before it draws anything.
 
 from __future__ import annotations
 
+import errno
 import platform
 import time
 from pathlib import Path
@@ -79,6 +80,27 @@ def recover(out_dir: str | Path, reason: str | None = None, force: bool = False)
                 f"{d}: its recorder ran on host {rec.get('host')!r}; make sure it stopped, "
                 "then run again with --force"
             )
+    try:
+        _settle(d, manifest, running, reason)
+    except OSError as exc:
+        raise RecoverError(_cannot_write(d, exc)) from None
+    return manifest
+
+
+def _cannot_write(d: Path, exc: OSError) -> str:
+    """One line for a merge or manifest that could not be written (a full disk above all)."""
+    where = f" ({exc.filename})" if exc.filename else ""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        what = f"no space left on the device{where}"
+    else:
+        what = f"{exc.strerror or exc}{where}"
+    kept = " (its streams in parts/ are kept)" if (d / "parts").exists() else ""
+    return (f"{d}: cannot write the recovered tables and manifest: {what}; make room and "
+            f"run pvcosim recover {d} again{kept}")  # fmt: skip
+
+
+def _settle(d: Path, manifest: dict, running: bool, reason: str | None) -> None:
+    """Merge the streams (if any) and write the manifest marked as :func:`recover` says."""
     if (d / "parts").exists():
         manifest["rows"] = finalize_tables(d)
         manifest.pop("tables", None)
@@ -95,4 +117,3 @@ def recover(out_dir: str | Path, reason: str | None = None, force: bool = False)
             "it had recorded whole"
         )
     write_manifest(d, manifest)
-    return manifest

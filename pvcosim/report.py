@@ -24,7 +24,9 @@ A run over several days draws these for its first day, and the figures of the wh
 
 Every figure has the same style (:data:`STYLE`, set by :func:`pyplot`), the local time of the
 scenario's date on its time axis (:func:`time_axis`) and, for a run the manifest marks
-aborted, "aborted at minute k" above it (:func:`aborted_note`). Every table is read a day at a
+aborted, "aborted at minute k" above it (:func:`aborted_note`); :func:`make_report` also tells
+its ``log`` in one line what of such a run is partial (:func:`partial_note`), and a folder that
+holds no step is :class:`NothingRecorded`. Every table is read a day at a
 time (``days.csv`` and the day files), so a year draws in flat memory.
 """
 
@@ -267,7 +269,8 @@ def run_start(d: str | Path) -> pd.Timestamp:
 
 def aborted_note(d: str | Path) -> str | None:
     """``"run aborted at minute k of n"`` for a folder whose manifest says it was aborted
-    (``k``: the first minute its tables do not hold), else None."""
+    (``k``: the first minute its tables do not hold; ``n`` the minutes planned, ``of a-b``
+    their span for a run that starts at minute ``a`` > 0), else None."""
     import pyarrow.parquet as pq
 
     d = Path(d)
@@ -281,7 +284,7 @@ def aborted_note(d: str | Path) -> str | None:
     planned = int(run.get("days") or 0) * 1440 or int(run.get("minutes") or 0)
     path = d / "system.parquet"
     files = sorted(path.glob("day-*.parquet")) if path.is_dir() else [path]
-    k = int(run.get("start_minute") or 0)
+    k = start = int(run.get("start_minute") or 0)  # nothing recorded: the first one planned
     if files and files[-1].exists():
         cols = [c for c in ("minute", "t_s") if c in pq.read_schema(files[-1]).names]
         t = pq.read_table(files[-1], columns=cols).to_pandas()
@@ -289,8 +292,58 @@ def aborted_note(d: str | Path) -> str | None:
             step_s = int(run.get("step_s", 60))
             last_s = float(t["t_s"].max()) if "t_s" in t.columns else 60.0 * t["minute"].max()
             k = int((last_s + step_s) // 60)
-    of = f" of {planned}" if planned else ""
+    of = (f" of {start}-{start + planned}" if start else f" of {planned}") if planned else ""
     return f"run aborted at minute {k}{of} (manifest.json: abort_reason): the data end there"
+
+
+class NothingRecorded(ValueError):
+    """A results folder whose tables hold no step (a run stopped before its first recorded
+    minute): there is nothing to draw. The message says so, naming the folder."""
+
+
+def partial_note(d: str | Path) -> str | None:
+    """One line saying what is partial in an aborted run's folder (None: not aborted): where
+    the data end (:func:`aborted_note`), the last recorded day, from when to when it holds
+    steps, and, for a run of several days, whether the daily figures (``year01``, ``year02``,
+    from ``days.csv``) have it: a day the recorder did not end has no row there, so they
+    leave it out, while the heatmap (``year03``) shows it as far as it goes."""
+    import pyarrow.parquet as pq
+
+    from pvcosim.services.recorder.results import day_of_file
+
+    d = Path(d)
+    note = aborted_note(d)
+    files = sorted((d / "system.parquet").glob("day-*.parquet"))
+    if note is None or not files:
+        return None
+    names = pq.read_schema(files[-1]).names
+    t = pq.read_table(files[-1], columns=[c for c in ("minute", "t_s") if c in names])
+    t_s = t.column("t_s").to_numpy() if "t_s" in names else 60 * t.column("minute").to_numpy()
+    if not len(t_s):
+        return None
+    day = day_of_file(files[-1])
+    step_s = int(_manifest_run(d).get("step_s", 60))
+    first_min = (float(t_s.min()) / 60.0) - 1440 * day
+    end_min = (float(t_s.max()) + step_s) / 60.0 - 1440 * day
+    line = (f"{note}; the last day recorded, day {day}, holds {_hhmm(first_min)}-"
+            f"{_hhmm(end_min)} ({len(np.unique(t_s)) * step_s / 60.0:g} min)")  # fmt: skip
+    if len(files) > 1:
+        rows = pd.read_csv(d / "days.csv")["day"] if (d / "days.csv").exists() else []
+        if day in set(rows):
+            line += ": its row of days.csv (year01, year02) covers only those"
+        else:
+            line += (": year03 shows it so far; year01 and year02 leave it out (days.csv has a "
+                     "row for each day that ended)")  # fmt: skip
+    return line
+
+
+def _manifest_run(d: Path) -> dict[str, Any]:
+    return json.loads((d / "manifest.json").read_text()).get("scenario", {}).get("run", {})
+
+
+def _hhmm(minute: float) -> str:
+    """Minutes from a day's midnight as ``HH:MM`` (``24:00`` the next midnight)."""
+    return f"{int(minute // 60):02d}:{int(minute % 60):02d}"
 
 
 def ansi_lines(ax, label: bool = True) -> None:
@@ -347,26 +400,41 @@ def make_report(
     formats : iterable of str
         Of :data:`FORMATS` (``("png", "svg", "pdf")``: all three); default PNG only.
     log : callable, optional
-        Told, one line each, of a figure the run cannot give (fig03 needs a whole hour).
+        Told, one line each, of a figure the run cannot give (fig03 needs a whole hour) and,
+        for an aborted run, of what is partial (:func:`partial_note`).
 
     Returns
     -------
     list of Path
         Every file written.
+
+    Raises
+    ------
+    NothingRecorded
+        The run recorded no step (nothing is written).
     """
     plt = pyplot()
     formats = parse_formats(list(formats))
     d = Path(results_dir)
     out = Path(out_dir) if out_dir else d / "figures"
-    out.mkdir(parents=True, exist_ok=True)
     manifest = json.loads((d / "manifest.json").read_text())
     scenario = manifest["scenario"]
     note = aborted_note(d)
     day_files = sorted((d / "bus.parquet").glob("day-*.parquet"))
     first = day_files[0].name if day_files else None  # the day figures show the first day
-    bus = _read_day(d, "bus", first)
-    house = _read_day(d, "house", first)
-    system = _read_day(d, "system", first)
+    recorded = bool(day_files) or (d / "bus.parquet").is_file()  # (a folder of before days)
+    if recorded:
+        bus = _read_day(d, "bus", first)
+        house = _read_day(d, "house", first)
+        system = _read_day(d, "system", first)
+    if not recorded or not len(system):
+        why = f": {manifest['abort_reason']}" if manifest.get("abort_reason") else ""
+        raise NothingRecorded(f"{d}: the run recorded no step ({manifest.get('status')}{why}): "
+                              "nothing to draw")  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    partial = partial_note(d)
+    if partial is not None and log is not None:
+        log(f"{d}: {partial}")
     # Runs of any step: each step's start in minutes (float), one point a step; the
     # controller's columns (NaN between its periods) hold their last value.
     step_s = int(scenario["run"].get("step_s", 60))
@@ -424,8 +492,8 @@ def make_report(
     paths += _fig08(plt, bus, system, scenario, start, span, save)
     paths += _fig09(plt, house, system, start, span, save)
     paths += _fig13(plt, house, scenario, start, span, save)
-    if len(day_files) > 1 and (d / "days.csv").exists():
-        paths.extend(year_figures(d, out, formats))
+    if len(day_files) > 1:
+        paths.extend(year_figures(d, out, formats, log=log))
     return paths
 
 
@@ -612,9 +680,18 @@ def _read_day(d: Path, table: str, day_name: str | None) -> pd.DataFrame:
 
 
 # --------------------------------------------------------------------------- the year figures
-def year_figures(d: Path, out: Path, formats: Iterable[str] = ("png",)) -> list[Path]:
+def year_figures(
+    d: Path,
+    out: Path,
+    formats: Iterable[str] = ("png",),
+    log: Callable[[str], None] | None = None,
+) -> list[Path]:
     """The figures of a run of several days (``year*``), from ``days.csv`` and the
     monitored bus's voltage read a day file at a time.
+
+    ``days.csv`` has a row for each day that ended: an aborted run's last, partial day is in
+    the heatmap (as far as it was recorded) but not in the daily and monthly figures, which a
+    run without a day that ended (no row) does not get (``log`` is told).
 
     Parameters
     ----------
@@ -624,14 +701,17 @@ def year_figures(d: Path, out: Path, formats: Iterable[str] = ("png",)) -> list[
         Where to write.
     formats : iterable of str
         Of :data:`FORMATS`.
+    log : callable, optional
+        Told, in one line, of figures the run cannot give.
 
     Returns
     -------
     list of Path
         Every file written.
     """
-    import matplotlib.dates as mdates
     import pyarrow.parquet as pq
+
+    from pvcosim.services.recorder.results import DAILY_COLUMNS, day_of_file
 
     plt = pyplot()
     from pvcosim.api import load
@@ -640,10 +720,59 @@ def year_figures(d: Path, out: Path, formats: Iterable[str] = ("png",)) -> list[
     note = aborted_note(d)
     run = load(d)
     scenario = run.scenario
-    days = run.days
-    start = days.index[0] - pd.Timedelta(days=int(days["day"].iloc[0]))
-    date = pd.Series(days.index.tz_localize(None), index=days.index)
+    day_files = sorted((d / "bus.parquet").glob("day-*.parquet"))
+    if (d / "days.csv").exists():
+        days = run.days
+    else:  # the recorder stopped before the first midnight it reached
+        days = pd.DataFrame({c: pd.Series(dtype=float) for c in DAILY_COLUMNS})
+    start = run_start(d)
     zone = utc_offset(start)
+    paths: list[Path] = []
+    if len(days):
+        paths += _daily_figures(plt, days, zone, out, formats, note)
+    elif log is not None:
+        log(f"{d}: no year01_daily or year02_monthly_energy: no day of the run ended "
+            "(days.csv has no row)")  # fmt: skip
+
+    bus_id = int(scenario["grid"]["monitored_bus"])
+    numbers = [day_of_file(f) for f in day_files] + [int(k) for k in days["day"]]
+    day0 = min(numbers)
+    n_days = max(numbers) - day0 + 1
+    grid = np.full((n_days, 1440), np.nan)
+    for f in day_files:
+        t = pq.read_table(f, columns=["minute", "v_pu"], filters=[("bus", "=", bus_id)])
+        m = t.column("minute").to_numpy()
+        grid[m // 1440 - day0, m % 1440] = t.column("v_pu").to_numpy()
+    first = (start + pd.Timedelta(days=day0)).tz_localize(None)
+    fig, ax = plt.subplots(figsize=(7.0, 4.2 if n_days > 20 else 3.2))
+    from matplotlib.colors import TwoSlopeNorm
+
+    lo_v, hi_v = float(np.nanmin(grid)), float(np.nanmax(grid))
+    norm = TwoSlopeNorm(1.0, lo_v, hi_v) if lo_v < 1.0 < hi_v else None  # 1 p.u. white
+    im = ax.imshow(grid, aspect="auto", interpolation="nearest", cmap="RdYlBu_r", norm=norm,
+                   extent=(0, 24, n_days, 0))  # fmt: skip
+    fig.colorbar(im, ax=ax, label=f"bus {bus_id} voltage (p.u.)")
+    ax.set_xticks(range(0, 25, 3), [f"{h:02d}:00" for h in range(0, 25, 3)])
+    ax.set_xlabel(f"local time of day ({zone})")
+    dates = pd.date_range(first, periods=n_days, freq="D")
+    if n_days <= 31:  # a tick on every day (or every k-th), at the middle of its row
+        k = -(-n_days // 16)
+        ax.set_yticks(np.arange(0, n_days, k) + 0.5, [f"{t.day} {t:%b}" for t in dates[::k]])
+    else:  # a tick on the first of every month, at the top of its row
+        firsts = [i for i, t in enumerate(dates) if t.day == 1] or [0]
+        ax.set_yticks(firsts, [f"{dates[i]:%b}" for i in firsts])
+    ax.set_ylabel(f"local date ({first.year})")
+    ax.grid(False)
+    ax.set_title(f"Voltage at bus {bus_id} by day and time of day")
+    paths += save_figure(fig, out / "year03_voltage_heatmap.png", formats, note)
+    return paths
+
+
+def _daily_figures(plt, days: pd.DataFrame, zone: str, out: Path, formats, note) -> list[Path]:
+    """``year01_daily`` and ``year02_monthly_energy`` from ``days.csv``'s rows."""
+    import matplotlib.dates as mdates
+
+    date = pd.Series(days.index.tz_localize(None), index=days.index)
     paths: list[Path] = []
 
     def date_axis(ax):
@@ -690,35 +819,4 @@ def year_figures(d: Path, out: Path, formats: Iterable[str] = ("png",)) -> list[
     ax.set_title("Monthly energy")
     ax.grid(False, axis="x")
     paths += save_figure(fig, out / "year02_monthly_energy.png", formats, note)
-
-    bus_id = int(scenario["grid"]["monitored_bus"])
-    n_days = int(days["day"].max() - days["day"].min() + 1)
-    day0 = int(days["day"].min())
-    grid = np.full((n_days, 1440), np.nan)
-    for f in sorted((d / "bus.parquet").glob("day-*.parquet")):
-        t = pq.read_table(f, columns=["minute", "v_pu"], filters=[("bus", "=", bus_id)])
-        m = t.column("minute").to_numpy()
-        grid[m // 1440 - day0, m % 1440] = t.column("v_pu").to_numpy()
-    first = (start + pd.Timedelta(days=day0)).tz_localize(None)
-    fig, ax = plt.subplots(figsize=(7.0, 4.2 if n_days > 20 else 3.2))
-    from matplotlib.colors import TwoSlopeNorm
-
-    lo_v, hi_v = float(np.nanmin(grid)), float(np.nanmax(grid))
-    norm = TwoSlopeNorm(1.0, lo_v, hi_v) if lo_v < 1.0 < hi_v else None  # 1 p.u. white
-    im = ax.imshow(grid, aspect="auto", interpolation="nearest", cmap="RdYlBu_r", norm=norm,
-                   extent=(0, 24, n_days, 0))  # fmt: skip
-    fig.colorbar(im, ax=ax, label=f"bus {bus_id} voltage (p.u.)")
-    ax.set_xticks(range(0, 25, 3), [f"{h:02d}:00" for h in range(0, 25, 3)])
-    ax.set_xlabel(f"local time of day ({zone})")
-    dates = pd.date_range(first, periods=n_days, freq="D")
-    if n_days <= 31:  # a tick on every day (or every k-th), at the middle of its row
-        k = -(-n_days // 16)
-        ax.set_yticks(np.arange(0, n_days, k) + 0.5, [f"{t.day} {t:%b}" for t in dates[::k]])
-    else:  # a tick on the first of every month, at the top of its row
-        firsts = [i for i, t in enumerate(dates) if t.day == 1] or [0]
-        ax.set_yticks(firsts, [f"{dates[i]:%b}" for i in firsts])
-    ax.set_ylabel(f"local date ({first.year})")
-    ax.grid(False)
-    ax.set_title(f"Voltage at bus {bus_id} by day and time of day")
-    paths += save_figure(fig, out / "year03_voltage_heatmap.png", formats, note)
     return paths
