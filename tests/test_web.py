@@ -401,8 +401,12 @@ def test_without_its_token_a_dashboard_serves_nothing(tmp_path, router_endpoint)
     else, while with it a Bokeh client gets the run's document; no log holds the token, and
     the file goes with the dashboard. Then ``pvcosim monitor --web 0.0.0.0:0 --results``
     serves the folder on every interface behind a token of its own: with it, the recorded
-    voltages; without, 403."""
-    out = tmp_path / "run"
+    voltages; without, 403. As root, another account (``nobody``) then tries as issue 29's
+    adversary did: the folder is readable by all (umask 022), its tables too, but not the
+    token's file, and the page answers it 403."""
+    shared = Path(tempfile.mkdtemp(prefix="pvcosim-web-shared-"))  # others may enter it
+    shared.chmod(0o755)
+    out = shared / "run"
     # 3 houses, 20 minutes paced at 80 simulated seconds a second (15 s after the start-up)
     cmd = [sys.executable, "-m", "pvcosim", "run", str(CASE3), "--out", str(out), "--houses",
            "3", "--minutes", "20", "--warmup", "0", "--set", "houses.prewarm_days=0",
@@ -446,11 +450,35 @@ def test_without_its_token_a_dashboard_serves_nothing(tmp_path, router_endpoint)
         shown = pulled(url2).get_model_by_name("grid_source").data["v_ctl_pu"]
         system = system_table(out)
         np.testing.assert_allclose(shown, system["v_control_pu"], rtol=0, atol=1e-12)
+        if os.geteuid() == 0:
+            another_user_sees_nothing(out, url2)
         stop(mon)
         assert not token_file(out, urlsplit(url2).port).exists()
     finally:
         for proc in procs:
             stop(proc)
+        shutil.rmtree(shared, ignore_errors=True)
+
+
+def another_user_sees_nothing(out: Path, url: str) -> None:
+    """As ``nobody`` (a shell: no Python of this one needed): the run's metrics.json can be
+    read, the dashboard's token file cannot, and the page, guessed at, answers 403."""
+    import pwd
+
+    nobody = pwd.getpwnam("nobody")
+    script = (
+        'cat "$1" > /dev/null && echo "read metrics"; cat "$2" || echo "no token"; '
+        "for q in '' '?token=guess'; do exec 3<>/dev/tcp/127.0.0.1/$3; "
+        "printf 'GET /%s HTTP/1.0\\r\\n\\r\\n' \"$q\" >&3; head -1 <&3; exec 3<&-; done"
+    )
+    port = urlsplit(url).port
+    args = [str(out / "metrics.json"), str(token_file(out, port)), str(port)]
+    res = subprocess.run(["bash", "-c", script, "-", *args], capture_output=True, text=True,
+                         timeout=30, user=nobody.pw_uid, group=nobody.pw_gid)  # fmt: skip
+    lines = res.stdout.split("\n")
+    assert lines[:2] == ["read metrics", "no token"] and "Permission denied" in res.stderr, res
+    assert [line.strip() for line in lines[2:4]] == ["HTTP/1.1 403 Forbidden"] * 2, res
+    assert token_of(url) not in res.stdout + res.stderr
 
 
 # -- without a browser ------------------------------------------------------------------------
