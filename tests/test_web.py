@@ -460,6 +460,22 @@ def test_without_its_token_a_dashboard_serves_nothing(tmp_path, router_endpoint)
         shutil.rmtree(shared, ignore_errors=True)
 
 
+def test_a_token_file_that_cannot_be_written_is_said_in_one_line(tmp_path):
+    """The credentials waited for in a folder that is not there: the dashboard serves (its
+    URL with the token printed) and says in one line that the printed URL is the only copy."""
+    cred = tmp_path / "not-yet" / "monitor.json"
+    proc, url = dashboard("--credentials", str(cred), "--wait", "--seconds", "30",
+                          log=tmp_path / "web.log")  # fmt: skip
+    try:
+        assert token_of(url) and request("GET", url)[0] == 200
+        line = f"pvcosim web: cannot write {token_file(cred.parent, urlsplit(url).port)} "
+        text = (tmp_path / "web.log").read_text()
+        assert line in text and "the URL printed is the only copy of the page's token" in text
+        assert not cred.parent.exists()
+    finally:
+        stop(proc)
+
+
 def another_user_sees_nothing(out: Path, url: str) -> None:
     """As ``nobody`` (a shell: no Python of this one needed): the run's metrics.json can be
     read, the dashboard's token file cannot, and the page, guessed at, answers 403."""
