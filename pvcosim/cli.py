@@ -25,7 +25,7 @@ examples:
   pvcosim run deploy/scenarios/case1.toml --out out/case1   the paper's Case 1, a day
   pvcosim monitor --credentials out/case1/monitor.json      watch it while it runs
   pvcosim monitor --web 5006 --credentials out/case1/monitor.json
-                                                  the same in the browser, http://127.0.0.1:5006/
+                                                  the same in the browser (the URL printed)
   pvcosim report out/case1 --format png,pdf                 its figures
   pvcosim cases --out out/cases                             the paper's five cases
   pvcosim COMMAND --help                                    a command's options
@@ -253,7 +253,7 @@ def results_folder(path: str, command: str) -> str:
 
 def _report(args: argparse.Namespace) -> int:
     from pvcosim.recover import needs_recovery, recover
-    from pvcosim.report import make_report
+    from pvcosim.report import NothingRecorded, make_report
 
     results_folder(args.results, "report")
     formats = _formats(args.format)
@@ -261,8 +261,11 @@ def _report(args: argparse.Namespace) -> int:
         m = recover(args.results)
         print(f"{args.results}: {m['status']}: {m.get('abort_reason')}", file=sys.stderr)
         results_folder(args.results, "report")  # its streams may have held no whole minute
-    for path in make_report(args.results, args.figures, formats, log=_note):
-        print(path)
+    try:
+        for path in make_report(args.results, args.figures, formats, log=_note):
+            print(path)
+    except NothingRecorded as exc:
+        raise UsageError(f"report: {exc}") from None
     return 0
 
 
@@ -715,7 +718,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="[HOST:]PORT",
         help="serve a live dashboard of the run in the browser instead of the lines, e.g. 5006 "
-        "(http://127.0.0.1:5006/) or 0.0.0.0:5006 for other machines (docs/dashboard.md)",
+        "(http://127.0.0.1:5006/?token=..., the URL printed) or 0.0.0.0:5006 for other "
+        "machines (docs/dashboard.md)",
     )
     mo.add_argument(
         "--results",
