@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 import zenoh
+from procs import free_port
 from test_e2e import (
     CASE1,
     assert_same_tables,
@@ -38,6 +39,13 @@ from pvcosim.bus.security import client_config, read_identity
 READER = Path(__file__).with_name("reader.py")
 #: A day of 20 houses at --timeout 5: the readers are stopped for longer than the timeout.
 SHORT = ("--houses", "20", "--minutes", "1440", "--warmup", "0", "--set", "houses.prewarm_days=0")
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """The unwatched, unflooded day both tests compare with."""
+    out = tmp_path_factory.mktemp("reference") / "run"
+    return run_ok(CASE1, out, f"tcp/127.0.0.1:{free_port()}", *SHORT)
 
 
 @pytest.fixture
@@ -77,9 +85,8 @@ def start_readers(out: Path) -> dict[str, subprocess.Popen]:
     return readers
 
 
-def test_stopped_readers_cannot_slow_or_stop_the_run(tmp_path, router_endpoint, started):
+def test_stopped_readers_cannot_slow_or_stop_the_run(tmp_path, router_endpoint, started, reference):
     procs = started
-    reference = run_ok(CASE1, tmp_path / "reference", router_endpoint, *SHORT)
     out = tmp_path / "watched"
     run = launch(out, router_endpoint, *SHORT, timeout=5.0)
     procs.append(run)
@@ -141,14 +148,15 @@ def listening_ports(pid: int) -> list[int]:
     return ports
 
 
-def test_a_handshake_flood_does_not_shut_a_monitor_out(tmp_path, router_endpoint, started):
+def test_a_handshake_flood_does_not_shut_a_monitor_out(
+    tmp_path, router_endpoint, started, reference
+):
     """1,000 half-open connections on the router (connected, then silent), garbage on the
     router and on a service's peer port, during a paced run: a monitor attaches at once, the
     run completes with the tables of a quiet run and says what was refused, where."""
     procs = started
     # A day in 36 s; a busy machine may lag its slots (not what this test is about).
     paced = (*SHORT, "--realtime", "2400", "--set", "run.realtime_tolerance_s=60")
-    reference = run_ok(CASE1, tmp_path / "reference", router_endpoint, *SHORT)
     out = tmp_path / "flooded"
     run = launch(out, router_endpoint, *paced, timeout=5.0)
     procs.append(run)

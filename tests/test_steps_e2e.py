@@ -150,6 +150,7 @@ def test_a_sub_minute_run_killed_mid_way_resumes_to_the_same_tables(tmp_path, ro
         pd.testing.assert_frame_equal(a, b)
     m_whole = json.loads((whole / "metrics.json").read_text())
     m_resumed = json.loads((out / "metrics.json").read_text())
-    assert {k: v for k, v in m_whole.items() if k != "wall_s"} == {
-        k: v for k, v in m_resumed.items() if k != "wall_s"
+    timing = ("wall_s", "wall_s_resumed")  # the wall clock's, not the run's
+    assert {k: v for k, v in m_whole.items() if k not in timing} == {
+        k: v for k, v in m_resumed.items() if k not in timing
     }

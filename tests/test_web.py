@@ -589,7 +589,8 @@ def test_the_dashboard_code_never_publishes():
         ".delete(",
     ):
         assert call not in src, call
-    assert src.count("declare_subscriber(") == 5
+    # One subscription per stream, each to the readers' copy (pvcosim.bus.mirror).
+    assert src.count("declare_subscriber(topics.mirror(") == src.count("declare_subscriber(") == 1
 
 
 # -- the board ---------------------------------------------------------------------------------

@@ -56,6 +56,7 @@ class Mirror:
     def __init__(self, session: zenoh.Session, keys: list[str]) -> None:
         self.session = session
         self._events: queue.SimpleQueue = queue.SimpleQueue()
+        self._closing = threading.Event()
         self._pending = 0
         self._lock = threading.Lock()
         self.counts = {"sent": 0, "dropped": 0, "late": 0}
@@ -98,6 +99,9 @@ class Mirror:
                 continue
             with self._lock:
                 self._pending -= 1
+                if self._closing.is_set():  # closing: the copies still queued are dropped
+                    self.counts["dropped"] += 1
+                    continue
             pub = self._pubs[key]
             t0 = time.perf_counter()
             try:
@@ -125,7 +129,9 @@ class Mirror:
         return sorted(self._subs)
 
     def close(self) -> None:
-        """Stop copying; undeclare everything."""
+        """Stop copying; undeclare everything. The copies still queued are dropped (counted),
+        not sent: a stopped reader must not hold up the router's exit either."""
+        self._closing.set()
         self._events.put(("stop", "", None))
         self._thread.join(timeout=10)
         for sub in self._subs.values():

@@ -38,7 +38,13 @@ import zenoh
 from pvcosim.bus import topics
 from pvcosim.bus.config import open_session
 from pvcosim.bus.mirror import Mirror
-from pvcosim.bus.security import ROUTER, ROUTER_LOG_FILTER, RefusalLog, router_config
+from pvcosim.bus.security import (
+    ROUTER,
+    ROUTER_LOG_FILTER,
+    RefusalLog,
+    router_config,
+    write_private,
+)
 
 
 def pump(fd: int, log_file: str | None, refused: RefusalLog) -> None:
@@ -125,19 +131,28 @@ def main(argv: list[str] | None = None) -> int:
         if mirror is not None:
             mirror.close()
             readers = mirror.summary()
+        # Written before the session closes too: closing a link to a reader that stopped
+        # reading can outlast the launcher's grace period (Zenoh lingers on a TLS link's
+        # unsent data), and the launcher then kills the router.
+        write_summary(cfg.get("refused_file"), refused, readers)
         session.close()
         sys.stdout.flush()
         sys.stderr.flush()
         os.close(1)  # the pipe's only writers: the reader sees its end
         os.close(2)
         reader.join(timeout=10)
-        if cfg.get("refused_file"):
-            try:
-                summary = {"refused": refused.summary(), "readers": readers}
-                Path(cfg["refused_file"]).write_text(json.dumps(summary))
-            except OSError:
-                pass
+        write_summary(cfg.get("refused_file"), refused, readers)
     return 0
+
+
+def write_summary(path: str | None, refused: RefusalLog, readers: dict[str, int]) -> None:
+    """The launcher's ``refused_file``: the refusals counted and the readers' copies."""
+    if not path:
+        return
+    try:
+        write_private(path, json.dumps({"refused": refused.summary(), "readers": readers}))
+    except OSError:
+        pass
 
 
 if __name__ == "__main__":
