@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import subprocess
 import sys
@@ -25,6 +26,8 @@ from pathlib import Path
 from bench_common import free_port, write_result
 
 ROOT = Path(__file__).resolve().parents[1]
+#: A minute line of ``pvcosim monitor`` (its time of day, then the step).
+MINUTE_LINE = re.compile(r"^ *(d\d+ )?\d\d:\d\d(:\d\d)? +-?\d+ ")
 VARIANTS = {
     "none": None,
     "monitor": [],
@@ -62,7 +65,7 @@ def one_run(houses: int, minutes: int, monitor_args: list[str] | None) -> dict:
             lines = 0
             if mon is not None:
                 mon.wait(timeout=60)
-                lines = sum(1 for ln in mon_path.read_text().splitlines() if " minute " in ln)
+                lines = sum(1 for ln in mon_path.read_text().splitlines() if MINUTE_LINE.match(ln))
         finally:
             for p in (run, mon):
                 if p is not None and p.poll() is None:
