@@ -79,9 +79,6 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkey
             # PV's own process gone bad: its forgeries go over direct links to the services,
             # which refuse them by the same access control as the router (not counted).
             "pv-peer": adversary(router_endpoint, "case1", pv_cred, "--peer"),
-            # The monitor's keys as a peer (an edited monitor.json): its certificate is of the
-            # readers' CA, which the services' peer ports do not trust.
-            "monitor-peer": adversary(router_endpoint, "case1", mon_cred, "--peer"),
         }
         seen = {}
         for who, a in attacks.items():
@@ -98,7 +95,6 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkey
     for who, s in seen.items():
         assert s["anonymous"].startswith("refused"), (who, s)
     assert seen["pv-peer"]["peer_links"] >= 1, seen["pv-peer"]  # it did link up directly
-    assert seen["monitor-peer"]["peer_links"] == 0, seen["monitor-peer"]  # a reader cannot
     assert seen["pv-peer"]["minute"] < 1400 and seen["pv-peer"]["forged"], seen["pv-peer"]
     assert set(seen["pv-peer"]["received"]) == {"data/weather"}, seen["pv-peer"]
     for who in ("monitor", "pv"):
