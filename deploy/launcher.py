@@ -570,7 +570,7 @@ class Watch:
                 f"service {first.name} ({first.kind}, pid {first.proc.pid}) {how} "
                 f"{where(self.plan, self.steps_done)}\n{first.tail()}"
             )
-            return f"{self._router_stopped()}; then {text}" if self._router_stopped() else text
+            return f"{stopped}; then {text}" if (stopped := self._router_stopped()) else text
         return None
 
     def _router_stopped(self) -> str | None:

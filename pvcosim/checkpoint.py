@@ -87,15 +87,18 @@ def save_state(
     return save(ckpt_dir, step, name, record)
 
 
-def _bytes_problem(path: Path, data: bytes, recorded: dict[str, Any]) -> str | None:
-    """What is wrong with ``data`` (the bytes of ``path``) against its ``recorded`` digest."""
+def _bytes_problem(
+    path: Path, data: bytes, recorded: dict[str, Any], source: str = f"{COMPLETE} records"
+) -> str | None:
+    """What is wrong with ``data`` (the bytes of ``path``) against its ``recorded`` digest
+    (``source``: who recorded it, for the message)."""
     if len(data) != recorded["bytes"]:
         how = "truncated" if len(data) < recorded["bytes"] else "longer than written"
-        return f"{path}: {len(data)} bytes, {COMPLETE} records {recorded['bytes']}: {how}"
+        return f"{path}: {len(data)} bytes, {source} {recorded['bytes']}: {how}"
     if hashlib.sha256(data).hexdigest() != recorded["sha256"]:
         return (
-            f"{path}: its SHA-256 is not the one {COMPLETE} records: altered or corrupted "
-            "after it was written"
+            f"{path}: its SHA-256 is not the one {source}: altered or corrupted after it was "
+            "written"
         )
     return None
 
@@ -132,8 +135,8 @@ def _written_digest(d: Path, name: str) -> dict[str, Any]:
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise CheckpointError(f"{d / (name + DIGEST)}: no digest of {path.name} ({exc})") from None
     data = _read_file(path)
-    if (problem := _bytes_problem(path, data, recorded)) is not None:
-        raise CheckpointError(problem.replace(f"{COMPLETE} records", "its writer wrote"))
+    if (problem := _bytes_problem(path, data, recorded, "its writer wrote")) is not None:
+        raise CheckpointError(problem)
     return recorded
 
 

@@ -1,7 +1,8 @@
 """A reader of a run as its own process (tests/test_readers.py): it subscribes to everything its
 identity may read and counts it, like a monitor or a dashboard, but with a callback per sample.
 
-``python reader.py CREDENTIALS [--peer] [--once]`` (``--peer``: as a Zenoh peer under the
+``python reader.py CREDENTIALS [--peer] [--once] [--small-buffers]`` (``--small-buffers``: a
+64-kB socket receive buffer, as on a thin link; ``--peer``: as a Zenoh peer under the
 credentials' certificate, without access control of its own, as an edited ``monitor.json``
 would join: it tries to link to the services directly). It prints ``reading S`` once its first
 sample came, S seconds after it started to connect (``--once``: and exits), and at SIGTERM one
@@ -28,6 +29,8 @@ def main(argv: list[str]) -> int:
         conf = peer_config(ident, {"enabled": False}, connect_timeout_s=10)
     else:
         conf = client_config(ident, connect_timeout_s=10)
+    if "--small-buffers" in argv:  # a reader on a thin link: little room before it is full
+        conf.insert_json5("transport/link/tls/so_rcvbuf", "65536")
     t0 = time.monotonic()
     received: dict[str, int] = {}
     first = threading.Event()

@@ -34,11 +34,14 @@ from test_e2e import (
 from zenoh.handlers import RingChannel
 
 from pvcosim.bus import topics
+from pvcosim.bus.config import listening_fds
 from pvcosim.bus.security import client_config, read_identity
 
 READER = Path(__file__).with_name("reader.py")
-#: A day of 20 houses at --timeout 5: the readers are stopped for longer than the timeout.
-SHORT = ("--houses", "20", "--minutes", "1440", "--warmup", "0", "--set", "houses.prewarm_days=0")
+#: A day of 100 houses at --timeout 5: the readers are stopped for longer than the timeout,
+#: and the copies of its house messages, five times those of 20 houses, overflow what a stopped
+#: reader's socket buffers and the router's queue towards it hold (20 houses' once all fitted).
+SHORT = ("--houses", "100", "--minutes", "1440", "--warmup", "0", "--set", "houses.prewarm_days=0")
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +65,8 @@ def started():
 def start_readers(out: Path) -> dict[str, subprocess.Popen]:
     """The stallable readers of a run: the monitor command following every house (a ring
     buffer drained once a second) and, as an edited monitor.json would join, a peer reading
-    everything with a callback per sample."""
+    everything with a callback per sample, and a client of the router doing the same, both on
+    small socket buffers (so that they are full soon)."""
     cred = monitor_credentials(out)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     pvcosim = [sys.executable, "-m", "pvcosim"]
@@ -75,7 +79,15 @@ def start_readers(out: Path) -> dict[str, subprocess.Popen]:
             env=env,
         ),  # fmt: skip
         "peer": subprocess.Popen(
-            [sys.executable, str(READER), str(cred), "--peer"],
+            [sys.executable, str(READER), str(cred), "--peer", "--small-buffers"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        ),  # fmt: skip
+        # and a client of the router reading everything the same way
+        "client": subprocess.Popen(
+            [sys.executable, str(READER), str(cred), "--small-buffers"],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -131,21 +143,8 @@ HANDSHAKE_TIMEOUT_S = 10
 
 
 def listening_ports(pid: int) -> list[int]:
-    """The TCP ports process ``pid`` listens on (from /proc)."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            link = os.readlink(fd)
-        except OSError:
-            continue
-        if link.startswith("socket:["):
-            inodes.add(link[8:-1])
-    ports = []
-    for row in Path("/proc/net/tcp").read_text().splitlines()[1:]:
-        cols = row.split()
-        if cols[3] == "0A" and cols[9] in inodes:
-            ports.append(int(cols[1].split(":")[1], 16))
-    return ports
+    """The TCP ports process ``pid`` listens on."""
+    return sorted(set(listening_fds(pid).values()))
 
 
 def test_a_handshake_flood_does_not_shut_a_monitor_out(

@@ -589,8 +589,10 @@ def test_the_dashboard_code_never_publishes():
         ".delete(",
     ):
         assert call not in src, call
-    # One subscription per stream, each to the readers' copy (pvcosim.bus.mirror).
+    # The five streams, subscribed to in one place, each as the readers' copy (bus.mirror).
     assert src.count("declare_subscriber(topics.mirror(") == src.count("declare_subscriber(") == 1
+    for stream in ("grid", "flex", "houses", "status", "stop"):
+        assert f'"{stream}": (topics.' in src, stream
 
 
 # -- the board ---------------------------------------------------------------------------------

@@ -91,26 +91,10 @@ def defer_accept(seconds: int = DEFER_ACCEPT_S) -> int:
     int
         The number of listening sockets set.
     """
-    listening = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        try:
-            rows = open(table).read().splitlines()[1:]  # noqa: SIM115 - a small kernel table
-        except OSError:
-            continue
-        for row in rows:
-            cols = row.split()
-            if len(cols) > 9 and cols[3] == "0A":  # state LISTEN; column 9 is the inode
-                listening.add(f"socket:[{cols[9]}]")
     done = 0
-    try:
-        fds = os.listdir("/proc/self/fd")
-    except OSError:
-        return 0
-    for fd in fds:
+    for fd in listening_fds():
         try:
-            if os.readlink(f"/proc/self/fd/{fd}") not in listening:
-                continue
-            sock = socket.socket(fileno=os.dup(int(fd)))
+            sock = socket.socket(fileno=os.dup(fd))
         except OSError:
             continue
         try:
@@ -121,3 +105,31 @@ def defer_accept(seconds: int = DEFER_ACCEPT_S) -> int:
         finally:
             sock.close()
     return done
+
+
+def listening_fds(pid: int | str = "self") -> dict[int, int]:
+    """The listening TCP sockets of process ``pid``: ``{file descriptor: port}`` (from
+    ``/proc``; empty where there is none)."""
+    ports = {}
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            rows = open(table).read().splitlines()[1:]  # noqa: SIM115 - a small kernel table
+        except OSError:
+            continue
+        for row in rows:
+            cols = row.split()
+            if len(cols) > 9 and cols[3] == "0A":  # state LISTEN; column 9 is the inode
+                ports[f"socket:[{cols[9]}]"] = int(cols[1].rsplit(":", 1)[1], 16)
+    out = {}
+    try:
+        fds = os.listdir(f"/proc/{pid}/fd")
+    except OSError:
+        return out
+    for fd in fds:
+        try:
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if link in ports:
+            out[int(fd)] = ports[link]
+    return out

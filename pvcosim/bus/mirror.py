@@ -124,10 +124,6 @@ class Mirror:
             sub.undeclare()
             del self._subs[key]
 
-    def following(self) -> list[str]:
-        """The run's keys copied now (some reader follows them)."""
-        return sorted(self._subs)
-
     def close(self) -> None:
         """Stop copying; undeclare everything. The copies still queued are dropped (counted),
         not sent: a stopped reader must not hold up the router's exit either."""

@@ -41,6 +41,7 @@ class GridService(Participant):
         self.house_bus_index = np.array([self.index[int(b)] for b in hb], dtype=np.int64)
         # the output of the generation buses (grid.generation_buses), every step
         self.p_fixed, self.q_fixed = self.feeder.fixed_loads()
+        self.has_generation = bool(np.any(self.p_fixed) or np.any(self.q_fixed))
         self.scale = placement.house_load_scale(
             hb,
             self.feeder.bus,
@@ -103,7 +104,8 @@ class GridService(Participant):
         p_load, q_load = placement.bus_loads(
             p_house, self.house_bus_index, self.scale, self.cfg["power_factor"]
         )
-        p_load, q_load = p_load + self.p_fixed, q_load + self.q_fixed
+        if self.has_generation:  # nothing to add on a feeder without generation buses
+            p_load, q_load = p_load + self.p_fixed, q_load + self.q_fixed
         pv = next(iter(inputs["pv"].values()))
         p_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["p_pv_kw"], float)
         p_net = p_load - p_pv
