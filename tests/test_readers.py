@@ -69,30 +69,20 @@ def start_readers(out: Path) -> dict[str, subprocess.Popen]:
     small socket buffers (so that they are full soon)."""
     cred = monitor_credentials(out)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    pvcosim = [sys.executable, "-m", "pvcosim"]
+
+    def start(*args: str) -> subprocess.Popen:
+        return subprocess.Popen(
+            [sys.executable, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            env=env,
+        )  # fmt: skip
+
     readers = {
-        "monitor": subprocess.Popen(
-            [*pvcosim, "monitor", "--credentials", str(cred), "pvcosim/case1/data/houses/*"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=env,
+        "monitor": start(
+            "-m", "pvcosim", "monitor", "--credentials", str(cred), "pvcosim/case1/data/houses/*"
         ),  # fmt: skip
-        "peer": subprocess.Popen(
-            [sys.executable, str(READER), str(cred), "--peer", "--small-buffers"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=env,
-        ),  # fmt: skip
+        "peer": start(str(READER), str(cred), "--peer", "--small-buffers"),
         # and a client of the router reading everything the same way
-        "client": subprocess.Popen(
-            [sys.executable, str(READER), str(cred), "--small-buffers"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=env,
-        ),  # fmt: skip
+        "client": start(str(READER), str(cred), "--small-buffers"),
     }
     return readers
 
