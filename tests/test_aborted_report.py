@@ -145,7 +145,7 @@ def test_a_run_aborted_before_its_first_minute_has_nothing_to_draw(tmp_path):
     res = cli("report", out)
     assert res.returncode == 2, res.stderr
     err = res.stderr.splitlines()[-1]
-    # Found by the folder's check once recovered (pvcosim.cli.results_folder): no day file.
+    # Found by the folder's check once recovered (pvcosim.cli.results.results_folder): no day file.
     assert err.startswith(f"pvcosim: report: {out}: the run recorded nothing"), res.stderr
     assert "aborted: the recorder" in err and "Traceback" not in res.stderr, res.stderr
     assert not (out / "figures").exists()

@@ -223,12 +223,12 @@ def test_ctrl_c_is_an_interruption_before_and_during_a_run(tmp_path, router_endp
 def test_weather_days_of_the_studies_are_not_run_days():
     """``--days`` of cases, sensitivity and strategies are weather days (SOURCE:DATE): they
     must not become ``run.days`` (an int) of every run, as they once did; run's is."""
-    from pvcosim.cli import _overrides
+    from pvcosim.cli.options import overrides
 
     days = "synthetic:2019-07-15,epw:07-17"
     for cmd in ("cases", "sensitivity", "strategies"):
         args = build_parser().parse_args([cmd, "--days", days])
         assert args.weather_days == days
-        assert "run.days" not in _overrides(args), cmd
+        assert "run.days" not in overrides(args), cmd
     run = build_parser().parse_args(["run", str(CASE1), "--days", "2"])
-    assert _overrides(run)["run.days"] == 2
+    assert overrides(run)["run.days"] == 2

@@ -1,0 +1,7 @@
+"""``python -m pvcosim.cli``, as ``pvcosim``."""
+
+import sys
+
+from pvcosim.cli import main
+
+sys.exit(main())

@@ -1,0 +1,36 @@
+"""``pvcosim compare``: finished runs side by side."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from pvcosim.cli.results import results_folder
+
+NAME = "compare"
+HELP = "runs side by side: one table of metrics and overlay figures"
+
+
+def add_arguments(cm: argparse.ArgumentParser) -> None:
+    """The results folders and where the comparison goes."""
+    cm.add_argument("results", nargs="+", help="results folders of finished runs")
+    cm.add_argument(
+        "--out", required=True, help="folder for comparison.md, comparison.csv and the figures"
+    )
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Write the comparison and print its table."""
+    from pvcosim.api import compare, load
+
+    for d in args.results:
+        results_folder(d, "compare")
+    try:
+        runs = [load(d) for d in args.results]
+    except FileNotFoundError as exc:
+        print(f"pvcosim: {exc}", file=sys.stderr)
+        return 2
+    table = compare(runs, out=args.out)
+    print(table.to_string(float_format=lambda v: f"{v:.4g}"))
+    print(f"comparison in {args.out}")
+    return 0

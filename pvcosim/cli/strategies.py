@@ -1,0 +1,49 @@
+"""``pvcosim strategies``: every shipped strategy on the grids of Cases 3 and 4, over seeds."""
+
+from __future__ import annotations
+
+import argparse
+
+from pvcosim.cli.options import overrides, peak_share, set_option, size_options, study_options
+
+NAME = "strategies"
+HELP = (
+    "every shipped strategy on the grid set-ups of Cases 3 and 4, over seeds; "
+    "writes the comparison (docs/cases/strategies.md)"
+)
+
+
+def add_arguments(st: argparse.ArgumentParser) -> None:
+    """The runs' size, seeds, weather days and strategies."""
+    st.add_argument("--out", default="out/strategies", help="results folder")
+    size_options(st, " of every run")
+    st.add_argument("--seeds", default=None, help="as for cases (default 3 seeds)")
+    st.add_argument("--days", dest="weather_days", default=None, help="weather days, as for cases")
+    st.add_argument("--jobs", type=int, default=None, help="as for cases")
+    st.add_argument(
+        "--strategies", default=None, help="comma-separated subset (default: every shipped one)"
+    )
+    set_option(st, "as for run, every run")
+    study_options(st)
+
+
+def handle(args: argparse.Namespace) -> int:
+    """Run the study and print where its comparison is."""
+    from pvcosim.study import run_strategies
+
+    path = run_strategies(
+        args.out,
+        houses=args.houses,
+        minutes=args.minutes,
+        seeds=args.seeds,
+        days=args.weather_days,
+        jobs=args.jobs,
+        strategies=args.strategies,
+        overrides=overrides(args),
+        peak_share=peak_share(args, "pvcosim strategies"),
+        router=args.router,
+        timeout_s=args.timeout,
+        progress=not args.quiet,
+    )
+    print(f"comparison in {path}")
+    return 0
