@@ -14,7 +14,7 @@
   of at most its kind's size (:mod:`pvcosim.userfiles`), a user strategy imported first in a
   child process with a time limit (:func:`pvcosim.control.strategies.import_problem`);
 - ``--timeout`` and ``run.realtime`` in their physical ranges (:data:`TIMEOUT_MIN_S` ..
-  :data:`TIMEOUT_MAX_S`; a paced step's wall time :data:`pvcosim.scenario.REALTIME_SLOT_S`);
+  :data:`TIMEOUT_MAX_S`; a paced step's wall time :data:`pvcosim.scenario_keys.REALTIME_SLOT_S`);
 - the run plan (participants, houses in exactly one pool, names) and the run id;
 - the router endpoint (``tcp/HOST:PORT`` or ``tls/HOST:PORT``);
 - the results folder (can be made and written, and has room for the tables the run writes);

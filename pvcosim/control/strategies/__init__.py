@@ -33,7 +33,7 @@ from pvcosim.control.strategies.broadcast import Broadcast
 from pvcosim.control.strategies.local_droop import LocalDroop
 from pvcosim.control.strategies.precool import Precool
 from pvcosim.control.strategies.priority import NoControl, Priority
-from pvcosim.scenario import same_type
+from pvcosim.scenario_keys import same_type
 
 BUILT_IN: dict[str, type] = {
     "none": NoControl,
