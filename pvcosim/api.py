@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from pvcosim.bus.config import DEFAULT_ROUTER
+from pvcosim.scenario_keys import setting
 
 __all__ = ["Results", "RunFailed", "compare", "load", "run"]
 
@@ -370,7 +371,7 @@ class Results:
         cool = float(hs["hvac_setpoint_c"])
         heat = float(hs.get("hvac_heating_setpoint_c", cool))
         lo, hi = {"heating": (heat, heat), "auto": (heat, cool)}.get(
-            hs.get("hvac_mode", "cooling"), (cool, cool)
+            setting(self.scenario, "houses.hvac_mode"), (cool, cool)
         )
         t = h["t_zone_c"].to_numpy()
         if lo == hi:  # as before the seasons: |T - T_sp| - half, bit for bit
@@ -385,8 +386,8 @@ class Results:
         h = self.house
         excess = self._excess_c(h)
         n = max(1, int(h["house"].nunique()))
-        run = self.scenario["run"]
-        row_s = int(self.scenario.get("record", {}).get("every_s", 0)) or int(run.get("step_s", 60))
+        every_s = int(setting(self.scenario, "record.every_s"))
+        row_s = every_s or int(setting(self.scenario, "run.step_s"))
         return {
             "discomfort_c_h": float(excess.sum() / (3600.0 / row_s) / n),
             "zone_dev_max_c": float(excess.max(initial=0.0)),
@@ -620,7 +621,7 @@ def compare_figures(
     paths = []
     start = runs[0].start_time
     end = max(r.system.index.max() for r in runs) + pd.Timedelta(
-        seconds=int(runs[0].scenario["run"].get("step_s", 60))
+        seconds=int(setting(runs[0].scenario, "run.step_s"))
     )
     notes = [(name, aborted_note(r.dir)) for r, name in zip(runs, names, strict=True)]
     note = "\n".join(f"{name}: {n}" for name, n in notes if n) or None

@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from pvcosim.scenario_keys import setting
+
 CASES = ("case1", "case2", "case3", "case4", "case5")
 
 # The paper's reported figures (sections 4.1-4.4 and 5).
@@ -339,7 +341,7 @@ def case_summary(d: Path) -> dict[str, Any]:
     # several minutes holds through each of them)
     s_kva = np.hypot(load.p_load_kw, load.q_load_kvar).groupby(load.minute).mean()
     scenario = json.loads((d / "manifest.json").read_text())["scenario"]
-    step_min = max(1, int(scenario["run"].get("step_s", 60)) // 60)
+    step_min = max(1, int(setting(scenario, "run.step_s")) // 60)
     if step_min > 1 and len(s_kva):
         s_kva = s_kva.reindex(range(s_kva.index.min(), s_kva.index.max() + step_min)).ffill()
     from pvcosim.loading import peak_share
@@ -1353,7 +1355,7 @@ def _case_times(have: dict[str, Path], cases: list[str]):
 
     start = run_start(have[cases[0]])
     s = pd.read_parquet(have[cases[0]] / "system.parquet", columns=["minute"])
-    step_s = int(_scenario(have[cases[0]])["run"].get("step_s", 60))
+    step_s = int(setting(_scenario(have[cases[0]]), "run.step_s"))
     return start, day_span(start, pd.Index(s["minute"]), step_s)
 
 

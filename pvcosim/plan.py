@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from pvcosim.grid.placement import assign_houses
+from pvcosim.scenario_keys import setting
 from pvcosim.timebase import check_step_s
 
 ALWAYS = ("orchestrator", "recorder", "pv", "grid", "controller")
@@ -59,7 +60,7 @@ def steps_in(minutes: int, step_s: int) -> int:
 
 def step_problems(run: dict[str, Any]) -> list[str]:
     """Every problem of ``run.step_s`` and of the spans that must be whole steps of it."""
-    step_s = run.get("step_s", 60)
+    step_s = run["step_s"]
     try:
         check_step_s(step_s, "run.step_s")
     except ValueError as exc:
@@ -113,11 +114,11 @@ class Plan:
         run = self.scenario["run"]
         #: Length of every step [s] (``run.step_s``); step k covers ``[k, k + 1) * step_s``
         #: seconds from the scenario's minute 0. Everything the lockstep counts is steps.
-        self.step_s: int = int(run.get("step_s", 60))
+        self.step_s: int = int(setting(self.scenario, "run.step_s"))
         #: Simulated seconds per wall-clock second (``run.realtime``; 0: as fast as it can).
-        self.realtime: float = float(run.get("realtime", 0.0))
+        self.realtime: float = float(setting(self.scenario, "run.realtime"))
         #: How far a step may end after its wall-clock slot before the run stops [s].
-        self.realtime_tolerance_s: float = float(run.get("realtime_tolerance_s", 0.5))
+        self.realtime_tolerance_s: float = float(setting(self.scenario, "run.realtime_tolerance_s"))
         warmup = self.steps_in(int(run.get("warmup_min", 0)))
         #: First step that is recorded (the scenario's ``run.start_minute``).
         self.record_from: int = self.steps_in(int(run["start_minute"]))
@@ -144,7 +145,7 @@ class Plan:
     def controller_period_s(self) -> int:
         """How often the controller acts [s] (``controller.period_s``; 0: every minute, or
         every step where steps are longer)."""
-        p = int(self.scenario.get("controller", {}).get("period_s", 0) or 0)
+        p = int(setting(self.scenario, "controller.period_s") or 0)
         return p if p > 0 else max(60, self.step_s)
 
     def period_s_of(self, kind: str) -> int:
@@ -207,7 +208,7 @@ class Plan:
     @property
     def checkpoint_every(self) -> int:
         """Steps between checkpoints (``run.checkpoint_every_min``; 0: none)."""
-        return self.steps_in(int(self.scenario["run"].get("checkpoint_every_min", 0)))
+        return self.steps_in(int(setting(self.scenario, "run.checkpoint_every_min")))
 
     @property
     def checkpoint_dir(self) -> Path | None:
@@ -495,7 +496,7 @@ def make_plan(
         )  # fmt: skip
     if services is None:
         services = [{"name": k, "kind": k, "host": "local"} for k in ALWAYS]
-        devices = sorted(scenario["deploy"].get("devices", []))
+        devices = sorted(setting(scenario, "deploy.devices"))
         rest = np.asarray([h for h in range(1, n + 1) if h not in set(devices)], dtype=int)
         pools = scenario["deploy"]["pools"] if len(rest) else 0
         for i, idx in enumerate(split_houses(len(rest), pools), start=1):

@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from pvcosim.houses.cycling import fit_nmax, hourly_cycles_and_runtime
+from pvcosim.scenario_keys import setting
 
 #: Resolution of the PNG files [dots per inch].
 DPI = 200
@@ -289,7 +290,7 @@ def aborted_note(d: str | Path) -> str | None:
         cols = [c for c in ("minute", "t_s") if c in pq.read_schema(files[-1]).names]
         t = pq.read_table(files[-1], columns=cols).to_pandas()
         if len(t):
-            step_s = int(run.get("step_s", 60))
+            step_s = int(setting(manifest.get("scenario", {}), "run.step_s"))
             last_s = float(t["t_s"].max()) if "t_s" in t.columns else 60.0 * t["minute"].max()
             k = int((last_s + step_s) // 60)
     of = (f" of {start}-{start + planned}" if start else f" of {planned}") if planned else ""
@@ -322,7 +323,7 @@ def partial_note(d: str | Path) -> str | None:
     if not len(t_s):
         return None
     day = day_of_file(files[-1])
-    step_s = int(_manifest_run(d).get("step_s", 60))
+    step_s = int(setting(_manifest_scenario(d), "run.step_s"))
     first_min = (float(t_s.min()) / 60.0) - 1440 * day
     end_min = (float(t_s.max()) + step_s) / 60.0 - 1440 * day
     line = (f"{note}; the last day recorded, day {day}, holds {_hhmm(first_min)}-"
@@ -337,8 +338,8 @@ def partial_note(d: str | Path) -> str | None:
     return line
 
 
-def _manifest_run(d: Path) -> dict[str, Any]:
-    return json.loads((d / "manifest.json").read_text()).get("scenario", {}).get("run", {})
+def _manifest_scenario(d: Path) -> dict[str, Any]:
+    return json.loads((d / "manifest.json").read_text()).get("scenario", {})
 
 
 def _hhmm(minute: float) -> str:
@@ -375,11 +376,11 @@ def svr_band(scenario: dict[str, Any]) -> tuple[int, float, float] | None:
     """(regulated bus, lower, upper bound [p.u.]) of a scenario's step voltage regulator:
     ``setpoint_pu -+ deadband_pu`` (``deadband_pu`` is the band's half-width,
     :func:`pvcosim.grid.svr.svr_control`); None without one."""
-    svr = scenario.get("grid", {}).get("svr", {})
-    if not svr.get("enabled"):
+    if not scenario.get("grid", {}).get("svr", {}).get("enabled"):
         return None
-    sp, half = float(svr.get("setpoint_pu", 1.0)), float(svr.get("deadband_pu", 0.0125))
-    return int(svr.get("to_bus", 6)), sp - half, sp + half
+    sp = float(setting(scenario, "grid.svr.setpoint_pu"))
+    half = float(setting(scenario, "grid.svr.deadband_pu"))
+    return int(setting(scenario, "grid.svr.to_bus")), sp - half, sp + half
 
 
 # --------------------------------------------------------------------------- the day figures
@@ -437,7 +438,7 @@ def make_report(
         log(f"{d}: {partial}")
     # Runs of any step: each step's start in minutes (float), one point a step; the
     # controller's columns (NaN between its periods) hold their last value.
-    step_s = int(scenario["run"].get("step_s", 60))
+    step_s = int(setting(scenario, "run.step_s"))
     for df in (bus, house, system):
         if "t_s" in df.columns and step_s != 60:
             df["minute"] = df["t_s"] / 60.0
@@ -657,7 +658,7 @@ def _fig13(plt, house, scenario, start, span, save) -> list[Path]:
     half = 0.5 * float(h["deadband_c"])
     bands = [("cooling", float(h["hvac_setpoint_c"]))]
     if "hvac_mode" in house.columns and (house["hvac_mode"] == -1).any():
-        bands = [("heating", float(h.get("hvac_heating_setpoint_c", 21.0)))] + (
+        bands = [("heating", float(setting(scenario, "houses.hvac_heating_setpoint_c")))] + (
             bands if (house["hvac_mode"] == 1).any() else [])  # fmt: skip
     base = "base " if scenario.get("controller", {}).get("mode") == "setpoint_reset" else ""
     for i, (mode, sp) in enumerate(bands):

@@ -9,6 +9,7 @@ explains every key).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from typing import Any
 
@@ -381,10 +382,18 @@ def setting(scenario: Mapping[str, Any], dotted: str) -> Any:
     Returns
     -------
     Any
-        ``scenario["run"]["step_s"]`` if there is one, else ``DEFAULTS["run"]["step_s"]``.
+        ``scenario["run"]["step_s"]`` if there is one, else ``DEFAULTS["run"]["step_s"]``
+        (a copy: a caller may change a list or a table it is given).
+
+    Examples
+    --------
+    >>> setting({"run": {"step_s": 30}}, "run.step_s")
+    30
+    >>> setting({"run": {}}, "run.step_s"), setting({}, "grid.svr.to_bus")
+    (60, 6)
     """
     *tables, key = dotted.split(".")
     default: Any = DEFAULTS
     for table in tables:
         scenario, default = scenario.get(table, {}), default[table]
-    return scenario.get(key, default[key])
+    return scenario[key] if key in scenario else copy.deepcopy(default[key])

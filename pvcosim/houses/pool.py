@@ -27,6 +27,7 @@ from pvcosim.houses.thermostat import (
     thermostat_step,
 )
 from pvcosim.plan import MIN_PER_DAY, S_PER_DAY, data_minute, data_span, data_step, minute_bounds
+from pvcosim.scenario_keys import setting
 
 # Weather fields the house FMU takes (the names of the weather message and of its inputs): the
 # sun position for the per-facade window and wall gains, the ground temperature for the slab.
@@ -64,7 +65,7 @@ class HousePool:
         n = len(self.ids)
         seed = scenario["run"]["seed"]
         #: Length of the run's steps [s] (``run.step_s``).
-        self.step_s = int(scenario["run"].get("step_s", 60))
+        self.step_s = int(setting(scenario, "run.step_s"))
         #: Anti-cycling minimum on and off times [s] (``houses.min_on_min``/``min_off_min``).
         self.min_on_s = 60 * int(self.h["min_on_min"])
         self.min_off_s = 60 * int(self.h["min_off_min"])

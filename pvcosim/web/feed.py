@@ -32,6 +32,7 @@ import numpy as np
 
 from pvcosim.monitor import drain
 from pvcosim.plan import steps_in
+from pvcosim.scenario_keys import setting
 
 # ANSI C84.1 range A at the service entrance [p.u.]: the recorder's, which its metrics use
 from pvcosim.services.recorder.results import ANSI_HIGH_PU, ANSI_LOW_PU
@@ -119,13 +120,14 @@ class Board:
 
     def set_plan(self, plan: dict[str, Any] | None) -> None:
         self.plan = plan
-        run = (plan or {}).get("scenario", {}).get("run", {})
-        self.step_s = int(run.get("step_s", 60))
+        scenario = (plan or {}).get("scenario", {})
+        run = scenario.get("run", {})
+        self.step_s = int(setting(scenario, "run.step_s"))
         if plan is not None:
-            self.record_from = steps_in(run.get("start_minute", 0), self.step_s)
+            self.record_from = steps_in(setting(scenario, "run.start_minute"), self.step_s)
             self.last_step = self.record_from + steps_in(run["minutes"], self.step_s) - 1
             grid = plan["scenario"].get("grid", {})
-            self.svr = bool(grid.get("svr", {}).get("enabled", False))
+            self.svr = bool(setting(scenario, "grid.svr.enabled"))
             self.monitored_bus = grid.get("monitored_bus")
             self.n_houses = len(plan.get("house_bus", [])) or None
         else:

@@ -39,6 +39,7 @@ from pvcosim.bus.participant import (
 )
 from pvcosim.bus.schema import gather_houses
 from pvcosim.plan import IDLE_REPORT_S, S_PER_DAY, Plan
+from pvcosim.scenario_keys import setting
 from pvcosim.services.recorder.results import (
     DailyMetrics,
     LagLog,
@@ -132,7 +133,7 @@ class Recorder:
         self.out.mkdir(parents=True, exist_ok=True)
         self.expected = {(t, s) for t, kind in INPUTS["recorder"] for s in plan.names_of(kind)}
         #: record.every_s: a row every so many seconds (0: every step)
-        self.every_s = int(plan.scenario.get("record", {}).get("every_s", 0))
+        self.every_s = int(setting(plan.scenario, "record.every_s"))
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
         self.next_step = plan.first_step
         self.stop_seen: dict[str, Any] | None = None  # a stop that came after an own error
