@@ -19,6 +19,41 @@ def add_arguments(r: argparse.ArgumentParser) -> None:
     )
     r.add_argument("--out", default=None, help="results folder (default out/<run id>)")
     size_options(r, "")
+    _run_keys(r)
+    r.add_argument(
+        "--device",
+        type=int,
+        action="append",
+        metavar="HOUSE",
+        help="house HOUSE's thermostat is a device in the loop (deploy.devices): it joins as "
+        "the one-house pool device-HOUSE, for which the line to join with is printed "
+        "(docs/realtime.md; repeatable)",
+    )
+    r.add_argument("--run-id", default=None, help="run id (default: the scenario's name)")
+    r.add_argument(
+        "--web",
+        default=None,
+        metavar="[HOST:]PORT",
+        help="serve the run's live dashboard there while it runs, e.g. 5006 (docs/dashboard.md)",
+    )
+    set_option(
+        r,
+        "set a scenario key, e.g. --set grid.svr.delay_s=120 --set run.seed=7 (repeatable; "
+        "the value is read as TOML, checked like the file's keys)",
+    )
+    r.add_argument(
+        "--external",
+        action="append",
+        metavar="NAME",
+        help="a participant this command does not start (e.g. controller): its credentials are "
+        "made and the line to join with is printed; the run waits for it (repeatable)",
+    )
+    service_options(r)
+
+
+def _run_keys(r: argparse.ArgumentParser) -> None:
+    """``--days``, ``--pools``, ``--checkpoint-every``, ``--warmup``, ``--step-s`` and
+    ``--realtime``: how long and how the run steps (keys of ``[run]``, and ``deploy.pools``)."""
     r.add_argument(
         "--days", type=int, default=None, help="number of whole days to simulate (run.days)"
     )
@@ -61,35 +96,6 @@ def add_arguments(r: argparse.ArgumentParser) -> None:
         "the run stops once a step ends run.realtime_tolerance_s (0.5) after its slot; a slot "
         "(step_s / FACTOR) must be 0.001-3600 s and FACTOR at most 10000",
     )
-    r.add_argument(
-        "--device",
-        type=int,
-        action="append",
-        metavar="HOUSE",
-        help="house HOUSE's thermostat is a device in the loop (deploy.devices): it joins as "
-        "the one-house pool device-HOUSE, for which the line to join with is printed "
-        "(docs/realtime.md; repeatable)",
-    )
-    r.add_argument("--run-id", default=None, help="run id (default: the scenario's name)")
-    r.add_argument(
-        "--web",
-        default=None,
-        metavar="[HOST:]PORT",
-        help="serve the run's live dashboard there while it runs, e.g. 5006 (docs/dashboard.md)",
-    )
-    set_option(
-        r,
-        "set a scenario key, e.g. --set grid.svr.delay_s=120 --set run.seed=7 (repeatable; "
-        "the value is read as TOML, checked like the file's keys)",
-    )
-    r.add_argument(
-        "--external",
-        action="append",
-        metavar="NAME",
-        help="a participant this command does not start (e.g. controller): its credentials are "
-        "made and the line to join with is printed; the run waits for it (repeatable)",
-    )
-    service_options(r)
 
 
 def handle(args: argparse.Namespace) -> int:
