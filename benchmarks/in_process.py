@@ -88,7 +88,7 @@ def make_models(plan, names=None):
 def weather_of(plan):
     """The orchestrator's weather message of step k (the weather at the run's step, as
     ``Orchestrator.release`` computes it)."""
-    from pvcosim.bus.schema import WEATHER_FIELDS
+    from pvcosim.interfaces import WEATHER_FIELDS
     from pvcosim.plan import data_step
     from pvcosim.weather.sources import load_weather, weather_at_steps
 

@@ -36,11 +36,11 @@ from pvcosim.bus.config import DEFAULT_ROUTER, open_session
 from pvcosim.bus.mirror import readers_line
 from pvcosim.bus.participant import Bus
 from pvcosim.bus.security import Identity
+from pvcosim.interfaces import MODULES
 from pvcosim.plan import Plan, PlanError
 from pvcosim.preflight import check_compose, check_run
+from pvcosim.results.files import read_manifest, write_manifest
 from pvcosim.scenario import ScenarioError
-from pvcosim.services.recorder.results import read_manifest, write_manifest
-from pvcosim.services.registry import MODULES
 
 GRACE_S = 5.0
 
@@ -772,7 +772,7 @@ def write_first_manifest(out: Path, plan: Plan) -> None:
     and pid): a run stopped before its recorder wrote its own (a disk full from the start)
     still leaves a folder ``recover`` and ``report`` recognise, and :func:`settle_results`
     writes why it stopped into it, within the room it reserves
-    (:func:`pvcosim.services.recorder.results.write_manifest`). The recorder replaces it."""
+    (:func:`pvcosim.results.files.write_manifest`). The recorder replaces it."""
     import platform
 
     sc = plan.scenario
@@ -964,7 +964,7 @@ def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, prog
             external: list[str], web: str | None = None) -> Path:  # fmt: skip
     """Write the plan into ``out``, start every service of it here and watch them to the end
     (and, with ``web``, the run's dashboard, stopped when the run ends)."""
-    from pvcosim.fmus.build import build_house_fmu, build_stepper
+    from pvcosim.houses.build import build_house_fmu, build_stepper
 
     plan_path = out / "plan.json"
     access = dashboard = None
@@ -1209,7 +1209,7 @@ def up(
     plan_path = work / "plan.json"
     plan.save(plan_path)
     if any(p["kind"] == "building_pool" for p in specs):
-        from pvcosim.fmus.build import build_house_fmu, build_stepper
+        from pvcosim.houses.build import build_house_fmu, build_stepper
 
         build_house_fmu()
         build_stepper()

@@ -227,7 +227,7 @@ class Results:
 
     @property
     def strategy(self) -> str:
-        from pvcosim.control.enforce import strategy_of
+        from pvcosim.interfaces import strategy_of
 
         c = self.scenario["controller"]
         return strategy_of({"controller": {"strategy": "auto", "options": {}, **c}})
@@ -280,7 +280,7 @@ class Results:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        from pvcosim.services.recorder.results import day_of_file
+        from pvcosim.results.tables import day_of_file
 
         path = self.dir / f"{name}.parquet"
         files = [path]  # a folder (every day), or one file (a run of before the day files)

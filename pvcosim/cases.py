@@ -68,9 +68,9 @@ QUANTITIES = (
 
 
 def scenario_dir() -> Path:
-    from pvcosim import deploy
+    from pvcosim.resources import data_dir
 
-    return Path(deploy.__file__).parent / "scenarios"
+    return data_dir("deploy") / "scenarios"
 
 
 # --------------------------------------------------------------------------- weather days

@@ -214,7 +214,7 @@ def _up(args: argparse.Namespace) -> int:
 
 
 def _build(_args: argparse.Namespace) -> int:
-    from pvcosim.fmus.build import build_house_fmu, build_stepper
+    from pvcosim.houses.build import build_house_fmu, build_stepper
 
     print(build_house_fmu(force=_args.force))
     print(build_stepper(force=_args.force))
@@ -818,7 +818,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     from pvcosim.bus.security import CredentialsError
     from pvcosim.deploy.launcher import Interrupted, LaunchError
-    from pvcosim.fmus.build import FmuBuildError
+    from pvcosim.houses.build import FmuBuildError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
     from pvcosim.recover import RecoverError

@@ -139,9 +139,9 @@ def unit_load_kva(scenario: dict[str, Any]) -> np.ndarray:
 
 
 def _unit_load(part: dict[str, Any]) -> np.ndarray:
-    from pvcosim.bus.schema import WEATHER_FIELDS
     from pvcosim.grid import placement
     from pvcosim.houses.pool import HousePool
+    from pvcosim.interfaces import WEATHER_FIELDS
     from pvcosim.plan import data_span, data_step, feeder_of, house_bus_of, minute_bounds, steps_in
     from pvcosim.weather.sources import load_weather, weather_at_steps
 

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from pvcosim.grid.placement import assign_houses
+from pvcosim.interfaces import MODULES, inputs_of
 from pvcosim.timebase import check_step_s
 
 ALWAYS = ("orchestrator", "recorder", "pv", "grid", "controller")
@@ -280,8 +281,6 @@ class Plan:
 
     def _data_edges(self) -> set[tuple[str, str]]:
         """``(producer kind, consumer kind)`` of every input between two simulators."""
-        from pvcosim.services.registry import inputs_of
-
         kinds = {p["kind"] for p in self.participants} - {"orchestrator", "recorder"}
         return {(p, c) for c in kinds for _, p in inputs_of(self.scenario, c) if p in kinds}
 
@@ -530,8 +529,6 @@ def make_plan(
 
 def check_services(services: list[dict[str, Any]], n_houses: int) -> list[str]:
     """Every problem of a participant list (names, kinds, house coverage)."""
-    from pvcosim.services.registry import MODULES
-
     errors: list[str] = []
     names = [s.get("name") for s in services]
     for name in sorted({x for x in names if names.count(x) > 1 and x}):

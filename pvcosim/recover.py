@@ -4,7 +4,7 @@ A recorder that finishes writes the tables as Parquet and a manifest that says "
 "aborted" with the reason. One that was killed, or lost its host, leaves its tables as Arrow
 streams in ``parts/`` and a manifest that still says "running". :func:`recover` merges the
 streams (every whole minute; a torn last batch is dropped, see
-:func:`pvcosim.services.recorder.results.finalize_tables`) and marks the manifest "aborted"
+:func:`pvcosim.results.tables.finalize_tables`) and marks the manifest "aborted"
 with what happened. It refuses while the recorder still runs on this host. ``pvcosim report``
 runs it on such a folder before it draws anything.
 """
@@ -18,7 +18,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from pvcosim.services.recorder.results import finalize_tables, read_manifest, write_manifest
+from pvcosim.results.files import read_manifest, write_manifest
+from pvcosim.results.tables import finalize_tables
 
 
 class RecoverError(RuntimeError):

@@ -309,7 +309,7 @@ def partial_note(d: str | Path) -> str | None:
     leave it out, while the heatmap (``year03``) shows it as far as it goes."""
     import pyarrow.parquet as pq
 
-    from pvcosim.services.recorder.results import day_of_file
+    from pvcosim.results.tables import day_of_file
 
     d = Path(d)
     note = aborted_note(d)
@@ -711,7 +711,8 @@ def year_figures(
     """
     import pyarrow.parquet as pq
 
-    from pvcosim.services.recorder.results import DAILY_COLUMNS, day_of_file
+    from pvcosim.results.metrics import DAILY_COLUMNS
+    from pvcosim.results.tables import day_of_file
 
     plt = pyplot()
     from pvcosim.api import load

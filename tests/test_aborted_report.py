@@ -26,7 +26,7 @@ import pytest
 from procs import free_port, kill_quietly, pid_alive
 from test_e2e import children_of
 
-from pvcosim.services.recorder.results import stream_max_t_s
+from pvcosim.results.tables import stream_max_t_s
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE3 = ROOT / "deploy" / "scenarios" / "case3.toml"

@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from pvcosim import interfaces
 from pvcosim.bus import schema
 from pvcosim.bus.codec import decode, encode
 from pvcosim.plan import make_plan
@@ -197,7 +198,7 @@ def test_a_weather_block_is_checked_whole_and_taken_step_by_step():
     assert [k for k, _ in got] == list(range(NEXT, NEXT + 10))
     for i, (k, w) in enumerate(got):
         assert w["t_out_c"] == 20.0 + i and type(w["t_out_c"]) is float
-        assert set(w) == {"run", "step", "sender", *schema.WEATHER_FIELDS} and w["step"] == k
+        assert set(w) == {"run", "step", "sender", *interfaces.WEATHER_FIELDS} and w["step"] == k
     short = valid("weather")
     short["steps"] = 9
     refused("weather", short, "steps is 9, not 10 (the plan's block from step 100)")

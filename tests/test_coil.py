@@ -16,7 +16,7 @@ psy = pytest.importorskip("psychrolib")
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmu_slave import Slave  # noqa: E402
 
-from pvcosim.fmus import build  # noqa: E402
+from pvcosim.houses import build  # noqa: E402
 from pvcosim.houses import params as P  # noqa: E402
 
 psy.SetUnitSystem(psy.SI)

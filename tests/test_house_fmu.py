@@ -19,7 +19,7 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy.validation import validate_fmu  # noqa: E402
 from fmu_slave import Slave  # noqa: E402
 
-from pvcosim.fmus import build  # noqa: E402
+from pvcosim.houses import build  # noqa: E402
 from pvcosim.houses.fmu_pool import HouseFmuError, HouseFmuSet, shared_unzip  # noqa: E402
 from pvcosim.houses.params import NON_FMU_KEYS, house_parameters, wet_bulb_c  # noqa: E402
 
@@ -99,7 +99,7 @@ def test_compiler_failure_names_command_and_stderr(tmp_path, monkeypatch):
 
 def test_concurrent_builds_publish_one_valid_file(tmp_path):
     env = {**os.environ, "PVCOSIM_CACHE": str(tmp_path)}
-    cmd = [sys.executable, "-m", "pvcosim.fmus.build", "--force"]
+    cmd = [sys.executable, "-m", "pvcosim.houses.build", "--force"]
     procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True) for _ in range(2)]
     paths = [p.communicate(timeout=60)[0].split() for p in procs]
     assert [p.returncode for p in procs] == [0, 0]
@@ -730,7 +730,7 @@ def test_eco_cutout(slave_factory):
 
 
 def test_model_description_source_matches_package(md):
-    here = pathlib.Path(build.__file__).parent / "house" / "modelDescription.xml"
+    here = build.SOURCE_DIR / "modelDescription.xml"
     root = ET.parse(here).getroot()
     assert root.get("guid") == md.guid
     assert "house.c" in [f.get("name") for f in root.iter("File")]
@@ -739,6 +739,6 @@ def test_model_description_source_matches_package(md):
 def test_model_description_is_the_generated_one():
     """modelDescription.xml is what gen_model_description.py makes from HOUSE_VARS (same
     variables, order, kinds, units and starts as the C table)."""
-    gen = pathlib.Path(build.__file__).parent / "house" / "gen_model_description.py"
+    gen = build.SOURCE_DIR / "gen_model_description.py"
     res = subprocess.run([sys.executable, str(gen), "--check"], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr

@@ -332,7 +332,7 @@ def _pool_run(s, minutes=60):
 def test_the_projects_fmu_through_the_generic_path_is_the_rc_model(tmp_path):
     """houses.model = "fmu" with pvcosim's own FMU and its parameters is the built-in RC
     model, value for value."""
-    from pvcosim.fmus.build import build_house_fmu
+    from pvcosim.houses.build import build_house_fmu
 
     fmu = tmp_path / "myhouse.fmu"
     fmu.write_bytes(build_house_fmu().read_bytes())
@@ -347,7 +347,7 @@ def test_the_projects_fmu_through_the_generic_path_is_the_rc_model(tmp_path):
 def test_a_renamed_fmu_variable_is_found_through_the_map(tmp_path):
     """A map that renames names an FMU variable that does not exist: every wrong entry is
     reported before minute 0, with the variable and the FMU."""
-    from pvcosim.fmus.build import build_house_fmu
+    from pvcosim.houses.build import build_house_fmu
 
     fmu = tmp_path / "myhouse.fmu"
     fmu.write_bytes(build_house_fmu().read_bytes())
@@ -445,7 +445,7 @@ def test_the_generic_fmu_path_runs_end_to_end_as_the_rc_model(tmp_path, router_e
 
     from procs import free_port
 
-    from pvcosim.fmus.build import build_house_fmu
+    from pvcosim.houses.build import build_house_fmu
 
     fmu = tmp_path / "own house.fmu"
     fmu.write_bytes(build_house_fmu().read_bytes())

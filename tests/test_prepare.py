@@ -79,7 +79,7 @@ def test_a_model_without_prepare_is_not_handed_early_inputs():
 def weather_of(plan):
     """The weather of step k as a one-step message (benchmarks/in_process.py does the same;
     the models take a step's weather from it as from the orchestrator's block)."""
-    from pvcosim.bus.schema import WEATHER_FIELDS
+    from pvcosim.interfaces import WEATHER_FIELDS
     from pvcosim.plan import data_step
     from pvcosim.weather.sources import load_weather, weather_at_steps
 

@@ -22,8 +22,8 @@ from procs import run_with_external
 from test_e2e import ROOT, cli, run_ok
 
 from pvcosim.plan import PlanError, make_plan
+from pvcosim.results.files import LagLog
 from pvcosim.scenario import ScenarioError, from_dict
-from pvcosim.services.recorder.results import LagLog
 
 CASE3 = ROOT / "deploy" / "scenarios" / "case3.toml"
 DEVICE = ROOT / "docs" / "examples" / "device_thermostat.py"

@@ -9,14 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pvcosim.services.recorder.results import (
-    MANIFEST_ROOM,
-    TABLES,
-    TableWriter,
-    finalize_tables,
-    read_manifest,
-    write_manifest,
-)
+from pvcosim.results.files import MANIFEST_ROOM, read_manifest, write_manifest
+from pvcosim.results.tables import TABLES, TableWriter, finalize_tables
 
 
 def _columns(table, k):
@@ -41,7 +35,7 @@ def _write_minutes(out, minutes, tables=TABLES):
 def test_rows_are_written_at_a_flush_as_one_batch(tmp_path):
     """Appended minutes wait for the flush (the recorder's block end), then go as one record
     batch; a close writes what is left."""
-    from pvcosim.services.recorder.results import read_stream
+    from pvcosim.results.tables import read_stream
 
     w = TableWriter(tmp_path, "bus")
     for k in range(3):
@@ -127,7 +121,7 @@ def test_the_manifest_keeps_room_for_its_last_word(tmp_path, monkeypatch):
 def test_each_day_becomes_its_own_parquet_file_as_it_ends(tmp_path):
     """A run over midnight: day 0 is written as Parquet when the first minute of day 1
     arrives (its stream removed); the rest at the end; the folder reads as one table."""
-    from pvcosim.services.recorder.results import day_file
+    from pvcosim.results.tables import day_file
 
     writers = {t: TableWriter(tmp_path, t) for t in TABLES}
     for k in range(1438, 1443):
@@ -165,7 +159,7 @@ def test_a_crash_on_the_second_day_keeps_the_first_whole(tmp_path):
 
 
 def test_daily_metrics_are_a_row_per_day(tmp_path):
-    from pvcosim.services.recorder.results import DAILY_COLUMNS, DailyMetrics, Metrics
+    from pvcosim.results.metrics import DAILY_COLUMNS, DailyMetrics, Metrics
 
     whole = Metrics(2, 0.5, svr=True, monitored_bus=3)
     daily = DailyMetrics(tmp_path / "days.csv")

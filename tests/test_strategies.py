@@ -182,15 +182,15 @@ def test_every_shipped_strategy_gives_well_formed_commands_over_random_states(na
 @pytest.mark.parametrize("date", ["2019-01-15", "2019-07-15"])
 def test_the_none_strategy_never_commands_so_the_pools_need_not_wait_for_it(date):
     """Cases 1 and 2 (strategy "none"): the pools take no commands message
-    (``registry.inputs_of``) and the controller sends none. That keeps the results only if
+    (``interfaces.inputs_of``) and the controller sends none. That keeps the results only if
     the strategy never commands: a pool fed the controller's commands of every minute before
     steps exactly as one fed none, over an hour of a winter and a summer day in "auto" (and
     one fed commands does not: the comparison can tell)."""
     from pvcosim.bus.schema import gather_houses
     from pvcosim.houses.pool import HousePool
+    from pvcosim.interfaces import inputs_of
     from pvcosim.plan import data_minute
     from pvcosim.services.controller.service import ControllerService
-    from pvcosim.services.registry import inputs_of
     from pvcosim.weather.sources import load_weather
 
     s = from_dict(

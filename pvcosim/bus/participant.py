@@ -36,6 +36,7 @@ from typing import Any
 
 import zenoh
 
+from pvcosim import interfaces
 from pvcosim.bus import recovery, schema, topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
@@ -49,6 +50,7 @@ from pvcosim.bus.security import (
     read_identity,
 )
 from pvcosim.checkpoint import CheckpointError
+from pvcosim.errors import SetupError, StepError
 from pvcosim.plan import IDLE_REPORT_S, Plan
 
 log = logging.getLogger("pvcosim")
@@ -56,15 +58,6 @@ log = logging.getLogger("pvcosim")
 
 class BusError(RuntimeError):
     """The co-simulation cannot go on (a peer died, stayed silent, or the run was aborted)."""
-
-
-class SetupError(RuntimeError):
-    """A model that cannot set up (e.g. a user's strategy raised); the message is complete,
-    the service exits with it and no traceback."""
-
-
-class StepError(RuntimeError):
-    """A model's own account of why its step failed: the message names what and the step."""
 
 
 class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
@@ -293,11 +286,9 @@ def input_lags(plan: Plan, kind: str) -> list[tuple[str, str, int]]:
     An input produced in an earlier stage than the consumer's has lag 0; one produced in the
     same or a later stage has lag 1. Observers (no stage) take everything at lag 0.
     """
-    from pvcosim.services import registry
-
     my_stage = plan.stage_of(kind)
     out = []
-    for topic, producer_kind in registry.inputs_of(plan.scenario, kind):
+    for topic, producer_kind in interfaces.inputs_of(plan.scenario, kind):
         p_stage = plan.stage_of(producer_kind)
         same_step = my_stage is None or (p_stage is not None and p_stage < my_stage)
         for sender in plan.names_of(producer_kind):
@@ -416,9 +407,7 @@ class ParticipantLoop:
         # The router's own token: peers keep their direct links when the router dies (its
         # launcher killed, say), so they leave when it does.
         self.bus.watch_liveliness(topics.router_alive(run), "router", history=True)
-        from pvcosim.services import registry
-
-        outputs = registry.OUTPUTS.get(self.model.kind, ())
+        outputs = interfaces.OUTPUTS.get(self.model.kind, ())
         keys = [topics.data(run, t, self.model.name) for t in outputs]
         self.bus.serve(keys, recovery.keep_steps(self.plan))
         self.bus.announce()

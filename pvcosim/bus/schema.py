@@ -19,10 +19,12 @@ is the second line should the first ever be misconfigured.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from pvcosim import interfaces
+from pvcosim.interfaces import TOPICS, WEATHER_FIELDS, Field
 
 
 def gather_houses(messages: dict) -> dict[str, np.ndarray]:
@@ -38,116 +40,18 @@ class MessageError(RuntimeError):
     """A received message that cannot be used; names key, sender and problems."""
 
 
-@dataclass(frozen=True)
-class Field:
-    """One field of a message.
-
-    ``kind``: ``"float"``, ``"int"``, ``"bool"``, ``"str"``, ``"counts"`` (a map of names to
-    integers), ``"values"`` (a map of at most 64 names of at most 40 characters to numbers, NaN
-    allowed) or ``"list"``. ``length``: None for a scalar, else the array length the plan
-    gives: ``"pool"`` (the sender's houses), ``"houses"`` (every house) or ``"buses"`` (the
-    feeder's). ``nullable``: may be null. ``values``: the allowed values.
-    """
-
-    kind: str
-    length: str | None = None
-    nullable: bool = False
-    values: tuple | None = None
-
-
-def _fields(kind: str, length: str | None, *names: str, **extra) -> dict[str, Field]:
-    return {n: Field(kind, length, **extra) for n in names}
-
-
-WEATHER_FIELDS = (
-    "ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c",
-    "sun_zenith_deg", "sun_azimuth_deg", "t_ground_c",
-)  # fmt: skip
-
-#: The weather of one step, as a receiver's model gets it.
-WEATHER = _fields("float", None, *WEATHER_FIELDS)
-
-#: The weather of one release block on the bus: ``step`` is the block's first step,
-#: ``steps`` its length, each field an array of that length (the orchestrator's block of the
-#: plan, :meth:`pvcosim.plan.Plan.block_end`). A receiver checks the block whole, then takes it
-#: as one message of :data:`WEATHER` per step (:meth:`InboundCheck.messages`).
-WEATHER_BLOCK = {"steps": Field("int"), **_fields("float", "block", *WEATHER_FIELDS)}
-
-HOUSES = {
-    **_fields("int", "pool", "house", "bus", "hvac_lockout_s", "dhw_lockout_s"),
-    **_fields(
-        "float",
-        "pool",
-        "p_kw",
-        "q_kvar",
-        "p_hvac_kw",
-        "p_dhw_kw",
-        "t_zone_c",
-        "t_tank_c",
-        "hvac_setpoint_c",
-        "dhw_setpoint_c",
-        "p_hvac_nom_kw",
-        "p_dhw_nom_kw",
-        "occupants",
-    ),  # fmt: skip
-    **_fields("bool", "pool", "hvac_on", "dhw_on"),
-    "hvac_mode": Field("int", "pool", values=(-1, 1)),
-}
-
-PV = {"bus": Field("int", "buses"), "p_pv_kw": Field("float", "buses")}
-
-GRID = {
-    "bus": Field("int", "buses"),
-    **_fields(
-        "float",
-        "buses",
-        "v_pu",
-        "p_load_kw",
-        "q_load_kvar",
-        "p_pv_kw",
-        "dv_dp_pu_per_kw",
-        "dv_dq_pu_per_kvar",
-    ),  # fmt: skip
-    "tap": Field("int", nullable=True),
-    **_fields(
-        "int",
-        None,
-        "tap_moves",
-        "tap_backstop",
-        "monitored_bus",
-        "iterations",
-        "lin_err_worst_bus",
-        "sens_bus",
-    ),  # fmt: skip
-    **_fields("float", None, "v_control_pu", "p_loss_kw", "lin_err_max_pu", "lin_err_mean_pu"),
-}
-
-#: The flexibility available and procured [kW, nominal powers] (also the recorder's columns).
-FLEX_KW = (
-    "flex_hvac_up_kw", "flex_hvac_down_kw", "flex_dhw_up_kw", "flex_dhw_down_kw",
-    "used_hvac_up_kw", "used_hvac_down_kw", "used_dhw_up_kw", "used_dhw_down_kw",
-)  # fmt: skip
-
-FLEX = {
-    **_fields("float", None, *FLEX_KW, "hvac_setpoint_c"),
-    "groups": Field("counts"),
-    "v_pred_pu": Field("float", nullable=True),
-    # the direction in which the controller's flexibility is exhausted (-1 ramp-down, +1
-    # ramp-up, 0 neither; null: the strategy does not say): what a regulator that lets the
-    # load flexibility go first (grid.svr.coordination) waits for
-    "exhausted": Field("int", nullable=True, values=(-1, 0, 1)),
-    # commands and setpoints the service dropped or clipped (pvcosim.control.enforce)
-    "refused": Field("counts"),
-    # the strategy's own recorded values (``ctl_<name>`` columns; NaN: not given)
-    "record": Field("values"),
-}
-
-COMMANDS = {
-    "house": Field("int", "houses"),
-    "hvac_cmd": Field("int", "houses", values=(-1, 0, 1)),
-    "dhw_cmd": Field("int", "houses", values=(-1, 0, 1)),
-    "hvac_setpoint_c": Field("float", "houses", nullable=True),  # null: houses keep their own
-}
+#: The fields of every topic's messages, from the simulators' declaration
+#: (:data:`pvcosim.interfaces.TOPICS`): the weather of one release block on the bus
+#: (``step`` is the block's first step, ``steps`` its length, each field an array of that
+#: length: :meth:`pvcosim.plan.Plan.block_end`; a receiver checks the block whole, then takes
+#: it as one message of :data:`WEATHER` per step, :meth:`InboundCheck.messages`), then the
+#: houses of a pool, the PV, the grid, the controller's flexibility report and its commands.
+WEATHER_BLOCK = TOPICS["weather"].fields
+HOUSES = TOPICS["houses"].fields
+PV = TOPICS["pv"].fields
+GRID = TOPICS["grid"].fields
+FLEX = TOPICS["flex"].fields
+COMMANDS = TOPICS["commands"].fields
 
 #: The field of a batched message: the per-step payloads (without ``run``, ``step`` and
 #: ``sender``) of the steps ``step``, ``step + 1``, ... of one block, in order. The
@@ -157,14 +61,7 @@ COMMANDS = {
 BATCH = "batch"
 
 #: Interface variables: ``data/<topic>/<sender>``.
-DATA = {
-    "weather": WEATHER_BLOCK,
-    "houses": HOUSES,
-    "pv": PV,
-    "grid": GRID,
-    "flex": FLEX,
-    "commands": COMMANDS,
-}
+DATA = {name: t.fields for name, t in TOPICS.items()}
 
 REPORT = {
     "status": Field("str", values=("ok", "error")),
@@ -352,7 +249,7 @@ class InboundCheck:
         The run plan (participants, houses of each pool, the feeder through the scenario).
     kind : str
         The receiver's kind: which topics and producers it accepts
-        (:data:`pvcosim.services.registry.INPUTS`).
+        (:func:`pvcosim.interfaces.inputs_of`).
     ahead_steps : int
         How many steps beyond the receiver's next step a producer can be at most; a message
         further ahead was not released by the orchestrator.
@@ -360,7 +257,6 @@ class InboundCheck:
 
     def __init__(self, plan, kind: str, ahead_steps: int):
         from pvcosim.plan import feeder_of
-        from pvcosim.services import registry
 
         self.plan = plan
         self.run_id = plan.run_id
@@ -368,7 +264,7 @@ class InboundCheck:
         self.first = plan.first_step
         self.last = plan.last_step
         self.producers: dict[str, set[str]] = {}
-        for topic, producer_kind in registry.inputs_of(plan.scenario, kind):
+        for topic, producer_kind in interfaces.inputs_of(plan.scenario, kind):
             self.producers.setdefault(topic, set()).update(plan.names_of(producer_kind))
         batched = plan.batched_kinds
         self.batched = {p["name"] for p in plan.participants if p["kind"] in batched}

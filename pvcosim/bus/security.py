@@ -276,7 +276,7 @@ def rights(plan, name: str) -> dict[str, list[str]]:
         missed; ``pull``: the data it may ask for so (a participant's inputs; the launchers
         and the monitor ask for nothing).
     """
-    from pvcosim.services import registry
+    from pvcosim import interfaces
 
     run = plan.run_id
     b = topics.base(run)
@@ -289,14 +289,14 @@ def rights(plan, name: str) -> dict[str, list[str]]:
         return {"publish": [], "subscribe": subs, "token": [], "watch": [f"{b}/alive/**"],
                 "serve": [], "pull": []}  # fmt: skip
     kind = plan.participant(name)["kind"]
-    publish = [topics.data(run, t, name) for t in registry.OUTPUTS[kind]]
+    publish = [topics.data(run, t, name) for t in interfaces.OUTPUTS[kind]]
     if kind == "orchestrator":
         publish += [topics.tick(run), topics.stop(run), topics.status(run)]
         subs = [topics.report_all(run)]
         watch = [f"{b}/alive/**"]
     else:
         publish.append(topics.report(run, name))
-        subs = [topics.data_all(run, t) for t, _ in registry.inputs_of(plan.scenario, kind)]
+        subs = [topics.data_all(run, t) for t, _ in interfaces.inputs_of(plan.scenario, kind)]
         subs += [topics.tick(run), topics.stop(run)]
         if kind == "recorder":
             subs.append(topics.status(run))

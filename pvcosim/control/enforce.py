@@ -28,7 +28,6 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.bus.participant import StepError
 from pvcosim.control import flexibility as fx
 from pvcosim.control import voltage_control as vc
 from pvcosim.control.api import Commands, ControlSetup, GridState, HouseState, Observation
@@ -38,8 +37,10 @@ from pvcosim.control.strategies import (
     options_of,
     resolve,
 )
+from pvcosim.errors import StepError
 from pvcosim.grid import placement
 from pvcosim.houses.thermostat import HEATING
+from pvcosim.interfaces import strategy_of
 from pvcosim.plan import MIN_PER_DAY, Plan, feeder_of
 
 
@@ -50,15 +51,6 @@ class StrategyFailure(StepError):  # noqa: N818 - reads as "the strategy's failu
 #: What the house states alone give of an observation (:meth:`StrategyRunner.houses_view`):
 #: the houses, their HVAC units and their water heaters.
 HousesView = tuple[HouseState, vc.Units, vc.Units]
-
-
-def strategy_of(scenario: dict[str, Any]) -> str:
-    """The strategy a scenario runs: ``controller.strategy``, where ``"auto"`` (the default)
-    is ``"priority"`` with ``controller.mode = "voltage_support"`` and ``"none"`` otherwise."""
-    c = scenario["controller"]
-    if c["mode"] == "none":
-        return "none"
-    return "priority" if c["strategy"] == "auto" else c["strategy"]
 
 
 def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str, Any], list[str]]:
@@ -354,7 +346,7 @@ class StrategyRunner:
 
     def forecast(self, minute: int, horizon_min: int) -> dict[str, np.ndarray]:
         """The weather of minutes ``minute+1 .. minute+horizon_min`` (within the run)."""
-        from pvcosim.bus.schema import WEATHER_FIELDS
+        from pvcosim.interfaces import WEATHER_FIELDS
 
         end = self.setup.last_minute
         ms = np.arange(minute + 1, min(minute + 1 + int(horizon_min), end), dtype=np.int64)

@@ -33,10 +33,11 @@ import math
 import tomllib
 from collections import deque
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from pvcosim.resources import data_dir
 
 __all__ = [
     "FEEDER_FORMAT",
@@ -317,9 +318,8 @@ class Feeder:
 # ---------------------------------------------------------------------- IEEE 33-bus
 @functools.cache
 def _read_built_in(name: str) -> Feeder:
-    """The feeder file of a built-in feeder, shipped as package data (read once)."""
-    with resources.as_file(resources.files("pvcosim.deploy") / "feeders" / f"{name}.toml") as p:
-        return load_feeder(p)
+    """The feeder file of a built-in feeder, shipped in the ``deploy`` folder (read once)."""
+    return load_feeder(data_dir("deploy") / "feeders" / f"{name}.toml")
 
 
 def _built_in(name: str, base_mva: float) -> Feeder:

@@ -70,7 +70,7 @@ def _step_all():
     """The C stepping loop (built into the cache on first use), loaded once per process."""
     global _STEP_ALL
     if _STEP_ALL is None:
-        from pvcosim.fmus.build import build_stepper
+        from pvcosim.houses.build import build_stepper
 
         fn = ctypes.CDLL(str(build_stepper())).step_all
         fn.restype = ctypes.c_long
@@ -100,7 +100,7 @@ class HouseFmuSet:
     Parameters
     ----------
     fmu_path : str or pathlib.Path
-        The built house FMU (``pvcosim.fmus.build.build_house_fmu()``).
+        The built house FMU (``pvcosim.houses.build.build_house_fmu()``).
     house_ids : numpy.ndarray
         House ids, one instance each, in this order.
     params : dict[str, numpy.ndarray]

@@ -87,7 +87,7 @@ def fmu_problems(path: str, variables: Mapping[str, str]) -> list[str]:
 
 def cached_copy(path: str | os.PathLike) -> pathlib.Path:
     """The FMU copied into ``$PVCOSIM_CACHE/fmus/user-<sha12>.fmu`` (atomic, reused)."""
-    from pvcosim.fmus.build import cache_dir
+    from pvcosim.houses.build import cache_dir
 
     src = pathlib.Path(path)
     digest = hashlib.sha256(src.read_bytes()).hexdigest()[:12]

@@ -126,7 +126,7 @@ class HousePool:
 
     def _house_models(self, scenario: dict[str, Any], fmu_path, b: dict[str, int]):
         """The pool's house models: one instance or state per house (``houses.model``)."""
-        from pvcosim.fmus.build import build_house_fmu
+        from pvcosim.houses.build import build_house_fmu
 
         if self.model == "rc":
             return HouseFmuSet(fmu_path or build_house_fmu(), self.ids, self.params)

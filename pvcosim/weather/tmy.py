@@ -33,13 +33,13 @@ import logging
 import math
 import statistics
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pvcosim.rand import entity_rng
+from pvcosim.resources import data_dir
 from pvcosim.weather.sources import (
     T_ANNUAL_MEAN_C,
     T_MONTHLY_RANGE_C,
@@ -252,8 +252,8 @@ def _calendar() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def default_path() -> Path:
-    """The shipped Tucson EPW file (package data of ``pvcosim.deploy``)."""
-    return Path(str(resources.files("pvcosim.deploy").joinpath("weather", TUCSON_EPW)))
+    """The shipped Tucson EPW file (data of the ``deploy`` folder)."""
+    return data_dir("deploy") / "weather" / TUCSON_EPW
 
 
 def _text_buffer(path: Path) -> io.StringIO:

@@ -34,7 +34,7 @@ from pvcosim.monitor import drain
 from pvcosim.plan import steps_in
 
 # ANSI C84.1 range A at the service entrance [p.u.]: the recorder's, which its metrics use
-from pvcosim.services.recorder.results import ANSI_HIGH_PU, ANSI_LOW_PU
+from pvcosim.results.metrics import ANSI_HIGH_PU, ANSI_LOW_PU
 
 #: Rows kept per series (the oldest go beyond): two days of minutes.
 KEEP_ROWS = 2 * 1440

@@ -2,7 +2,7 @@
 
 Each step k: take the weather of k and the controller's commands of k-1 (none where the
 strategy is ``"none"``, or the controller did not act at k-1:
-:func:`pvcosim.services.registry.inputs_of`, :meth:`pvcosim.plan.Plan.acts_at`), step the pool's
+:func:`pvcosim.interfaces.inputs_of`, :meth:`pvcosim.plan.Plan.acts_at`), step the pool's
 houses (:class:`pvcosim.houses.pool.HousePool`) and publish their state. A pool may hold any
 subset of the houses; every random draw is keyed by (seed, house id), so a house behaves the
 same in whichever pool or host it runs.
@@ -30,7 +30,7 @@ class BuildingPool(Participant):
     def step(self, k, inputs):
         weather = inputs["weather"]["orchestrator"]
         # None: no commands yet (the first step), none sent at k-1 (the controller acts once a
-        # period), or none in this run (registry.inputs_of)
+        # period), or none in this run (interfaces.inputs_of)
         commands = next(iter(inputs.get("commands", {}).values()), None)
         return {"houses": self.pool.step(k, weather, commands)}
 

@@ -11,7 +11,7 @@ available flexibility (Fig. 9) and the commands, which take effect at step k+1. 
 raises or returns malformed commands stops the run with its name, the minute and the problem.
 With ``controller.mode = "none"`` (Cases 1 and 2) the strategy is ``"none"``: no command; the
 controller publishes only the flexibility, and the pools step without waiting for it
-(:func:`pvcosim.services.registry.inputs_of`).
+(:func:`pvcosim.interfaces.inputs_of`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from __future__ import annotations
 from pvcosim.bus.participant import Participant, service_main
 from pvcosim.bus.schema import gather_houses
 from pvcosim.control.enforce import StrategyRunner
-from pvcosim.services.registry import inputs_of
+from pvcosim.interfaces import inputs_of
 
 
 class ControllerService(Participant):

@@ -25,8 +25,8 @@ from pvcosim.grid import placement
 from pvcosim.grid.lindistflow import LinDistFlow, surrogate_error
 from pvcosim.grid.powerflow import PowerFlowModel
 from pvcosim.grid.svr import svr_ratio, svr_step_s
+from pvcosim.interfaces import inputs_of
 from pvcosim.plan import feeder_of
-from pvcosim.services.registry import inputs_of
 
 
 class GridService(Participant):

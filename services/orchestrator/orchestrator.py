@@ -32,8 +32,8 @@ import numpy as np
 
 from pvcosim.bus import recovery, schema, topics
 from pvcosim.bus.participant import Bus, BusError, needs_release
-from pvcosim.bus.schema import WEATHER_FIELDS
 from pvcosim.bus.security import ROUTER
+from pvcosim.interfaces import WEATHER_FIELDS
 from pvcosim.plan import Plan, data_step
 from pvcosim.weather.sources import Weather, weather_at_steps
 

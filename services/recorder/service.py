@@ -38,39 +38,20 @@ from pvcosim.bus.participant import (
     topic_and_sender,
 )
 from pvcosim.bus.schema import gather_houses
+from pvcosim.interfaces import FLEX_KW, INPUTS, TOPICS
 from pvcosim.plan import IDLE_REPORT_S, S_PER_DAY, Plan
-from pvcosim.services.recorder.results import (
-    DailyMetrics,
-    LagLog,
-    Metrics,
-    TableWriter,
-    cut_tables_after,
-    finalize_tables,
-    read_manifest,
-    write_json,
-    write_manifest,
-)
-from pvcosim.services.registry import INPUTS
+from pvcosim.results.files import LagLog, read_manifest, write_json, write_manifest
+from pvcosim.results.metrics import DailyMetrics, Metrics
+from pvcosim.results.tables import TableWriter, cut_tables_after, finalize_tables
 
 log = logging.getLogger("pvcosim.recorder")
 
 #: How often the recorder reads the data waiting in Zenoh's channels [s].
 DRAIN_S = 0.02
 
-HOUSE_COLUMNS = (
-    "bus",
-    "p_kw",
-    "q_kvar",
-    "p_hvac_kw",
-    "p_dhw_kw",
-    "t_zone_c",
-    "t_tank_c",
-    "hvac_on",
-    "dhw_on",
-    "hvac_setpoint_c",
-    "occupants",
-)
-FLEX_COLUMNS = schema.FLEX_KW
+#: The house table's columns: the houses' fields the simulators' declaration records.
+HOUSE_COLUMNS = tuple(n for n, f in TOPICS["houses"].fields.items() if f.recorded)
+FLEX_COLUMNS = FLEX_KW
 PACKAGES = (
     "pvcosim",
     "eclipse-zenoh",

@@ -28,11 +28,11 @@ import subprocess
 import sys
 from typing import Any
 
-from pvcosim.bus.participant import SetupError
 from pvcosim.control.strategies.broadcast import Broadcast
 from pvcosim.control.strategies.local_droop import LocalDroop
 from pvcosim.control.strategies.precool import Precool
 from pvcosim.control.strategies.priority import NoControl, Priority
+from pvcosim.errors import SetupError
 from pvcosim.scenario import same_type
 
 BUILT_IN: dict[str, type] = {

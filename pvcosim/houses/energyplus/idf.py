@@ -30,9 +30,9 @@ import pathlib
 
 
 def _source_idf() -> pathlib.Path:
-    import pvcosim.fmus
+    from pvcosim.resources import data_dir
 
-    return pathlib.Path(pvcosim.fmus.__file__).parent / "energyplus" / SOURCE_NAME
+    return data_dir("fmus") / "energyplus" / SOURCE_NAME
 
 
 SOURCE_NAME = "SingleFamilyHouse_HP_Slab.v9.6.idf"

@@ -11,7 +11,9 @@ so a reader never sees a half-written file.
 points of many instances, see that file) into ``$PVCOSIM_CACHE/fmus/step_all-<hash>.so`` the
 same way.
 
-Run ``python -m pvcosim.fmus.build [--force]`` to build both and print the paths.
+The sources are data of the checkout's (or the installed package's) ``fmus/`` folder
+(:func:`pvcosim.resources.data_dir`). Run ``python -m pvcosim.houses.build [--force]`` to
+build both and print the paths.
 """
 
 from __future__ import annotations
@@ -25,10 +27,12 @@ import sys
 import tempfile
 import zipfile
 
-SOURCE_DIR = pathlib.Path(__file__).parent / "house"
+from pvcosim.resources import data_dir
+
+SOURCE_DIR = data_dir("fmus") / "house"
 MODEL_IDENTIFIER = "house"
 SOURCE_FILES = ("house.c",)
-STEPPER_SOURCE = pathlib.Path(__file__).parent / "stepper" / "step_all.c"
+STEPPER_SOURCE = data_dir("fmus") / "stepper" / "step_all.c"
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden")
 
 
@@ -150,8 +154,8 @@ def build_stepper(force: bool = False) -> pathlib.Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m pvcosim.fmus.build``: build the house FMU and the stepper, print the paths."""
-    ap = argparse.ArgumentParser(prog="python -m pvcosim.fmus.build", description=__doc__)
+    """``python -m pvcosim.houses.build``: build the house FMU and the stepper, print the paths."""
+    ap = argparse.ArgumentParser(prog="python -m pvcosim.houses.build", description=__doc__)
     ap.add_argument("--force", action="store_true", help="rebuild even if cached")
     args = ap.parse_args(argv)
     try:
