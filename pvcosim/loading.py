@@ -146,16 +146,12 @@ def _unit_load(part: dict[str, Any]) -> np.ndarray:
     from pvcosim.weather.sources import load_weather, weather_at_steps
 
     scenario = part  # decoded from its key: the caller's scenario is not shared
-    run, h, g = scenario["run"], scenario["houses"], scenario["grid"]
+    run = scenario["run"]
     step_s = int(run["step_s"])
     feeder = feeder_of(scenario)
     hb = house_bus_of(scenario)
-    pf = float(g["power_factor"])
-    scale = placement.house_load_scale(
-        hb, feeder.bus, feeder.s_kva, h["peak_share_of_bus"], 1.0, pf
-    )
-    index = {int(b): i for i, b in enumerate(feeder.bus)}
-    weight = scale[np.array([index[int(b)] for b in hb], dtype=np.int64)] / pf
+    per_kw = placement.house_loading(scenario, feeder, hb, house_peak_kw=1.0)
+    weight = per_kw.house_scale / per_kw.power_factor
     b = minute_bounds(scenario)
     first, record_from = steps_in(b["first"], step_s), steps_in(b["record_from"], step_s)
     end = steps_in(b["end"], step_s)

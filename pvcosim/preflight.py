@@ -95,16 +95,8 @@ def power_flow_problems(s: dict[str, Any], plan: Plan) -> list[str]:
 
     feeder = feeder_of(s)
     g, h = s["grid"], s["houses"]
-    index = {int(b): i for i, b in enumerate(feeder.bus)}
-    house_bus_index = np.array([index[int(b)] for b in plan.house_bus], dtype=np.int64)
-    scale = placement.house_load_scale(
-        plan.house_bus, feeder.bus, feeder.s_kva, h["peak_share_of_bus"],
-        h["house_peak_kw"], g["power_factor"],
-    )  # fmt: skip
-    p_peak, q_peak = placement.bus_loads(
-        np.full(plan.n_houses, float(h["house_peak_kw"])), house_bus_index, scale,
-        g["power_factor"],
-    )  # fmt: skip
+    loading = placement.house_loading(s, feeder, plan.house_bus)
+    p_peak, q_peak = loading.bus_loads(np.full(plan.n_houses, float(h["house_peak_kw"])))
     p_fixed, q_fixed = feeder.fixed_loads()
     cases = (  # (the standard loads hold the generation buses' output)
         ("its standard loads plus every house at its peak (houses.house_peak_kw)",

@@ -247,14 +247,12 @@ class StrategyRunner:
         self.strategy = strategy if strategy is not None else cls()
         self.records = declared_records(cls)
         feeder = feeder_of(s)
-        index = {int(b): i for i, b in enumerate(feeder.bus)}
         hb = np.asarray(plan.house_bus, dtype=np.int64)
-        self.bus_index_of_house = np.array([index[int(b)] for b in hb], dtype=np.int64)
-        self.control = index[int(c["control_bus"])]
-        self.pf = float(s["grid"]["power_factor"])
-        self.scale = placement.house_load_scale(
-            hb, feeder.bus, feeder.s_kva, h["peak_share_of_bus"], h["house_peak_kw"], self.pf
-        )
+        loading = placement.house_loading(s, feeder, hb)
+        self.bus_index_of_house = loading.bus_index
+        self.control = feeder.index_of(int(c["control_bus"]))
+        self.pf = loading.power_factor
+        self.scale = loading.scale
         self._weather = None
         self._weather_start = None
         n = len(hb)
@@ -277,7 +275,7 @@ class StrategyRunner:
             cooling=h["hvac_mode"] != "heating",
             hvac_mode=str(h["hvac_mode"]),
             hvac_heating_setpoint_c=float(h["hvac_heating_setpoint_c"]),
-            house_scale=np.asarray(self.scale, float)[self.bus_index_of_house],
+            house_scale=loading.house_scale,
             power_factor=self.pf,
             seed=int(s["run"]["seed"]),
             first_minute=plan.t_s(plan.first_step) // 60,

@@ -9,6 +9,9 @@ the paper's 4.55 MVA).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 
@@ -124,3 +127,60 @@ def bus_loads(
     p = np.bincount(bus_index_of_house, weights=p_house_kw, minlength=len(scale)) * scale
     q = p * np.tan(np.arccos(power_factor))
     return p, q
+
+
+@dataclass(frozen=True)
+class HouseLoading:
+    """The houses' place on the feeder and the scaling of their load: what the grid, the
+    controller, the pre-run check and the study's loading all take from one call
+    (:func:`house_loading`).
+
+    Attributes
+    ----------
+    bus_index : numpy.ndarray of int, shape (n_houses,)
+        Index into the feeder's bus array of every house's bus.
+    scale : numpy.ndarray, shape (n_bus,)
+        Per-bus scale (:func:`house_load_scale`).
+    power_factor : float
+        Load power factor (``grid.power_factor``).
+    """
+
+    bus_index: np.ndarray
+    scale: np.ndarray
+    power_factor: float
+
+    @property
+    def house_scale(self) -> np.ndarray:
+        """The scale of every house's bus, shape (n_houses,)."""
+        return self.scale[self.bus_index]
+
+    def bus_loads(self, p_house_kw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Scaled per-bus real and reactive house load [kW, kvar] (:func:`bus_loads`)."""
+        return bus_loads(p_house_kw, self.bus_index, self.scale, self.power_factor)
+
+
+def house_loading(
+    scenario: dict[str, Any], feeder: Any, house_bus: np.ndarray, house_peak_kw: float | None = None
+) -> HouseLoading:
+    """The houses' loading of a scenario's feeder (:class:`HouseLoading`).
+
+    Parameters
+    ----------
+    scenario : dict
+        A validated scenario (``houses.peak_share_of_bus``, ``houses.house_peak_kw``,
+        ``grid.power_factor``).
+    feeder : pvcosim.grid.feeders.Feeder
+        Its feeder (``bus``, ``s_kva``).
+    house_bus : numpy.ndarray of int
+        The bus of every house (:attr:`pvcosim.plan.Plan.house_bus`).
+    house_peak_kw : float, optional
+        The reference peak of one house [kW]; ``houses.house_peak_kw`` by default (1 gives
+        the scale per kW of peak, as the study's calibration takes it).
+    """
+    h = scenario["houses"]
+    pf = float(scenario["grid"]["power_factor"])
+    peak = h["house_peak_kw"] if house_peak_kw is None else house_peak_kw
+    index = {int(b): i for i, b in enumerate(feeder.bus)}
+    bus_index = np.array([index[int(b)] for b in house_bus], dtype=np.int64)
+    scale = house_load_scale(house_bus, feeder.bus, feeder.s_kva, h["peak_share_of_bus"], peak, pf)
+    return HouseLoading(bus_index, scale, pf)

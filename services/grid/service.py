@@ -37,19 +37,10 @@ class GridService(Participant):
         self.cfg = s["grid"]
         self.feeder = feeder_of(s)
         self.index = {int(b): i for i, b in enumerate(self.feeder.bus)}
-        hb = self.plan.house_bus
-        self.house_bus_index = np.array([self.index[int(b)] for b in hb], dtype=np.int64)
+        self.loading = placement.house_loading(s, self.feeder, self.plan.house_bus)
         # the output of the generation buses (grid.generation_buses), every step
         self.p_fixed, self.q_fixed = self.feeder.fixed_loads()
         self.has_generation = bool(np.any(self.p_fixed) or np.any(self.q_fixed))
-        self.scale = placement.house_load_scale(
-            hb,
-            self.feeder.bus,
-            self.feeder.s_kva,
-            s["houses"]["peak_share_of_bus"],
-            s["houses"]["house_peak_kw"],
-            self.cfg["power_factor"],
-        )
         svr = self.cfg["svr"]
         self.svr = svr if svr["enabled"] else None
         self.tap = 0 if self.svr else None
@@ -101,9 +92,7 @@ class GridService(Participant):
         for msg in inputs["houses"].values():
             if msg is not None:
                 p_house[np.asarray(msg["house"]) - 1] = msg["p_kw"]
-        p_load, q_load = placement.bus_loads(
-            p_house, self.house_bus_index, self.scale, self.cfg["power_factor"]
-        )
+        p_load, q_load = self.loading.bus_loads(p_house)
         if self.has_generation:  # nothing to add on a feeder without generation buses
             p_load, q_load = p_load + self.p_fixed, q_load + self.q_fixed
         pv = next(iter(inputs["pv"].values()))
