@@ -54,7 +54,9 @@ class Orchestrator:
     plan : Plan
         The run plan.
     weather : Weather
-        Weather of the run, indexed by step k from midnight.
+        The run's minute weather (minute m covering [60 m, 60 m + 60) s from local midnight
+        of ``weather.date``); each step's is taken from it by
+        :func:`pvcosim.weather.sources.weather_at_steps`.
     timeout_s : float
         How long the run may go without a report before the silent participants are named and
         the run stopped [s].
