@@ -90,7 +90,8 @@ def weather_of(plan):
     ``Orchestrator.release`` computes it)."""
     from pvcosim.bus.schema import WEATHER_FIELDS
     from pvcosim.plan import data_step
-    from pvcosim.weather.sources import load_weather, weather_at_steps
+    from pvcosim.weather.sources import load_weather
+    from pvcosim.weather.steps import weather_at_steps
 
     s = plan.scenario
     w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])

@@ -143,7 +143,8 @@ def _unit_load(part: dict[str, Any]) -> np.ndarray:
     from pvcosim.grid import placement
     from pvcosim.houses.pool import HousePool
     from pvcosim.plan import data_span, data_step, feeder_of, house_bus_of, minute_bounds, steps_in
-    from pvcosim.weather.sources import load_weather, weather_at_steps
+    from pvcosim.weather.sources import load_weather
+    from pvcosim.weather.steps import weather_at_steps
 
     scenario = part  # decoded from its key: the caller's scenario is not shared
     run, h, g = scenario["run"], scenario["houses"], scenario["grid"]

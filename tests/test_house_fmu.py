@@ -410,7 +410,7 @@ def test_window_gain_of_the_four_facades_from_the_sun_position(slave_factory, ho
     """Tucson, 2019-07-15 17:00 MST (the sun in the west): per facade beam DNI cos(theta)
     IAM(theta) plus isotropic diffuse and ground-reflected light, by hand from pvlib's sun,
     with the facades turned by the house's azimuth (the "n" facade's normal at house_az)."""
-    from pvcosim.weather.sources import solar_geometry
+    from pvcosim.weather.sun import solar_geometry
 
     sun = solar_geometry("2019-07-15", 17 * 60 + 1)
     z, az = float(sun["sun_zenith_deg"][-1]), float(sun["sun_azimuth_deg"][-1])

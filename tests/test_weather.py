@@ -5,17 +5,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pvcosim.weather.sources import (
-    CloudParams,
-    Weather,
-    clearsky_tucson,
-    ground_temperature_c,
-    load_weather,
-    mains_temperature_c,
-    read_midc,
-    synthetic_tucson_day,
-    validate_weather_spec,
-)
+from pvcosim.weather.midc import read_midc
+from pvcosim.weather.series import CloudParams, Weather
+from pvcosim.weather.sources import load_weather, validate_weather_spec
+from pvcosim.weather.sun import clearsky_tucson
+from pvcosim.weather.synthetic import synthetic_tucson_day
+from pvcosim.weather.temperatures import ground_temperature_c, mains_temperature_c
 
 DATA = Path(__file__).parent / "data"
 MIDC_FILE = DATA / "UAT_Tucson_MIDC_1min_20181018.txt"
@@ -317,9 +312,9 @@ def tmy_year():
 
 
 def _tmy_day(tmy_year, date, seed=2019, minutes=1440, **cloud):
-    from pvcosim.weather import tmy
+    from pvcosim.weather import tmy_day
 
-    return tmy.typical_year_weather(tmy_year, date, minutes, seed, CloudParams(**cloud))
+    return tmy_day.typical_year_weather(tmy_year, date, minutes, seed, CloudParams(**cloud))
 
 
 def _hours(tmy_year, date, n=24):
@@ -372,7 +367,7 @@ def test_tmy_hourly_means_reproduce_the_file(tmy_year, date):
 
 
 def test_tmy_temperature_passes_through_the_hourly_values(tmy_year):
-    from pvcosim.weather.sources import relative_humidity_pct
+    from pvcosim.weather.temperatures import relative_humidity_pct
 
     w = _tmy_day(tmy_year, "07-17", minutes=2 * 1440)
     rows = _hours(tmy_year, "07-17", 48)
@@ -418,7 +413,7 @@ def test_tmy_same_seed_same_series_other_seed_same_hours(tmy_year):
 
 
 def test_tmy_partly_cloudy_hours_are_volatile_clear_and_overcast_smooth(tmy_year):
-    from pvcosim.weather import tmy
+    from pvcosim.weather import tmy_clouds, tmy_day
 
     clear = _tmy_day(tmy_year, "07-15")
     ramps = np.abs(np.diff(clear.ghi_w_m2))
@@ -436,9 +431,9 @@ def test_tmy_partly_cloudy_hours_are_volatile_clear_and_overcast_smooth(tmy_year
     # 12:00-15:00 on 07-04 is overcast (beam index <= 0.01): smooth, no passing cloud
     over = _tmy_day(tmy_year, "07-04")
     rows = _hours(tmy_year, "07-04")
-    cs = tmy.clear_sky(tmy_year, "07-04", 1440)
+    cs = tmy_day.clear_sky(tmy_year, "07-04", 1440)
     kb = tmy_year.dni_w_m2[rows][12:15] / cs["dni_w_m2"].reshape(24, 60).mean(axis=1)[12:15]
-    assert np.all(kb <= tmy.KB_OVERCAST)
+    assert np.all(kb <= tmy_clouds.KB_OVERCAST)
     assert np.abs(np.diff(over.ghi_w_m2[12 * 60 : 15 * 60])).max() < 15.0
     # cloud model off: everything smooth, the hourly means kept
     smooth = _tmy_day(tmy_year, "07-17", enabled=False)

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pvcosim.weather.sources import _ARRAYS, _GROUND, _SUN, load_weather
+from pvcosim.weather.series import _ARRAYS, _GROUND, _SUN
+from pvcosim.weather.sources import load_weather
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"

@@ -9,15 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pvcosim.weather import climate, tmy
-from pvcosim.weather.sources import (
-    T_DEW_JULY_C,
-    T_MAX_JULY_C,
-    T_MIN_JULY_C,
-    load_weather,
-    synthetic_tucson_day,
-    validate_weather_spec,
-)
+from pvcosim.weather import climate, tmy, tmy_day
+from pvcosim.weather.sources import load_weather, validate_weather_spec
+from pvcosim.weather.station import T_DEW_JULY_C, T_MAX_JULY_C, T_MIN_JULY_C
+from pvcosim.weather.synthetic import synthetic_tucson_day
 
 YEAR_MIN = 365 * 1440
 
@@ -40,8 +35,9 @@ def _monthly(values: np.ndarray, how: str) -> np.ndarray:
 
 
 def test_climate_tables_are_those_of_the_shipped_typical_year(year_epw):
-    """The TMY columns of pvcosim.weather.climate are recomputed from the shipped file."""
-    got = climate.monthly_climate_from_typical_year(year_epw)
+    """The TMY columns of pvcosim.weather.climate are recomputed from the shipped file
+    (pvcosim.weather.tmy_day.monthly_climate_from_typical_year)."""
+    got = tmy_day.monthly_climate_from_typical_year(year_epw)
     assert got["t_max_c"] == climate.TMY_T_MAX_C
     assert got["t_min_c"] == climate.TMY_T_MIN_C
     assert got["t_dew_c"] == climate.TMY_T_DEW_C
@@ -97,7 +93,7 @@ def test_synthetic_cloudiness_follows_the_month(synthetic_year):
     """June (the driest month of the TMY) loses less of its clear sky to clouds than July
     (the monsoon): the deficits order as the TMY's."""
     w = synthetic_year
-    from pvcosim.weather.sources import clearsky_tucson
+    from pvcosim.weather.sun import clearsky_tucson
 
     deficit = {}
     for month, day in ((6, "2019-06-01"), (7, "2019-07-01")):

@@ -6,16 +6,16 @@ import pvlib
 import pytest
 
 from pvcosim.timebase import STEP_S_ALLOWED
-from pvcosim.weather.sources import (
+from pvcosim.weather.series import Weather
+from pvcosim.weather.station import (
     TUCSON_ALTITUDE_M,
     TUCSON_LATITUDE,
     TUCSON_LONGITUDE,
     TUCSON_TZ,
-    Weather,
-    solar_geometry,
-    synthetic_tucson_day,
-    weather_at_steps,
 )
+from pvcosim.weather.steps import weather_at_steps
+from pvcosim.weather.sun import solar_geometry
+from pvcosim.weather.synthetic import synthetic_tucson_day
 
 MEASURED = ("ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c")
 SUN = ("sun_zenith_deg", "sun_azimuth_deg")

@@ -111,11 +111,9 @@ def make_weather(work: Path) -> dict:
     import numpy as np
     import pandas as pd
 
-    from pvcosim.weather.sources import (
-        clearsky_tucson,
-        relative_humidity_pct,
-        synthetic_tucson_day,
-    )
+    from pvcosim.weather.sun import clearsky_tucson
+    from pvcosim.weather.synthetic import synthetic_tucson_day
+    from pvcosim.weather.temperatures import relative_humidity_pct
 
     work.mkdir(parents=True, exist_ok=True)
     w = synthetic_tucson_day(seed=SEED, date=DATE)

@@ -13,7 +13,7 @@ with the given seed):
 * ``GHI kWh/m2``: daily global horizontal irradiation (the file's hours; the minutes keep it);
 * ``kc day``: daily clear-sky index, GHI over the 1-minute Ineichen clear sky of the day;
 * ``cloudy h``: daylight hours given sub-hourly cloud passages (beam index between the clear
-  and overcast limits, pvcosim.weather.tmy.cover_fraction);
+  and overcast limits, pvcosim.weather.tmy_clouds.cover_fraction);
 * ``VI``: variability index of the 1-minute GHI (Stein, Hansen & Reno 2012: length of the GHI
   curve over that of the clear-sky curve, 1-minute steps; 1 = clear, > 5 = highly variable);
 * ``ramps``: 1-minute GHI changes above 200 W/m2;
@@ -35,8 +35,8 @@ import calendar
 
 import numpy as np
 
-from pvcosim.weather import tmy
-from pvcosim.weather.sources import CloudParams
+from pvcosim.weather import tmy, tmy_clouds, tmy_day
+from pvcosim.weather.series import CloudParams
 
 
 def variability_index(ghi_w_m2: np.ndarray, ghi_cs_w_m2: np.ndarray, dt_min: float = 1.0) -> float:
@@ -49,16 +49,16 @@ def variability_index(ghi_w_m2: np.ndarray, ghi_cs_w_m2: np.ndarray, dt_min: flo
 def day_row(year: tmy.TypicalYear, month: int, day: int, seed: int) -> dict[str, float]:
     """The table's numbers for one day."""
     date = f"{month:02d}-{day:02d}"
-    w = tmy.typical_year_weather(year, date, 1440, seed, CloudParams())
-    cs = tmy.clear_sky(year, date, 1440)
+    w = tmy_day.typical_year_weather(year, date, 1440, seed, CloudParams())
+    cs = tmy_day.clear_sky(year, date, 1440)
     h0 = 24 * tmy.day_index(month, day) - year.first_hour
     ghi_h = year.ghi_w_m2[h0 : h0 + 24]
     dcs_h = cs["dni_w_m2"].reshape(24, 60).mean(axis=1)
     gcs_h = cs["ghi_w_m2"].reshape(24, 60).mean(axis=1)
     kb_h = np.divide(year.dni_w_m2[h0 : h0 + 24], dcs_h, out=np.zeros(24), where=dcs_h > 0)
-    f = tmy.cover_fraction(kb_h, CloudParams().beam_transmittance)
+    f = tmy_clouds.cover_fraction(kb_h, CloudParams().beam_transmittance)
     n_shade = np.rint(60 * f)
-    cloudy = (gcs_h >= tmy.GHI_CLEAR_CLOUDS_MIN_W_M2) & (n_shade > 0) & (n_shade < 60)
+    cloudy = (gcs_h >= tmy_clouds.GHI_CLEAR_CLOUDS_MIN_W_M2) & (n_shade > 0) & (n_shade < 60)
     t = year.t_out_c[h0 : h0 + 24]
     return {
         "ghi_kwh_m2": float(ghi_h.sum()) / 1000.0,
@@ -97,8 +97,10 @@ def accuracy(seed: int, path: str | None = None, kind: str = "epw") -> str:
     year = tmy.read_typical_year(path or tmy.default_path(), kind)
     if not year.full_year:
         raise SystemExit(f"{year.path}: an excerpt ({year.days_label()}); need the full year")
-    w = tmy.typical_year_weather(year, "01-01", 365 * 1440, seed, CloudParams())
-    smooth = tmy.typical_year_weather(year, "01-01", 365 * 1440, seed, CloudParams(enabled=False))
+    w = tmy_day.typical_year_weather(year, "01-01", 365 * 1440, seed, CloudParams())
+    smooth = tmy_day.typical_year_weather(
+        year, "01-01", 365 * 1440, seed, CloudParams(enabled=False)
+    )
     elev = 90.0 - w.sun_zenith_deg.reshape(-1, 60).mean(axis=1)
     classes = (("all hours", elev > -90.0), ("elevation > 5 deg", elev > 5.0),
                ("elevation > 15 deg", elev > 15.0))  # fmt: skip

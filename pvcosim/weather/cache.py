@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from pvcosim.weather.series import _ARRAYS, _GROUND, _SUN, Weather
+
 log = logging.getLogger(__name__)
 
 #: Bump to drop every entry kept (a change of the entry's layout).
@@ -67,6 +69,7 @@ def _code_hash() -> str:
 
 @functools.cache
 def _versions() -> tuple[tuple[str, str], ...]:
+    # here: importlib.metadata is slow to import and needed once, for a key
     from importlib.metadata import PackageNotFoundError, version
 
     out = {"numpy": np.__version__}
@@ -117,11 +120,9 @@ def _tz_of(text: str) -> Any:
     return text
 
 
-def save(path: Path, weather: Any) -> None:
-    """Keep ``weather`` (a :class:`pvcosim.weather.sources.Weather`) as ``path``, written whole
+def save(path: Path, weather: Weather) -> None:
+    """Keep ``weather`` (a :class:`pvcosim.weather.series.Weather`) as ``path``, written whole
     or not at all."""
-    from pvcosim.weather.sources import _ARRAYS, _GROUND, _SUN
-
     tz = _tz_text(weather.tz)
     if tz is None:
         return
@@ -140,10 +141,8 @@ def save(path: Path, weather: Any) -> None:
             os.unlink(tmp)
 
 
-def load(path: Path) -> Any:
-    """The :class:`pvcosim.weather.sources.Weather` kept as ``path``."""
-    from pvcosim.weather.sources import _ARRAYS, _GROUND, _SUN, Weather
-
+def load(path: Path) -> Weather:
+    """The :class:`pvcosim.weather.series.Weather` kept as ``path``."""
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
         arrays = {name: z[name] for name in _ARRAYS + _SUN + _GROUND}

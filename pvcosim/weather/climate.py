@@ -4,7 +4,7 @@ The synthetic day was built for July (NOAA 1991-2020 July normals, a monsoon-aft
 model). To make any date, every climate quantity it uses gets a value for each month:
 
 * **air temperature** (mean daily maximum and minimum) and **dew point**: the NOAA July normals
-  of :mod:`pvcosim.weather.sources` carried to the other months by the month-to-month
+  of :mod:`pvcosim.weather.station` carried to the other months by the month-to-month
   differences of the shipped Tucson TMY3 (the measured months of the typical year, 1991-2005):
   ``T_m = T_July,NOAA + (T_m,TMY - T_July,TMY)``. July is the NOAA normal exactly; the other
   months have the TMY's seasonal shape. (The full NOAA monthly table is not in the repository:
@@ -18,8 +18,10 @@ model). To make any date, every climate quantity it uses gets a value for each m
 
 Daily values interpolate the monthly temperatures between mid-month days (the 15th, periodic,
 as the ground temperature does); the turbidity and the cloud activity are the month's own
-(so every July day has July's). :func:`monthly_climate_from_typical_year` recomputes the TMY
-columns from the shipped file; tests/test_weather_seasons.py checks the tables against it.
+(so every July day has July's).
+:func:`pvcosim.weather.tmy_day.monthly_climate_from_typical_year` recomputes the TMY columns
+from the shipped file; tests/test_weather_seasons.py checks the tables against it. This module
+imports no other weather module: the ground temperature and the synthetic day build on it.
 
 References
 ----------
@@ -46,7 +48,6 @@ __all__ = [
     "mid_month_value",
     "day_climate",
     "cloud_activity",
-    "monthly_climate_from_typical_year",
 ]
 
 #: Mean daily maximum dry-bulb of each month (January .. December) of the shipped Tucson TMY3
@@ -149,38 +150,3 @@ def day_climate(
         cloud_activity=cloud_activity(d.month),
         **shifted,
     )
-
-
-def monthly_climate_from_typical_year(year) -> dict[str, tuple[float, ...]]:
-    """The TMY columns of this module recomputed from a full typical year.
-
-    Parameters
-    ----------
-    year : pvcosim.weather.tmy.TypicalYear
-        A full year (8760 rows), e.g. the shipped Tucson EPW.
-
-    Returns
-    -------
-    dict
-        ``t_max_c``, ``t_min_c``, ``t_dew_c`` (rounded to 0.01 C) and ``kc_deficit`` (0.001),
-        twelve values each, as :data:`TMY_T_MAX_C` ... :data:`TMY_KC_DEFICIT`.
-    """
-    from pvcosim.weather import tmy
-
-    if not year.full_year:
-        raise ValueError(f"{year.path}: needs all 365 days, holds {year.days_label()}")
-    month = tmy._calendar()[0]
-    day_month = month.reshape(365, 24)[:, 0]
-    t = np.asarray(year.t_out_c, float).reshape(365, 24)
-    cs = tmy.clear_sky(year, "01-01", 365 * 1440)
-    ghi_cs_h = cs["ghi_w_m2"].reshape(-1, 60).mean(axis=1)
-    out: dict[str, list[float]] = {"t_max_c": [], "t_min_c": [], "t_dew_c": [], "kc_deficit": []}
-    for m in range(1, 13):
-        days = day_month == m
-        hours = month == m
-        out["t_max_c"].append(round(float(t[days].max(axis=1).mean()), 2))
-        out["t_min_c"].append(round(float(t[days].min(axis=1).mean()), 2))
-        out["t_dew_c"].append(round(float(np.mean(year.t_dew_c[hours])), 2))
-        kc = float(np.sum(year.ghi_w_m2[hours]) / np.sum(ghi_cs_h[hours]))
-        out["kc_deficit"].append(round(1.0 - kc, 3))
-    return {k: tuple(v) for k, v in out.items()}

@@ -35,7 +35,8 @@ from pvcosim.bus.participant import Bus, BusError, needs_release
 from pvcosim.bus.schema import WEATHER_FIELDS
 from pvcosim.bus.security import ROUTER
 from pvcosim.plan import Plan, data_step
-from pvcosim.weather.sources import Weather, weather_at_steps
+from pvcosim.weather.series import Weather
+from pvcosim.weather.steps import weather_at_steps
 
 log = logging.getLogger("pvcosim.orchestrator")
 
@@ -221,7 +222,7 @@ class Orchestrator:
             k1 = self.plan.block_end(k0)
             step_s = self.plan.step_s
             d = [data_step(k, step_s) for k in range(k0, k1 + 1)]
-            # the weather at the run's step (pvcosim.weather.sources.weather_at_steps; at 60 s
+            # the weather at the run's step (pvcosim.weather.steps.weather_at_steps; at 60 s
             # the minute arrays themselves)
             at = weather_at_steps(self.weather, step_s, np.asarray(d, dtype=np.int64))
             w: dict[str, Any] = {"steps": k1 - k0 + 1}

@@ -294,7 +294,7 @@ class EnergyPlusHouseSet:
         The houses, in this order.
     params : dict[str, numpy.ndarray]
         :func:`pvcosim.houses.params.house_parameters` of these houses.
-    weather : pvcosim.weather.sources.Weather
+    weather : pvcosim.weather.series.Weather
         The run's weather (written as the houses' EPW).
     first_day, days : int
         The run days the states simulate (day 0: the weather's date).

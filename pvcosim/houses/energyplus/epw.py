@@ -46,7 +46,7 @@ def write_epw(
     ----------
     path : path
         The EPW to write.
-    weather : pvcosim.weather.sources.Weather
+    weather : pvcosim.weather.series.Weather
         The run's weather (minute values from local standard midnight of its date).
     first_day, days : int
         The run days, counted from the weather's date. Minutes past the weather's end repeat

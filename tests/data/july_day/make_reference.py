@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pvcosim.weather.sources import synthetic_tucson_day
+from pvcosim.weather.synthetic import synthetic_tucson_day
 
 FIELDS = ("ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c")
 SEEDS = (7, 2019)
