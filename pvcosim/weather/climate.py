@@ -100,7 +100,18 @@ class DayClimate:
 
 def mid_month_value(date: _dt.date, monthly: tuple[float, ...] | np.ndarray) -> float:
     """A day's value of a monthly quantity: linear, periodic interpolation between the
-    months' values taken at mid-month (the 15th)."""
+    months' values taken at mid-month (the 15th).
+
+    Examples
+    --------
+    >>> import datetime as dt
+    >>> from pvcosim.weather.climate import mid_month_value
+    >>> months = tuple(float(m) for m in range(1, 13))
+    >>> mid_month_value(dt.date(2019, 7, 15), months)
+    7.0
+    >>> round(mid_month_value(dt.date(2019, 1, 1), months), 3)  # between December and January
+    5.968
+    """
     doy = date.timetuple().tm_yday
     mids = np.array([_dt.date(2019, m, 15).timetuple().tm_yday for m in range(1, 13)], float)
     return float(np.interp(doy, mids, np.asarray(monthly, float), period=365.0))
@@ -108,7 +119,14 @@ def mid_month_value(date: _dt.date, monthly: tuple[float, ...] | np.ndarray) -> 
 
 def cloud_activity(month: int) -> float:
     """Cloud formation rate of ``month`` (1-12) relative to July's [-]: the ratio of the
-    TMY's clear-sky-index deficits (:data:`TMY_KC_DEFICIT`)."""
+    TMY's clear-sky-index deficits (:data:`TMY_KC_DEFICIT`).
+
+    Examples
+    --------
+    >>> from pvcosim.weather.climate import cloud_activity
+    >>> cloud_activity(7), round(cloud_activity(6), 2), round(cloud_activity(1), 2)
+    (1.0, 0.34, 1.01)
+    """
     return TMY_KC_DEFICIT[month - 1] / TMY_KC_DEFICIT[_JULY]
 
 
@@ -134,6 +152,15 @@ def day_climate(
     With :math:`X^{TMY}_m` the TMY's monthly value, the monthly normal is
     :math:`X_m = X_{Jul} + (X^{TMY}_m - X^{TMY}_{Jul})`, interpolated linearly and periodically
     between the 15th of consecutive months.
+
+    Examples
+    --------
+    >>> from pvcosim.weather.climate import day_climate
+    >>> day_climate("2019-07-15", 38.1, 23.9, 12.0)
+    DayClimate(t_max_c=38.1, t_min_c=23.9, t_dew_c=12.0, linke_turbidity=3.3, cloud_activity=1.0)
+    >>> c = day_climate("2019-01-15", 38.1, 23.9, 12.0)
+    >>> round(c.t_max_c, 2), round(c.t_min_c, 2), round(c.t_dew_c, 2), c.linke_turbidity
+    (18.13, 4.1, -7.29, 2.25)
     """
     d = _dt.date.fromisoformat(date) if isinstance(date, str) else date
     shifted = {}

@@ -96,6 +96,16 @@ def cell_temperature_noct(
     .. [4] E. Skoplaki and J. A. Palyvos, "Operating temperature of photovoltaic modules: A
        survey of pertinent correlations," Renewable Energy 34(1), pp. 23-29, 2009 (the NOCT
        correlation and its variants; 45 C is the usual nominal NOCT of c-Si modules).
+
+    Examples
+    --------
+    The rise above ambient is 25 C at 800 W/m2, whatever the air temperature:
+
+    >>> from pvcosim.weather.pv import cell_temperature_noct
+    >>> cell_temperature_noct([20.0, 35.0], [0.0, 800.0]).tolist()
+    [20.0, 60.0]
+    >>> float(cell_temperature_noct(30.0, 1000.0))
+    61.25
     """
     g = np.clip(np.asarray(ghi_w_m2, dtype=np.float64), 0.0, None)
     t_a = np.asarray(t_air_c, dtype=np.float64)
@@ -110,24 +120,31 @@ def cell_temperature_printed(
 ) -> np.ndarray:
     r"""Cell temperature by eq (5) exactly as the paper prints it (a sensitivity option).
 
-        Parameters
-        ----------
-        t_air_c, ghi_w_m2, t_noct_c, g_noct_w_m2
-            As in :func:`cell_temperature_noct`.
+    Parameters
+    ----------
+    t_air_c, ghi_w_m2, t_noct_c, g_noct_w_m2
+        As in :func:`cell_temperature_noct`.
 
-        Returns
-        -------
-        numpy.ndarray
-            Cell temperature [C].
+    Returns
+    -------
+    numpy.ndarray
+        Cell temperature [C].
 
-        Notes
-        -----
-        .. math:: T_c = T_a + rac{G_T}{G_{NOCT}} \left(T_{NOCT} - T_a
-    ight)
+    Notes
+    -----
+    .. math:: T_c = T_a + \frac{G_T}{G_{NOCT}} \left(T_{NOCT} - T_a\right)
 
-        Not the NOCT method (see :func:`cell_temperature_noct` for why); kept so that a study can
-        show how much the paper's printed form changes the results (``pv.cell_temperature =
-        "printed"``).
+    Not the NOCT method (see :func:`cell_temperature_noct` for why); kept so that a study can
+    show how much the paper's printed form changes the results (``pv.cell_temperature =
+    "printed"``).
+
+    Examples
+    --------
+    At 800 W/m2 the printed form gives the NOCT whatever the air temperature:
+
+    >>> from pvcosim.weather.pv import cell_temperature_printed
+    >>> cell_temperature_printed([20.0, 35.0], [800.0, 800.0]).tolist()
+    [45.0, 45.0]
     """
     g = np.clip(np.asarray(ghi_w_m2, dtype=np.float64), 0.0, None)
     t_a = np.asarray(t_air_c, dtype=np.float64)
@@ -181,6 +198,12 @@ def pv_efficiency(
     .. [3] E. Skoplaki and J. A. Palyvos, "On the temperature dependence of photovoltaic
        module electrical performance: A review of efficiency/power correlations," Solar
        Energy 83(5), pp. 614-624, 2009.
+
+    Examples
+    --------
+    >>> from pvcosim.weather.pv import pv_efficiency
+    >>> pv_efficiency([25.0, 60.0]).round(5).tolist()
+    [0.125, 0.10575]
     """
     t_c = np.asarray(t_cell_c, dtype=np.float64)
     return np.clip(eta_tref * (1.0 - beta_ref_per_c * (t_c - t_ref_c)), 0.0, None)
@@ -200,6 +223,12 @@ def pv_aperture_m2(nameplate_kw: ArrayLike, eta_tref: float = 0.125) -> np.ndarr
     -------
     numpy.ndarray
         Aperture area :math:`A = P_{nameplate} / (\eta_{T_{ref}} G_{STC})` [m2].
+
+    Examples
+    --------
+    >>> from pvcosim.weather.pv import pv_aperture_m2
+    >>> pv_aperture_m2([5.0, 10.0]).tolist()
+    [40.0, 80.0]
     """
     return np.asarray(nameplate_kw, dtype=np.float64) * 1000.0 / (eta_tref * G_STC_W_M2)
 
@@ -257,6 +286,24 @@ def pv_power_kw(
     ----------
     .. [1] The paper pvcosim rebuilds (docs/paper.md), section 2.3, eqs (3)-(5), and its refs
        [29]-[32].
+
+    Examples
+    --------
+    The nameplate at standard test conditions (1000 W/m2 on a 25 C cell, which the NOCT
+    correlation gives at -6.25 C of air), less on a hot cell:
+
+    >>> import numpy as np
+    >>> from pvcosim.weather.pv import pv_power_kw
+    >>> float(pv_power_kw(1000.0, -6.25, 5.0))
+    5.0
+    >>> pv_power_kw([0.0, 500.0, 1000.0], 30.0, 5.0).round(3).tolist()
+    [0.0, 2.273, 4.203]
+
+    Buses x minutes in one call:
+
+    >>> ghi_w_m2, nameplate_kw = np.array([0.0, 500.0, 1000.0]), np.array([5.0, 10.0])
+    >>> pv_power_kw(ghi_w_m2[None, :], 30.0, nameplate_kw[:, None]).round(3).tolist()
+    [[0.0, 2.273, 4.203], [0.0, 4.546, 8.405]]
     """
     g = np.clip(np.asarray(ghi_w_m2, dtype=np.float64), 0.0, None)
     if cell_temperature == "noct":

@@ -100,6 +100,21 @@ def weather_at_steps(weather: Weather, step_s: int, data_steps: Any) -> dict[str
     The irradiance closure :math:`GHI = DNI \cos z + DHI` of the minute data holds exactly only
     at 60 s: the components are interpolated or averaged one by one, the zenith is exact.
     A day at 1 s (86,400 steps) takes about 0.5 s, nearly all of it pvlib's solar position.
+
+    Examples
+    --------
+    Steps of 5 minutes are the means of their minutes; at 60 s the minute values themselves:
+
+    >>> import numpy as np
+    >>> from pvcosim.weather.steps import weather_at_steps
+    >>> from pvcosim.weather.synthetic import synthetic_tucson_day
+    >>> w = synthetic_tucson_day(7)
+    >>> at = weather_at_steps(w, 300, np.array([144]))  # 12:00-12:05
+    >>> bool(np.isclose(at["ghi_w_m2"][0], w.ghi_w_m2[720:725].mean()))
+    True
+    >>> at = weather_at_steps(w, 60, np.array([720]))
+    >>> bool(at["t_out_c"][0] == w.at(720)["t_out_c"])
+    True
     """
     step_s = check_step_s(step_s)
     steps = np.asarray(data_steps)

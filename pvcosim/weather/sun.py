@@ -89,6 +89,17 @@ def solar_geometry(
     .. [1] I. Reda and A. Andreas, "Solar position algorithm for solar radiation applications",
        Solar Energy 76(5), 577-589, 2004 (pvlib.solarposition.get_solarposition, method
        ``nrel_numpy``).
+
+    Examples
+    --------
+    On the June solstice at the UAT station the sun passes 8.8 deg from the zenith at 12:25 MST
+    (minute 745), due south:
+
+    >>> from pvcosim.weather.sun import solar_geometry
+    >>> sun = solar_geometry("2019-06-21", 1440)
+    >>> k = int(sun["sun_zenith_deg"].argmin())
+    >>> k, round(float(sun["sun_zenith_deg"][k]), 1), round(float(sun["sun_azimuth_deg"][k]))
+    (745, 8.8, 180)
     """
     midpoints_ns = (60 * np.arange(minutes, dtype=np.int64) + 30) * 1_000_000_000
     return _sun_position(date, midpoints_ns, latitude, longitude, tz, altitude_m)
@@ -140,6 +151,15 @@ def clearsky_site(
        turbidity coefficient", Solar Energy 73(3), 151-157, 2002 (pvlib.clearsky.ineichen).
     .. [2] I. Reda and A. Andreas, "Solar position algorithm for solar radiation applications",
        Solar Energy 76(5), 577-589, 2004.
+
+    Examples
+    --------
+    Boulder, CO (40 N, 105 W, 1600 m, MST) at the December solstice:
+
+    >>> from pvcosim.weather.sun import clearsky_site
+    >>> cs = clearsky_site("2019-12-21", 1440, 40.0, -105.0, 1600.0, "Etc/GMT+7", 3.0)
+    >>> round(float(cs["zenith_deg"].min()), 1), round(float(cs["ghi_w_m2"].max()))
+    (63.4, 465)
     """
     import pandas as pd  # here, not at module level: see the module docstring
     import pvlib
@@ -184,6 +204,17 @@ def clearsky_tucson(
     -------
     dict of numpy.ndarray
         As :func:`clearsky_site` at the UAT station (32.2297 N, 110.9553 W, 786 m, MST).
+
+    Examples
+    --------
+    The clear-sky July day at Tucson: about 8.4 kWh/m2, 1027 W/m2 at 12:29 MST:
+
+    >>> from pvcosim.weather.sun import clearsky_tucson
+    >>> cs = clearsky_tucson("2019-07-15")
+    >>> round(float(cs["ghi_w_m2"].sum()) / 60_000, 2), round(float(cs["ghi_w_m2"].max()))
+    (8.38, 1027)
+    >>> int(cs["ghi_w_m2"].argmax())
+    749
     """
     return clearsky_site(
         date,

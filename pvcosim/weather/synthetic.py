@@ -144,6 +144,19 @@ def synthetic_tucson_day(
     normals from one day to the next, at most 0.23 C in May-June). RH from the day's dew
     point; mains water temperature by day of the year. There is no day-to-day (synoptic)
     variability of the temperature beyond the seasonal normals: a measured file gives that.
+
+    Examples
+    --------
+    A day's minutes; the irradiance closure ``GHI = DNI cos(z) + DHI`` holds at every minute:
+
+    >>> import numpy as np
+    >>> from pvcosim.weather.synthetic import synthetic_tucson_day
+    >>> w = synthetic_tucson_day(7, date="2019-07-15")
+    >>> len(w), w.source, w.date
+    (1440, 'synthetic:seed=7', '2019-07-15')
+    >>> cos_z = np.cos(np.radians(w.sun_zenith_deg))
+    >>> bool(np.allclose(w.dni_w_m2 * cos_z + w.dhi_w_m2, w.ghi_w_m2, atol=1e-9))
+    True
     """
     if minutes <= 0:
         raise ValueError(f"minutes must be positive, got {minutes}")

@@ -78,6 +78,15 @@ def diurnal_temperature_c(
        pp. 193-209, 1989.
     .. [2] W. J. Parton and J. A. Logan, "A model for diurnal variation in soil and air
        temperature," Agric. Meteorol. 23, pp. 205-216, 1981.
+
+    Examples
+    --------
+    Tucson's July normals by default: the minimum at 05:30, the maximum at 15:30:
+
+    >>> import numpy as np
+    >>> from pvcosim.weather.temperatures import diurnal_temperature_c
+    >>> diurnal_temperature_c(np.array([5.5, 10.5, 15.5, 22.0])).round(2).tolist()
+    [23.9, 31.0, 38.1, 31.79]
     """
     h = np.mod(np.asarray(hour, dtype=np.float64), 24.0)
     amp = t_max_c - t_min_c
@@ -100,6 +109,16 @@ def relative_humidity_pct(t_c: np.ndarray, t_dew_c: float = T_DEW_JULY_C) -> np.
 
     With a constant dew point the RH is anti-correlated with air temperature: highest at the
     dawn minimum, lowest in mid-afternoon. Magnus formula (WMO Guide No. 8, 2008).
+
+    Examples
+    --------
+    At the July dew point of 12 C: saturated at 12 C, 47 % at the July minimum, 21 % at the
+    maximum:
+
+    >>> import numpy as np
+    >>> from pvcosim.weather.temperatures import relative_humidity_pct
+    >>> relative_humidity_pct(np.array([12.0, 23.9, 38.1])).round(1).tolist()
+    [100.0, 47.3, 21.0]
     """
     t = np.asarray(t_c, dtype=np.float64)
     return np.clip(100.0 * _es_hpa(np.float64(t_dew_c)) / _es_hpa(t), 1.0, 100.0)
@@ -136,6 +155,15 @@ def ground_temperature_c(
     ----------
     .. [1] U.S. DOE, *EnergyPlus Auxiliary Programs*, "Weather Converter Program": ground
        temperatures of the EPW header (0.5, 2 and 4 m).
+
+    Examples
+    --------
+    Mid-July is July's value of the EPW header; New Year's Day lies between December's and
+    January's:
+
+    >>> from pvcosim.weather.temperatures import ground_temperature_c
+    >>> round(ground_temperature_c("2019-07-15"), 2), round(ground_temperature_c("2019-01-01"), 2)
+    (25.53, 16.43)
     """
     return mid_month_value(_dt.date.fromisoformat(date) if isinstance(date, str) else date,
                            monthly_c)  # fmt: skip
@@ -185,6 +213,16 @@ def mains_temperature_c(
     .. [1] J. Burch and C. Christensen, "Towards development of an algorithm for mains water
        temperature," Proc. ASES Annual Conference (Solar 2007), Cleveland, OH, 2007.
     .. [2] U.S. DOE, *EnergyPlus Engineering Reference*, "Water Mains Temperatures".
+
+    Examples
+    --------
+    Tucson's mains in July and January, and July at the same climate south of the equator:
+
+    >>> from pvcosim.weather.temperatures import mains_temperature_c
+    >>> round(mains_temperature_c("2019-07-15"), 2), round(mains_temperature_c("2019-01-15"), 2)
+    (31.33, 18.51)
+    >>> round(mains_temperature_c("2019-07-15", latitude=-33.9), 2)
+    18.54
     """
     d = _dt.date.fromisoformat(date) if isinstance(date, str) else date
     doy = d.timetuple().tm_yday

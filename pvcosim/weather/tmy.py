@@ -306,6 +306,15 @@ def read_typical_year(path: str | Path, kind: str = "epw") -> TypicalYear:
        2008.
     .. [2] U.S. DOE, *EnergyPlus Auxiliary Programs*, "Weather Converter Program / EnergyPlus
        Weather File (EPW) Data Dictionary".
+
+    Examples
+    --------
+    The shipped Tucson year:
+
+    >>> from pvcosim.weather.tmy import default_path, read_typical_year
+    >>> year = read_typical_year(default_path())
+    >>> year.station, year.days_label(), year.latitude, year.utc_offset_h
+    ('Tucson International Ap (WMO 722740)', '01-01 .. 12-31', 32.13, -7.0)
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
@@ -443,6 +452,12 @@ def parse_tmy_date(value: Any) -> tuple[int, int]:
     ValueError
         A message (without the key) saying what is wrong; 29 February is refused (a typical
         year has no leap day).
+
+    Examples
+    --------
+    >>> from pvcosim.weather.tmy import parse_tmy_date
+    >>> parse_tmy_date("07-15"), parse_tmy_date("2021-12-31")
+    ((7, 15), (12, 31))
     """
     if isinstance(value, _dt.datetime) or not isinstance(value, (str, _dt.date)):
         raise ValueError(f'must be a day "MM-DD" or an ISO date YYYY-MM-DD, got {value!r}')
@@ -465,7 +480,14 @@ def parse_tmy_date(value: Any) -> tuple[int, int]:
 
 
 def day_index(month: int, day: int) -> int:
-    """Day of the typical year, 0 for 1 January .. 364 for 31 December."""
+    """Day of the typical year, 0 for 1 January .. 364 for 31 December.
+
+    Examples
+    --------
+    >>> from pvcosim.weather.tmy import day_index
+    >>> day_index(1, 1), day_index(7, 15), day_index(12, 31)
+    (0, 195, 364)
+    """
     return _dt.date(TMY_YEAR, month, day).timetuple().tm_yday - 1
 
 

@@ -58,6 +58,15 @@ def cover_fraction(kb: np.ndarray, beam_transmittance: float) -> np.ndarray:
     Sunny minutes carry the clear-sky beam, shaded ones ``beam_transmittance`` of it, so an
     hour of beam index ``kb`` is shaded for ``(1 - kb) / (1 - beam_transmittance)`` of it.
     ``kb >= KB_CLEAR`` gives 0 (cloudless), ``kb <= KB_OVERCAST`` gives 1 (overcast).
+
+    Examples
+    --------
+    A clear hour, a half-beam hour, an overcast hour (beam transmittance 0.03):
+
+    >>> import numpy as np
+    >>> from pvcosim.weather.tmy_clouds import cover_fraction
+    >>> cover_fraction(np.array([0.95, 0.5, 0.02]), 0.03).round(3).tolist()
+    [0.0, 0.515, 1.0]
     """
     kb = np.asarray(kb, np.float64)
     f = np.clip((1.0 - kb) / max(1.0 - beam_transmittance, 1e-9), 0.0, 1.0)

@@ -74,6 +74,15 @@ def linke_turbidity_monthly(
 
     The monthly values are placed at the middle of their months and interpolated linearly,
     cyclically over the year (as pvlib's ``lookup_linke_turbidity(interp_turbidity=True)``).
+
+    Examples
+    --------
+    Mid-January and mid-July take their months' values:
+
+    >>> import numpy as np
+    >>> from pvcosim.weather.tmy_day import linke_turbidity_monthly
+    >>> linke_turbidity_monthly(np.array([15.5, 196.5])).round(3).tolist()
+    [2.35, 3.5]
     """
     lengths = np.array([31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31], np.float64)
     mids = np.cumsum(lengths) - lengths / 2.0
@@ -137,6 +146,20 @@ def typical_year_weather(
        23(3), 282-332, 1944 (level-crossing rate).
     .. [5] J. Burch and C. Christensen, "Towards development of an algorithm for mains water
        temperature", Proc. ASES Solar 2007.
+
+    Examples
+    --------
+    A day of the shipped Tucson year; every hour keeps the file's mean GHI (13:00-14:00 on 17 July,
+    a monsoon afternoon: 643 W/m2), however its minutes are clouded:
+
+    >>> from pvcosim.weather.tmy import default_path, read_typical_year
+    >>> from pvcosim.weather.tmy_day import typical_year_weather
+    >>> year = read_typical_year(default_path())
+    >>> w = typical_year_weather(year, "07-17", 1440, seed=2019)
+    >>> len(w), w.date, w.tz
+    (1440, '2019-07-17', 'Etc/GMT+7')
+    >>> round(float(w.ghi_w_m2[13 * 60 : 14 * 60].mean()), 6)
+    643.0
     """
     if minutes <= 0:
         raise ValueError(f"minutes must be positive, got {minutes}")
