@@ -92,6 +92,7 @@ class CloudParams:
     cooling_tau_min: float = 20.0
 
 
+#: The measured fields: what a weather file gives for every minute.
 _ARRAYS = ("ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c")
 #: Solar geometry carried beside the measured fields (the houses' window gains need the sun's
 #: position, as EnergyPlus computes it for its own weather file).
@@ -117,11 +118,12 @@ class Weather:
         Cold (mains) water temperature [C].
     sun_zenith_deg, sun_azimuth_deg : numpy.ndarray, optional
         Apparent solar zenith [deg] and azimuth [deg east of north] at the middle of each
-        minute (pvlib's NREL SPA, :func:`solar_geometry`); computed from ``latitude``,
-        ``longitude`` and ``date`` when not given.
+        minute (pvlib's NREL SPA, :func:`pvcosim.weather.sun.solar_geometry`); computed from
+        ``latitude``, ``longitude`` and ``date`` when not given.
     t_ground_c : numpy.ndarray, optional
-        Undisturbed ground temperature at 2 m [C] (:func:`ground_temperature_c`, Tucson);
-        computed from ``date`` when not given.
+        Undisturbed ground temperature at 2 m [C]
+        (:func:`pvcosim.weather.temperatures.ground_temperature_c`, Tucson); computed from
+        ``date`` when not given.
     source : str
         Where the data came from, e.g. ``"synthetic:seed=7"`` or ``"midc:/path/file.txt"``.
     latitude, longitude : float

@@ -89,10 +89,10 @@ def weather_at_steps(weather: Weather, step_s: int, data_steps: Any) -> dict[str
 
     *Sun position*, every :math:`\Delta \ne 60`: apparent zenith and azimuth computed at
     :math:`t_j` with pvlib's NREL SPA at the weather's latitude and longitude, the altitude
-    of :func:`solar_geometry` (``TUCSON_ALTITUDE_M``) and the same single code path, so the
-    zenith is never interpolated and the azimuth never across its 0/360 wrap. At 60 s the
-    weather's own arrays are returned (for a :func:`solar_geometry` weather the same
-    numbers, :math:`t_j = \tau_j`).
+    of :func:`pvcosim.weather.sun.solar_geometry` (``TUCSON_ALTITUDE_M``) and the same single
+    code path, so the zenith is never interpolated and the azimuth never across its 0/360
+    wrap. At 60 s the weather's own arrays are returned (for a ``solar_geometry`` weather the
+    same numbers, :math:`t_j = \tau_j`).
 
     *Ground temperature*: the value of the day holding :math:`t_j` (the minute
     :math:`\lfloor t_j / 60 \rfloor`; constant within a day).

@@ -43,7 +43,7 @@ def _sun_position(
 ) -> dict[str, np.ndarray]:
     """Apparent solar zenith and azimuth [deg] at ``offset_ns`` [ns] (int64) after local
     standard midnight of ``date``: the one pvlib call of :func:`solar_geometry` and
-    :func:`weather_at_steps`."""
+    :func:`pvcosim.weather.steps.weather_at_steps`."""
     import pandas as pd  # here, not at module level: see the module docstring
     import pvlib
 

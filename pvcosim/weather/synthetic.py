@@ -119,9 +119,10 @@ def synthetic_tucson_day(
         Number of minutes ``M``; whole days are made and the span cut to ``M``, so a longer
         run from the same date repeats a shorter one's minutes exactly.
     cloud : CloudParams, optional
-        Cloud model parameters, those of a July day (default :class:`CloudParams()`: the
-        monsoon afternoon); every other month scales the cloud formation rate by its
-        cloudiness relative to July (:func:`pvcosim.weather.climate.cloud_activity`).
+        Cloud model parameters, those of a July day (default
+        :class:`pvcosim.weather.series.CloudParams()`: the monsoon afternoon); every other
+        month scales the cloud formation rate by its cloudiness relative to July
+        (:func:`pvcosim.weather.climate.cloud_activity`).
 
     Returns
     -------

@@ -102,9 +102,10 @@ def typical_year_weather(
     Parameters
     ----------
     year : TypicalYear
-        The hourly file (:func:`read_typical_year`).
+        The hourly file (:func:`pvcosim.weather.tmy.read_typical_year`).
     date : str or datetime.date
-        The first day: ``"MM-DD"`` or an ISO date whose year is ignored (:func:`parse_tmy_date`).
+        The first day: ``"MM-DD"`` or an ISO date whose year is ignored
+        (:func:`pvcosim.weather.tmy.parse_tmy_date`).
     minutes : int
         Number of minutes ``M``; the span may cover several days but must end by 31 December
         24:00 of the typical year (by the end of an excerpt's last day).
@@ -112,15 +113,15 @@ def typical_year_weather(
         Scenario seed; every draw comes from ``entity_rng(seed, 0, "clouds")``.
     cloud : CloudParams, optional
         Cloud-pattern parameters (``enabled``, dwell times, spreads, beam transmittance,
-        enhancement, ``kc_min``/``kc_max``); the fields in :data:`CLOUD_KEYS_NOT_APPLICABLE`
-        are ignored.
+        enhancement, ``kc_min``/``kc_max``); the fields in
+        :data:`pvcosim.weather.tmy_clouds.CLOUD_KEYS_NOT_APPLICABLE` are ignored.
 
     Returns
     -------
     Weather
         Minute ``k`` is the mean over ``[k, k+1)`` min from local standard midnight of the
-        day; ``date`` is that day in the nominal year :data:`TMY_YEAR`; ``source`` reads
-        ``"<kind>:<file>@MM-DD:seed=<seed>"``.
+        day; ``date`` is that day in the nominal year :data:`pvcosim.weather.tmy.TMY_YEAR`;
+        ``source`` reads ``"<kind>:<file>@MM-DD:seed=<seed>"``.
 
     Raises
     ------
@@ -317,7 +318,7 @@ def clear_sky(year: TypicalYear, date: Any, minutes: int) -> dict[str, np.ndarra
     Returns
     -------
     dict of numpy.ndarray
-        As :func:`pvcosim.weather.sources.clearsky_site`, with the monthly Linke turbidity
+        As :func:`pvcosim.weather.sun.clearsky_site`, with the monthly Linke turbidity
         :func:`linke_turbidity_monthly`.
     """
     month, day = parse_tmy_date(date)
