@@ -185,7 +185,7 @@ class Weather:
 
     def start(self) -> _dt.datetime:
         """Local time of minute 0 (time-zone aware)."""
-        import pandas as pd  # here: importing pandas costs ~1 s, which a cached run never pays
+        import pandas as pd  # here: a process whose weather the cache keeps never imports it
 
         return pd.Timestamp(self.date).tz_localize(self.tz).to_pydatetime()
 

@@ -49,7 +49,7 @@ def _smooth(hourly: np.ndarray, cs_minute: np.ndarray) -> tuple[np.ndarray, int]
     any hour whose index had to be clipped at 0). Returns the minutes and the number of hours
     with energy in the file but no sun in the clear sky (left at 0).
     """
-    from scipy.linalg import solve_banded  # here: scipy is imported only to build a TMY day
+    from scipy.linalg import solve_banded  # here: slow to import, needed for a TMY day only
 
     n_h = hourly.shape[0]
     cs = cs_minute.reshape(n_h, 60)
