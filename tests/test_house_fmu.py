@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu  # noqa: E402
 from fmu_slave import Slave  # noqa: E402
 
 from pvcosim.houses import build  # noqa: E402
-from pvcosim.houses.fmu_pool import HouseFmuError, HouseFmuSet, shared_unzip  # noqa: E402
+from pvcosim.houses.fmu_set import HouseFmuError, HouseFmuSet, shared_unzip  # noqa: E402
 from pvcosim.houses.params import NON_FMU_KEYS, house_parameters, wet_bulb_c  # noqa: E402
 
 RHO_CP_WATER = 990.0 * 4180.0  # J/(m3 K), the constant of house.c

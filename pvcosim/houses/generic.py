@@ -122,7 +122,7 @@ class MappedFmuSet:
 
     def __init__(self, path, house_ids, params, variables: Mapping[str, str],
                  set_parameters: bool) -> None:  # fmt: skip
-        from pvcosim.houses.fmu_pool import HouseFmuSet
+        from pvcosim.houses.fmu_set import HouseFmuSet
 
         problems = fmu_problems(str(path), variables)
         if problems:
@@ -144,7 +144,7 @@ class MappedFmuSet:
         return len(self._inner)
 
     def step(self, k: int, inputs: Mapping[str, np.ndarray], step_s: float = 60.0):
-        """:meth:`pvcosim.houses.fmu_pool.HouseFmuSet.step` in pvcosim's names."""
+        """:meth:`pvcosim.houses.fmu_set.HouseFmuSet.step` in pvcosim's names."""
         out = self._inner.step(k, {self._in[n]: v for n, v in inputs.items() if n in self._in},
                                step_s)  # fmt: skip
         return {k: out[n] for k, n in self._out.items()}

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.houses.fmu_pool import HouseFmuSet
+from pvcosim.houses.fmu_set import HouseFmuSet
 from pvcosim.houses.occupancy import dhw_draws_at_step, occupancy_schedules
 from pvcosim.houses.params import COILS, house_parameters
 from pvcosim.houses.thermostat import (

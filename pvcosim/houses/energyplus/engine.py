@@ -285,7 +285,7 @@ def plug_w(p: Mapping[str, np.ndarray], occupants: np.ndarray) -> np.ndarray:
 
 class EnergyPlusHouseSet:
     """The houses of a pool in EnergyPlus, with the interface of
-    :class:`pvcosim.houses.fmu_pool.HouseFmuSet` (``step`` takes the same inputs and returns
+    :class:`pvcosim.houses.fmu_set.HouseFmuSet` (``step`` takes the same inputs and returns
     the same outputs).
 
     Parameters

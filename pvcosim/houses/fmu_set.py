@@ -1,16 +1,16 @@
 """Many instances of the house FMU stepped together from Python.
 
 ``HouseFmuSet`` uses the FMU unzipped once beside the cached ``.fmu`` (:func:`shared_unzip`,
-shared read-only by every process, so a killed pool leaves no temporary folder behind), loads
+shared read-only by every process, so a killed set leaves no temporary folder behind), loads
 one fmpy ``FMU2Slave`` per house (all share the unzip folder and the library handle), sets the
-per-house
-parameters and initialises them. ``step(minute, inputs)`` then sets every instance's inputs,
-advances it from ``minute * 60`` s by 60 s and returns the outputs as numpy arrays. The calls
-are the FMU's own ``fmi2SetReal`` / ``fmi2DoStep`` / ``fmi2GetReal`` entry points, made for all
-instances by one C loop (``fmus/stepper/step_all.c``, compiled into the cache beside the FMU)
-over preallocated value-reference and value buffers: about 0.2 us per instance and minute
-instead of ~3 us through ctypes from Python (stack.md). ``step_each`` makes the same calls from
-Python, one instance at a time (the reference the C loop is tested against).
+per-house parameters and initialises them. ``step(k, inputs, step_s)`` then sets every
+instance's inputs, advances it from ``k * step_s`` s by ``step_s`` s (``run.step_s``, 60 by
+default) and returns the outputs as numpy arrays. The calls are the FMU's own ``fmi2SetReal`` /
+``fmi2DoStep`` / ``fmi2GetReal`` entry points, made for all instances by one C loop
+(``fmus/stepper/step_all.c``, compiled into the cache beside the FMU) over preallocated
+value-reference and value buffers: about 0.02 us of call overhead per instance and step instead
+of ~3 us through ctypes from Python (docs/stack_notes.md). ``step_each`` makes the same calls
+from Python, one instance at a time (the reference the C loop is tested against).
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def _status_name(status: int) -> str:
 
 
 class HouseFmuSet:
-    """One house FMU instance per house id, stepped minute by minute.
+    """One house FMU instance per house id, stepped together step by step.
 
     Parameters
     ----------
@@ -110,8 +110,8 @@ class HouseFmuSet:
         Start values of inputs or parameters, aligned to ``house_ids`` (applied after params).
 
     Instances must be created from the main thread (FMU2Slave changes the working directory
-    while it loads). ``close()`` (or leaving a ``with`` block) frees every instance and removes the
-    temporary directory.
+    while it loads). ``close()`` (or leaving a ``with`` block) terminates and frees every
+    instance; the shared unzip folder stays for the next set.
     """
 
     def __init__(
@@ -124,10 +124,8 @@ class HouseFmuSet:
         if threading.current_thread() is not threading.main_thread():
             raise RuntimeError("HouseFmuSet must be created from the main thread")
         from fmpy import read_model_description
-        from fmpy.fmi2 import FMU2Slave
 
         self.house_ids = np.asarray(house_ids, dtype=np.int64).reshape(-1)
-        n = self.house_ids.size
         self._slaves: list = []
         self._closed = False
         try:
@@ -141,72 +139,93 @@ class HouseFmuSet:
             self.parameter_names = tuple(
                 v.name for v in md.modelVariables if v.causality == "parameter"
             )
-            settable = set(self.input_names) | set(self.parameter_names)
-            values: dict[str, np.ndarray] = {}
-            for source in (params, start_values or {}):
-                for name, val in source.items():
-                    if name in NON_FMU_KEYS and name not in settable:
-                        continue
-                    if name not in settable:
-                        raise ValueError(f"{name!r} is not an input or parameter of the house FMU")
-                    values[name] = self._column(name, val, n)
-            set_names = list(values)
-            set_vr = (c_uint * len(set_names))(*(variables[k].valueReference for k in set_names))
-            set_val = np.ascontiguousarray(
-                np.column_stack([values[k] for k in set_names]) if set_names else np.zeros((n, 0))
-            )
-
-            # fast-path buffers: one row per house, pointers computed once
-            self._vr_in = (c_uint * len(self.input_names))(
-                *(variables[k].valueReference for k in self.input_names)
-            )
-            self._vr_out = (c_uint * len(self.output_names))(
-                *(variables[k].valueReference for k in self.output_names)
-            )
-            self._in = np.zeros((n, len(self.input_names)))
-            for j, name in enumerate(self.input_names):
-                v = values.get(name)
-                self._in[:, j] = float(variables[name].start) if v is None else v
-            self._out = np.zeros((n, len(self.output_names)))
-            self._in_ptr = [self._row_ptr(self._in, i) for i in range(n)]
-            self._out_ptr = [self._row_ptr(self._out, i) for i in range(n)]
-
-            for i, hid in enumerate(self.house_ids):
-                slave = FMU2Slave(
-                    guid=md.guid,
-                    unzipDirectory=unzipdir,
-                    modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName=f"house{int(hid)}",
-                )
-                slave.instantiate()
-                self._slaves.append(slave)
-                try:
-                    slave.setupExperiment(startTime=0.0)
-                    if set_names:
-                        row = self._row_ptr(set_val, i)
-                        slave.fmi2SetReal(slave.component, set_vr, len(set_names), row)
-                    slave.enterInitializationMode()
-                    slave.exitInitializationMode()
-                except Exception as exc:
-                    raise HouseFmuError(f"house {int(hid)}: initialisation failed: {exc}") from exc
-            self._components = [s.component for s in self._slaves]
-            self._c_components = (c_void_p * max(n, 1))(*self._components)
-            self._c_loop = _step_all()
-            self._failed_call, self._status = c_int(0), c_int(0)
-            self._in_c = self._in.ctypes.data_as(POINTER(c_double))  # buffers never move
-            self._out_c = self._out.ctypes.data_as(POINTER(c_double))
-            if self._slaves:
-                dll = self._slaves[0].dll  # every instance shares this library handle
-                self._set_real = _SETGET(("fmi2SetReal", dll))
-                self._get_real = _SETGET(("fmi2GetReal", dll))
-                self._do_step = _DOSTEP(("fmi2DoStep", dll))
-                self._entry_points = tuple(
-                    ctypes.cast(f, c_void_p)
-                    for f in (self._set_real, self._do_step, self._get_real)
-                )
+            values = self._settable_values(params, start_values)
+            self._make_buffers(variables, values)
+            self._instantiate(md, variables, values)
+            self._bind_c_loop()
         except BaseException:
             self.close()
             raise
+
+    def _settable_values(
+        self, params: Mapping[str, np.ndarray], start_values: Mapping[str, np.ndarray] | None
+    ) -> dict[str, np.ndarray]:
+        """The parameters and start values to set, one column per name aligned to house_ids."""
+        n = self.house_ids.size
+        settable = set(self.input_names) | set(self.parameter_names)
+        values: dict[str, np.ndarray] = {}
+        for source in (params, start_values or {}):
+            for name, val in source.items():
+                if name in NON_FMU_KEYS and name not in settable:
+                    continue
+                if name not in settable:
+                    raise ValueError(f"{name!r} is not an input or parameter of the house FMU")
+                values[name] = self._column(name, val, n)
+        return values
+
+    def _make_buffers(self, variables: Mapping, values: Mapping[str, np.ndarray]) -> None:
+        """The fast path's buffers: one row per house, pointers computed once."""
+        n = self.house_ids.size
+        self._vr_in = (c_uint * len(self.input_names))(
+            *(variables[k].valueReference for k in self.input_names)
+        )
+        self._vr_out = (c_uint * len(self.output_names))(
+            *(variables[k].valueReference for k in self.output_names)
+        )
+        self._in = np.zeros((n, len(self.input_names)))
+        for j, name in enumerate(self.input_names):
+            v = values.get(name)
+            self._in[:, j] = float(variables[name].start) if v is None else v
+        self._out = np.zeros((n, len(self.output_names)))
+        self._in_ptr = [self._row_ptr(self._in, i) for i in range(n)]
+        self._out_ptr = [self._row_ptr(self._out, i) for i in range(n)]
+
+    def _instantiate(self, md, variables: Mapping, values: Mapping[str, np.ndarray]) -> None:
+        """One FMU2Slave per house: instantiate, set its values, initialise."""
+        from fmpy.fmi2 import FMU2Slave
+
+        n = self.house_ids.size
+        set_names = list(values)
+        set_vr = (c_uint * len(set_names))(*(variables[k].valueReference for k in set_names))
+        set_val = np.ascontiguousarray(
+            np.column_stack([values[k] for k in set_names]) if set_names else np.zeros((n, 0))
+        )
+        for i, hid in enumerate(self.house_ids):
+            slave = FMU2Slave(
+                guid=md.guid,
+                unzipDirectory=self.unzipdir,
+                modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName=f"house{int(hid)}",
+            )
+            slave.instantiate()
+            self._slaves.append(slave)
+            try:
+                slave.setupExperiment(startTime=0.0)
+                if set_names:
+                    row = self._row_ptr(set_val, i)
+                    slave.fmi2SetReal(slave.component, set_vr, len(set_names), row)
+                slave.enterInitializationMode()
+                slave.exitInitializationMode()
+            except Exception as exc:
+                raise HouseFmuError(f"house {int(hid)}: initialisation failed: {exc}") from exc
+
+    def _bind_c_loop(self) -> None:
+        """The C loop, its component array and the FMI entry points it calls."""
+        n = self.house_ids.size
+        self._components = [s.component for s in self._slaves]
+        self._c_components = (c_void_p * max(n, 1))(*self._components)
+        self._c_loop = _step_all()
+        self._failed_call, self._status = c_int(0), c_int(0)
+        self._in_c = self._in.ctypes.data_as(POINTER(c_double))  # buffers never move
+        self._out_c = self._out.ctypes.data_as(POINTER(c_double))
+        if self._slaves:
+            dll = self._slaves[0].dll  # every instance shares this library handle
+            self._set_real = _SETGET(("fmi2SetReal", dll))
+            self._get_real = _SETGET(("fmi2GetReal", dll))
+            self._do_step = _DOSTEP(("fmi2DoStep", dll))
+            self._entry_points = tuple(
+                ctypes.cast(f, c_void_p) for f in (self._set_real, self._do_step, self._get_real)
+            )
 
     # ------------------------------------------------------------------ helpers
     @staticmethod
@@ -358,7 +377,7 @@ class HouseFmuSet:
                 slave.freeFMUstate(state)
 
     def close(self) -> None:
-        """Terminate and free every instance and remove the temporary directory (idempotent)."""
+        """Terminate and free every instance (idempotent); the shared unzip folder stays."""
         if self._closed:
             return
         self._closed = True
