@@ -18,9 +18,9 @@ import pytest
 
 import pvcosim
 from pvcosim.control import flexibility as fx
-from pvcosim.control.api import Commands
 from pvcosim.control.enforce import StrategyFailure, StrategyRunner, check_commands, enforce
 from pvcosim.control.strategies import BUILT_IN, check
+from pvcosim.control.strategy_api import Commands
 from pvcosim.houses.thermostat import against_band, thermostat_step
 from pvcosim.plan import make_plan
 from pvcosim.scenario import ScenarioError, from_dict
@@ -337,7 +337,7 @@ def doc_example(folder: Path) -> str:
 ADVERSARY = textwrap.dedent(
     '''
     import numpy as np
-    from pvcosim.control.api import Commands, Strategy
+    from pvcosim.control.strategy_api import Commands, Strategy
 
     class FlipEverything(Strategy):
         """Every minute: every unit to the other status, and a 40 C setpoint."""
@@ -451,3 +451,13 @@ def test_a_strategy_whose_setup_raises_stops_the_run_naming_it(outside, tmp_path
         res.stderr
     )
     assert "Traceback" not in res.stderr
+
+
+def test_control_api_re_exports_the_strategy_api():
+    """``pvcosim.control.api`` (the interface's former name, docs/controllers.md) still gives
+    the same classes, so users' strategies importing it keep working."""
+    from pvcosim.control import api, strategy_api
+
+    for name in api.__all__:
+        assert getattr(api, name) is getattr(strategy_api, name)
+    assert set(api.__all__) == set(strategy_api.__all__)

@@ -1,11 +1,11 @@
 """What the controller service does around any strategy: the observation in, checked and
 enforced commands out.
 
-:class:`StrategyRunner` builds the strategy's :class:`~pvcosim.control.api.ControlSetup` from
-the plan, turns each minute's messages into an :class:`~pvcosim.control.api.Observation`, calls
-the strategy and then
+:class:`StrategyRunner` builds the strategy's
+:class:`~pvcosim.control.strategy_api.ControlSetup` from the plan, turns each minute's messages
+into an :class:`~pvcosim.control.strategy_api.Observation`, calls the strategy and then
 
-1. checks the :class:`~pvcosim.control.api.Commands` it returned (:func:`check_commands`):
+1. checks the :class:`~pvcosim.control.strategy_api.Commands` it returned (:func:`check_commands`):
    arrays of one value per house, commands in -1/0/+1, finite setpoints, finite recorded values
    of the declared names. Any problem stops the run: :class:`StrategyFailure` names the
    strategy, the minute and every problem; so does an exception raised by the strategy;
@@ -30,13 +30,13 @@ import numpy as np
 
 from pvcosim.control import flexibility as fx
 from pvcosim.control import voltage_control as vc
-from pvcosim.control.api import Commands, ControlSetup, GridState, HouseState, Observation
 from pvcosim.control.strategies import (
     StrategyError,
     declared_records,
     options_of,
     resolve,
 )
+from pvcosim.control.strategy_api import Commands, ControlSetup, GridState, HouseState, Observation
 from pvcosim.errors import StepError
 from pvcosim.grid import placement
 from pvcosim.houses.thermostat import HEATING

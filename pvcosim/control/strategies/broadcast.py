@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pvcosim.control.api import Commands, ControlSetup, ModeTracker, Observation, Strategy
+from pvcosim.control.strategy_api import Commands, ControlSetup, ModeTracker, Observation, Strategy
 
 
 class Broadcast(Strategy):
@@ -58,7 +58,7 @@ class Broadcast(Strategy):
         o = setup.options
         if not 0 <= o["range_min_c"] <= o["range_max_c"]:
             raise ValueError("need 0 <= range_min_c <= range_max_c")
-        self.plan, self.o = setup, o
+        self.control_setup, self.o = setup, o
         self.tracker = ModeTracker(setup)
         self.signal = 0.0
         self.setpoint_c = self.tracker.initial_setpoint_c()
@@ -73,8 +73,8 @@ class Broadcast(Strategy):
     def step(self, obs: Observation) -> Commands:
         if obs.grid is None:
             return Commands()
-        v, p, o = obs.grid.v_control_pu, self.plan, self.o
-        excursion = max(0.0, p.v_lower_pu - v) - max(0.0, v - p.v_upper_pu)
+        v, cs, o = obs.grid.v_control_pu, self.control_setup, self.o
+        excursion = max(0.0, cs.v_lower_pu - v) - max(0.0, v - cs.v_upper_pu)
         s = self.signal
         if excursion != 0.0:
             s += o["gain_per_pu_min"] * excursion

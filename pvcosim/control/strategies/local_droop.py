@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pvcosim.control.api import Commands, ControlSetup, ModeTracker, Observation, Strategy
+from pvcosim.control.strategy_api import Commands, ControlSetup, ModeTracker, Observation, Strategy
 
 
 class LocalDroop(Strategy):
@@ -56,7 +56,7 @@ class LocalDroop(Strategy):
         o = setup.options
         if not o["v_low_pu"] < o["v_high_pu"]:
             raise ValueError(f"v_low_pu {o['v_low_pu']} must be below v_high_pu {o['v_high_pu']}")
-        self.plan, self.o = setup, o
+        self.control_setup, self.o = setup, o
         self.tracker = ModeTracker(setup)
         self.setpoint_c = self.tracker.initial_setpoint_c()
         self.v_filt: np.ndarray | None = None

@@ -9,9 +9,10 @@ priority procurement (Fig. 6) runs on top, at the setpoint in use, to hold the b
 
 Assumptions (docs/controllers.md)
 ---------------------------------
-- The forecast is the run's own weather (:attr:`pvcosim.control.api.ControlSetup.forecast`),
-  that is a perfect forecast of the next hours (a sky-imager nowcast or a day-ahead forecast
-  plus persistence comes close for the evening ramp, less for cloud edges); ``forecast_error``
+- The forecast is the run's own weather
+  (:attr:`pvcosim.control.strategy_api.ControlSetup.forecast`), that is a perfect forecast
+  of the next hours (a sky-imager nowcast or a day-ahead forecast plus persistence comes close
+  for the evening ramp, less for cloud edges); ``forecast_error``
   multiplies it by a seeded log-normal error of that standard deviation to test robustness.
 - The drop is judged on the global horizontal irradiance as a proxy for every bus's PV (the PV
   model is linear in it, eqs 3-5).
@@ -44,8 +45,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pvcosim.control.api import Commands, ControlSetup, Observation
 from pvcosim.control.strategies.priority import Priority
+from pvcosim.control.strategy_api import Commands, ControlSetup, Observation
 
 
 class Precool(Priority):
@@ -77,7 +78,7 @@ class Precool(Priority):
     def step(self, obs: Observation) -> Commands:
         self.rates.update(obs.houses.hvac_on, obs.houses.t_zone_c)
         o = self.o
-        ahead = self.plan.forecast(obs.minute, o["horizon_min"])["ghi_w_m2"]
+        ahead = self.control_setup.forecast(obs.minute, o["horizon_min"])["ghi_w_m2"]
         g_ahead = float(np.mean(ahead[-15:])) if len(ahead) >= 15 else float("nan")
         if o["forecast_error"] > 0 and np.isfinite(g_ahead):
             g_ahead *= float(np.exp(self.noise.normal(0.0, o["forecast_error"])))

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from pvcosim.control import flexibility as fx
 from pvcosim.control import voltage_control as vc
-from pvcosim.control.api import Commands, ControlSetup, Observation, Strategy
+from pvcosim.control.strategy_api import Commands, ControlSetup, Observation, Strategy
 
 
 class Priority(Strategy):
@@ -32,7 +32,7 @@ class Priority(Strategy):
     records = ("hvac_usable_up_kw", "hvac_usable_down_kw")
 
     def setup(self, setup: ControlSetup) -> None:
-        self.plan = setup
+        self.control_setup = setup
         c = setup.scenario["controller"]
         h = setup.scenario["houses"]
         self.c, self.h = c, h
@@ -63,10 +63,10 @@ class Priority(Strategy):
 
     def hvac_at(self, obs: Observation, setpoint_c) -> vc.Units:
         """The HVAC units as their thermostats will see them at ``setpoint_c``."""
-        h, p = obs.houses, self.plan
+        h, cs = obs.houses, self.control_setup
         return vc.Units.from_state(
             h.hvac_on, h.hvac_lockout_s, h.t_zone_c, setpoint_c,
-            p.hvac_deadband_c, h.hvac_mode, h.p_hvac_nom_kw,
+            cs.hvac_deadband_c, h.hvac_mode, h.p_hvac_nom_kw,
         )  # fmt: skip
 
     def step(self, obs: Observation) -> Commands:
@@ -82,7 +82,7 @@ class Priority(Strategy):
 
     def procure(self, obs: Observation, hvac: vc.Units, setpoint_c) -> Commands:
         """The paper's procurement (Fig. 6) with ``hvac`` sorted at ``setpoint_c``."""
-        p = self.plan
+        cs = self.control_setup
         allowed = None
         if self.guard_c is not None:
             allowed = {
@@ -90,8 +90,8 @@ class Priority(Strategy):
                     hvac,
                     self.rates,
                     d,
-                    p.min_on_min / p.period_min,
-                    p.min_off_min / p.period_min,
+                    cs.min_on_min / cs.period_min,
+                    cs.min_off_min / cs.period_min,
                     self.guard_c,
                 )
                 for d in (vc.ON, vc.OFF)
