@@ -141,6 +141,9 @@ class Thermostat:
 
 # ---------------------------------------------------------------------- the bus
 def session_config(router: str, cred: dict) -> zenoh.Config:
+    """A Zenoh client's configuration for the run's router, as pvcosim/bus/config.py makes it
+    (scouting and shared memory off), with the credentials file's user and password or TLS.
+    zenoh_controller.py and device_thermostat.py carry these same lines: each is one file."""
     conf = zenoh.Config()
     settings = [
         ("mode", "client"),

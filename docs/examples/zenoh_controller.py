@@ -21,12 +21,15 @@ What it does, in order (docs/topics.md):
 
 1. open a Zenoh client session to the run's router with what its credentials file holds:
    the certificate and key of its identity (``pvcosim run``: mutual TLS, the run's CA) and,
-   for a compose file's run, a user and password (multicast scouting off);
+   for a compose file's run, a user and password (scouting and shared memory off, as
+   pvcosim/bus/config.py sets them);
 2. subscribe to ``data/houses/*`` (every pool), ``data/grid/*`` and ``ctl/stop``; then declare
    the liveliness token ``alive/<name>/<host>/<pid>`` (the join signal);
-3. for every minute k of the run, once it holds the houses of k from every pool and the grid's
-   state of k: compute, publish ``data/flex/<name>`` and ``data/commands/<name>`` (stamped
-   ``run``, ``minute``, ``sender``), then ``ctl/report/<name>`` with ``status = "ok"``;
+3. for every step k of the run (this script counts the steps from the run's minutes: it runs
+   at the default ``run.step_s = 60``, where step k is minute k), once it holds the houses of k
+   from every pool and the grid's state of k: compute, publish ``data/flex/<name>`` and
+   ``data/commands/<name>`` (stamped ``run``, ``step``, ``sender``), then ``ctl/report/<name>``
+   with ``status = "ok"``;
 4. leave at ``ctl/stop``.
 """
 
@@ -157,6 +160,34 @@ def gather(msgs: dict) -> dict:
     return {f: v[order] for f, v in out.items()}
 
 
+# ---------------------------------------------------------------------- the bus
+def session_config(router: str, cred: dict) -> zenoh.Config:
+    """A Zenoh client's configuration for the run's router, as pvcosim/bus/config.py makes it
+    (scouting and shared memory off), with the credentials file's user and password or TLS.
+    zenoh_controller.py and device_thermostat.py carry these same lines: each is one file."""
+    conf = zenoh.Config()
+    settings = [
+        ("mode", "client"),
+        ("connect/endpoints", [router]),
+        ("scouting/multicast/enabled", False),
+        ("scouting/gossip/enabled", False),
+        # Zenoh 1.10 turns shared memory on by default: a segment in /dev/shm that a killed
+        # process leaves behind, and no isolation between emulated hosts. pvcosim keeps it off.
+        ("transport/shared_memory/enabled", False),
+    ]
+    if cred.get("password"):  # a compose file's run: user and password
+        settings += [("transport/auth/usrpwd/user", cred["user"]),
+                     ("transport/auth/usrpwd/password", cred["password"])]  # fmt: skip
+    if tls := cred.get("tls"):  # mutual TLS: the run's CA, this identity's (or host's) key
+        settings += [("transport/link/tls/root_ca_certificate", tls["ca"]),
+                     ("transport/link/tls/connect_certificate", tls["cert"]),
+                     ("transport/link/tls/connect_private_key", tls["key"]),
+                     ("transport/link/tls/enable_mtls", True)]  # fmt: skip
+    for key, value in settings:
+        conf.insert_json5(key, json.dumps(value))
+    return conf
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--plan", required=True)
@@ -175,26 +206,9 @@ def main(argv=None) -> int:
     last = s["run"]["start_minute"] + s["run"]["minutes"]  # exclusive
     base = f"pvcosim/{run}"
 
-    conf = zenoh.Config()
-    settings = [
-        ("mode", "client"),
-        ("connect/endpoints", [args.router]),
-        ("scouting/multicast/enabled", False),
-        ("scouting/gossip/enabled", False),
-    ]
-    if cred.get("password"):  # a compose file's run: user and password
-        settings += [("transport/auth/usrpwd/user", cred["user"]),
-                     ("transport/auth/usrpwd/password", cred["password"])]  # fmt: skip
-    if tls := cred.get("tls"):  # mutual TLS: the run's CA, this identity's (or host's) key
-        settings += [("transport/link/tls/root_ca_certificate", tls["ca"]),
-                     ("transport/link/tls/connect_certificate", tls["cert"]),
-                     ("transport/link/tls/connect_private_key", tls["key"]),
-                     ("transport/link/tls/enable_mtls", True)]  # fmt: skip
-    for key, value in settings:
-        conf.insert_json5(key, json.dumps(value))
     strategy = None
     inbox: queue.Queue = queue.Queue()  # Zenoh's callbacks only queue; this thread does the work
-    with zenoh.open(conf) as session:
+    with zenoh.open(session_config(args.router, cred)) as session:
         subs = [  # held until the session closes
             session.declare_subscriber(
                 f"{base}/data/{topic}/*", lambda smp: inbox.put((str(smp.key_expr), smp.payload))

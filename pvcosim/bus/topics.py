@@ -22,7 +22,8 @@ def data_all(run_id: str, topic: str) -> str:
 
 
 def tick(run_id: str) -> str:
-    """Stage release from the orchestrator."""
+    """The orchestrator's release of steps (once a block, only when a simulator has no
+    same-step input): every step up to the one it carries may be stepped."""
     return f"{ROOT}/{run_id}/ctl/tick"
 
 
@@ -32,7 +33,7 @@ def stop(run_id: str) -> str:
 
 
 def report(run_id: str, sender: str) -> str:
-    """A participant's report that it finished a stage (or failed)."""
+    """A participant's report of the last step it stepped (every step up to it), or its failure."""
     return f"{ROOT}/{run_id}/ctl/report/{sender}"
 
 
