@@ -10,7 +10,7 @@ per minute, clipped to 0.5 .. 1.5 x the standard load) and times, per minute:
   network on every call), warm-started likewise;
 - ``nr_flat``: the same from a flat start;
 - ``pp_warm``: ``pandapower.runpp(net, algorithm="nr", init="results")`` on the same network
-  built by :func:`pvcosim.grid.feeders.to_pandapower` (load update not timed); ``pp_flat``
+  built by :func:`pvcosim.grid.pandapower_io.to_pandapower` (load update not timed); ``pp_flat``
   with ``init="flat"``; both with ``tolerance_mva`` equal to our tolerance (1e-6 kVA) and
   ``numba=False`` (numba is not installed here; pandapower would fall back anyway);
 - ``lin``: :meth:`pvcosim.grid.lindistflow.LinDistFlow.voltages` (surrogate built once;
@@ -36,8 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pvcosim.grid.feeders import ieee33, ieee69, synthetic_radial, to_pandapower
+from pvcosim.grid.feeders import ieee33, ieee69, synthetic_radial
 from pvcosim.grid.lindistflow import LinDistFlow, surrogate_error
+from pvcosim.grid.pandapower_io import to_pandapower
 from pvcosim.grid.powerflow import PowerFlowModel, newton_raphson
 
 ROOT = Path(__file__).resolve().parents[1]

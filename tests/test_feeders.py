@@ -21,14 +21,13 @@ from pvcosim.grid.feeders import (
     FEEDER_FORMAT,
     Feeder,
     FeederFileError,
-    from_pandapower,
     ieee33,
     ieee69,
     load_feeder,
     synthetic_radial,
-    to_pandapower,
     write_feeder,
 )
+from pvcosim.grid.pandapower_io import from_pandapower, to_pandapower
 from pvcosim.grid.powerflow import newton_raphson
 
 TOL_KVA = 1e-7

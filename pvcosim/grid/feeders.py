@@ -1,4 +1,4 @@
-"""Radial distribution feeders: IEEE 33- and 69-bus cases, a file format, pandapower import.
+"""Radial distribution feeders: IEEE 33- and 69-bus cases, a file format.
 
 A :class:`Feeder` holds the network data the power flow needs, in physical units (ohm, kW,
 kvar), indexed by bus number (Baran & Wu numbering, bus 1 = substation/slack). Loads follow
@@ -10,8 +10,9 @@ the project sign convention (``docs/glossary.md``): load positive.
 - :func:`load_feeder`, :func:`write_feeder`: the feeder file format (TOML or JSON, documented
   in ``docs/grid.md``, "Feeder file format"); every problem in a file is reported at once
   (:class:`FeederFileError`).
-- :func:`from_pandapower`, :func:`to_pandapower`: conversion from/to a single-voltage-level
-  radial pandapower network (lines, loads, static generators, one external grid).
+- :meth:`Feeder.validate`: every problem of a feeder's data (:mod:`pvcosim.grid.feeder_checks`).
+
+Conversion from/to a pandapower network is :mod:`pvcosim.grid.pandapower_io`.
 
 References
 ----------
@@ -31,12 +32,12 @@ import functools
 import json
 import math
 import tomllib
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from pvcosim.grid.feeder_checks import feeder_problems
 from pvcosim.resources import data_dir
 
 __all__ = [
@@ -44,12 +45,10 @@ __all__ = [
     "Feeder",
     "FeederFileError",
     "feeder_from_dict",
-    "from_pandapower",
     "ieee33",
     "ieee69",
     "load_feeder",
     "synthetic_radial",
-    "to_pandapower",
     "write_feeder",
 ]
 
@@ -59,14 +58,6 @@ def _ro(a, dtype) -> np.ndarray:
     arr = np.array(a, dtype=dtype, copy=True).reshape(-1)
     arr.setflags(write=False)
     return arr
-
-
-#: Largest standard load of a bus, in kW and in kvar (1 GW): beyond any distribution bus, so
-#: a larger one is a typo or a unit error (W for kW).
-LOAD_MAX_KVA = 1e6
-#: Largest series resistance or reactance of a branch [ohm]: 100 km of the thinnest overhead
-#: conductor is about 100 ohm.
-R_X_MAX_OHM = 1000.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,107 +203,13 @@ class Feeder:
 
         Checks array shapes, unique bus numbers, the slack, unknown buses and self-loops in
         branches, duplicate (parallel) branches, finite non-negative impedances that are not
-        both zero and at most :data:`R_X_MAX_OHM`, finite loads of at most
-        :data:`LOAD_MAX_KVA` (kW and kvar), zero load at the slack, positive bases, and that
-        the branches form a tree spanning every bus (connected and radial:
-        ``n_branch == n_bus - 1``).
+        both zero and at most :data:`~pvcosim.grid.feeder_checks.R_X_MAX_OHM`, finite loads of
+        at most :data:`~pvcosim.grid.feeder_checks.LOAD_MAX_KVA` (kW and kvar), zero load at
+        the slack, positive bases, and that the branches form a tree spanning every bus
+        (connected and radial: ``n_branch == n_bus - 1``);
+        :func:`pvcosim.grid.feeder_checks.feeder_problems` makes the list.
         """
-        problems: list[str] = []
-        n = self.bus.size
-        if n == 0:
-            return ["feeder has no buses"]
-        if not (np.isfinite(self.base_kv) and self.base_kv > 0):
-            problems.append(f"base_kv must be positive, got {self.base_kv}")
-        if not (np.isfinite(self.base_mva) and self.base_mva > 0):
-            problems.append(f"base_mva must be positive, got {self.base_mva}")
-        for f in ("p_kw", "q_kvar"):
-            a = getattr(self, f)
-            if a.shape != (n,):
-                problems.append(f"{f} has shape {a.shape}, expected ({n},) like bus")
-            elif not np.all(np.isfinite(a)):
-                problems.append(
-                    f"{f} is not finite at bus(es) {self.bus[~np.isfinite(a)].tolist()}"
-                )
-            elif np.any(big := np.abs(a) > LOAD_MAX_KVA):
-                i = int(np.flatnonzero(big)[0])
-                unit = {"p_kw": "kW", "q_kvar": "kvar"}[f]
-                problems.append(
-                    f"bus {self.bus[i]}: {f} = {a[i]:g} {unit} is larger than {LOAD_MAX_KVA:g} "
-                    f"{unit} in magnitude (1 GW: no distribution bus carries that; "
-                    f"{int(big.sum())} bus(es) in all)"
-                )
-        nb = self.from_bus.size
-        for f in ("to_bus", "r_ohm", "x_ohm"):
-            a = getattr(self, f)
-            if a.shape != (nb,):
-                problems.append(f"{f} has shape {a.shape}, expected ({nb},) like from_bus")
-        uniq, counts = np.unique(self.bus, return_counts=True)
-        if np.any(counts > 1):
-            problems.append(f"duplicate bus numbers: {uniq[counts > 1].tolist()}")
-        known = set(self.bus.tolist())
-        if self.slack_bus not in known:
-            problems.append(f"slack bus {self.slack_bus} is not in bus")
-        elif self.p_kw.shape == (n,) and self.q_kvar.shape == (n,):
-            i = int(np.flatnonzero(self.bus == self.slack_bus)[0])
-            if self.p_kw[i] != 0 or self.q_kvar[i] != 0:
-                problems.append(f"slack bus {self.slack_bus} carries a load; it must be 0")
-        if problems and any("shape" in p for p in problems):
-            return problems  # branch-wise checks below need consistent shapes
-
-        for k in range(nb):
-            f, t = int(self.from_bus[k]), int(self.to_bus[k])
-            label = f"branch {k} ({f}-{t})"
-            for end in (f, t):
-                if end not in known:
-                    problems.append(f"{label}: unknown bus {end}")
-            if f == t:
-                problems.append(f"{label}: connects a bus to itself")
-            r, x = self.r_ohm[k], self.x_ohm[k]
-            if not (np.isfinite(r) and np.isfinite(x)):
-                problems.append(f"{label}: impedance not finite (r={r}, x={x})")
-            elif r < 0 or x < 0:
-                problems.append(f"{label}: negative impedance (r={r} ohm, x={x} ohm)")
-            elif r == 0 and x == 0:
-                problems.append(f"{label}: zero impedance (r = x = 0)")
-            elif max(r, x) > R_X_MAX_OHM:
-                problems.append(
-                    f"{label}: impedance r={r:g} ohm, x={x:g} ohm beyond {R_X_MAX_OHM:g} ohm "
-                    "(no line or cable of a distribution feeder has that much)"
-                )
-        pairs = {}
-        for k in range(nb):
-            key = tuple(sorted((int(self.from_bus[k]), int(self.to_bus[k]))))
-            pairs.setdefault(key, []).append(k)
-        for key, ks in pairs.items():
-            if len(ks) > 1:
-                problems.append(f"parallel branches between buses {key[0]} and {key[1]}: {ks}")
-
-        if nb != n - 1:
-            problems.append(
-                f"not radial: {nb} branches for {n} buses (a tree has {n - 1}); "
-                "open the tie switches"
-            )
-        # connectivity from the slack (breadth-first over known buses)
-        adj: dict[int, list[int]] = {b: [] for b in known}
-        for f, t in zip(self.from_bus.tolist(), self.to_bus.tolist(), strict=True):
-            if f in known and t in known and f != t:
-                adj[f].append(t)
-                adj[t].append(f)
-        if self.slack_bus in known:
-            seen = {self.slack_bus}
-            queue = deque([self.slack_bus])
-            while queue:
-                b = queue.popleft()
-                for nbh in adj[b]:
-                    if nbh not in seen:
-                        seen.add(nbh)
-                        queue.append(nbh)
-            missing = sorted(known - seen)
-            if missing:
-                problems.append(f"not connected: buses unreachable from the slack: {missing}")
-            elif nb != n - 1:
-                pass  # already reported as not radial (a loop)
-        return problems
+        return feeder_problems(self)
 
 
 # ---------------------------------------------------------------------- IEEE 33-bus
@@ -752,192 +649,6 @@ def write_feeder(feeder: Feeder, path, *, source: str | None = None) -> Path:
         text = "\n".join(lines)
     path.write_text(text, encoding="utf-8")
     return path
-
-
-# ---------------------------------------------------------------------- pandapower
-_PP_REJECT = (
-    ("trafo", "two-winding transformers"),
-    ("trafo3w", "three-winding transformers"),
-    ("gen", "voltage-controlled generators (PV buses)"),
-    ("shunt", "shunts"),
-    ("impedance", "impedance elements"),
-    ("ward", "ward equivalents"),
-    ("xward", "extended ward equivalents"),
-    ("storage", "storage units"),
-    ("motor", "motors"),
-    ("dcline", "DC lines"),
-    ("asymmetric_load", "asymmetric loads"),
-    ("asymmetric_sgen", "asymmetric static generators"),
-)
-
-
-def _in_service(df):
-    return df[df["in_service"].astype(bool)] if "in_service" in df else df
-
-
-def from_pandapower(net, *, name: str | None = None, bus_offset: int = 1) -> Feeder:
-    """Convert a radial, single-voltage-level pandapower network to a :class:`Feeder`.
-
-    Parameters
-    ----------
-    net : pandapower.auxiliary.pandapowerNet
-        In-service elements are taken: buses, lines (``r = r_ohm_per_km * length_km /
-        parallel``, likewise x), loads (``p_mw * scaling``, constant power), static
-        generators (as negative loads, the project's sign convention) and exactly one
-        external grid (the slack). Open line switches take the line out.
-    name : str, optional
-        Feeder name; default ``net.name`` or ``"pandapower"``.
-    bus_offset : int, optional
-        Feeder bus number = pandapower bus index + ``bus_offset``; the default 1 maps
-        ``case33bw`` (indices 0..32) to the Baran & Wu numbering 1..33.
-
-    Returns
-    -------
-    Feeder
-        ``base_kv`` = the buses' ``vn_kv``, ``base_mva`` = ``net.sn_mva``. The external
-        grid's ``vm_pu`` is not part of a Feeder: pass it as ``v_slack_pu`` to the power flow.
-
-    Raises
-    ------
-    FeederFileError
-        Listing every problem at once: in-service elements this model has no place for
-        (transformers, PV generators, shunts, wards, ...), line shunt capacitance or
-        conductance, voltage-dependent (ZIP) load shares, bus-bus switches, several voltage
-        levels, not exactly one external grid, and every :meth:`Feeder.validate` finding
-        (meshed, disconnected, ...).
-    """
-    problems: list[str] = []
-    label = f"pandapower net {getattr(net, 'name', '') or ''}".strip()
-    for table, what in _PP_REJECT:
-        df = getattr(net, table, None)
-        if df is not None and len(df) and len(_in_service(df)):
-            problems.append(
-                f"{len(_in_service(df))} in-service {what} (net.{table}) are not supported "
-                "(only lines, loads, static generators and one external grid)"
-            )
-    buses = _in_service(net.bus)
-    kv = np.unique(buses["vn_kv"].to_numpy(dtype=float))
-    if kv.size != 1:
-        problems.append(f"buses have several nominal voltages {kv.tolist()} kV; need one level")
-    ext = _in_service(net.ext_grid)
-    if len(ext) != 1:
-        problems.append(f"need exactly one in-service external grid (slack), found {len(ext)}")
-    sw = net.switch if hasattr(net, "switch") else None
-    open_lines: set[int] = set()
-    if sw is not None and len(sw):
-        bb = sw[(sw["et"] == "b") & sw["closed"].astype(bool)]
-        if len(bb):
-            problems.append(f"{len(bb)} closed bus-bus switch(es) are not supported")
-        ls = sw[(sw["et"] == "l") & ~sw["closed"].astype(bool)]
-        open_lines = set(ls["element"].astype(int).tolist())
-    in_bus = set(buses.index.astype(int).tolist())
-    lines = _in_service(net.line)
-    lines = lines[
-        ~lines.index.isin(sorted(open_lines))
-        & lines["from_bus"].isin(in_bus)
-        & lines["to_bus"].isin(in_bus)
-    ]
-    for col, what in (("c_nf_per_km", "shunt capacitance"), ("g_us_per_km", "shunt conductance")):
-        if col in lines and np.any(lines[col].to_numpy(dtype=float) != 0):
-            bad = lines.index[lines[col].to_numpy(dtype=float) != 0].tolist()
-            problems.append(
-                f"lines {bad[:10]}{'...' if len(bad) > 10 else ''} have {what} "
-                f"({col} != 0), which this model does not include"
-            )
-    loads = _in_service(net.load)
-    for col in (
-        "const_z_p_percent",
-        "const_i_p_percent",
-        "const_z_q_percent",
-        "const_i_q_percent",
-        "const_z_percent",
-        "const_i_percent",
-    ):
-        if col in loads and np.any(loads[col].fillna(0).to_numpy(dtype=float) != 0):
-            problems.append(f"loads with {col} != 0: only constant-power loads are supported")
-    if problems:
-        raise FeederFileError(label or "pandapower net", problems)
-
-    idx = np.array(sorted(in_bus), dtype=np.int64)
-    pos = {b: i for i, b in enumerate(idx.tolist())}
-    p = np.zeros(idx.size)
-    q = np.zeros(idx.size)
-    scal = loads["scaling"].to_numpy(dtype=float) if "scaling" in loads else 1.0
-    lb = np.array([pos.get(int(b), -1) for b in loads["bus"]], dtype=np.int64)
-    ok = lb >= 0
-    np.add.at(p, lb[ok], (loads["p_mw"].to_numpy(dtype=float) * scal * 1e3)[ok])
-    np.add.at(q, lb[ok], (loads["q_mvar"].to_numpy(dtype=float) * scal * 1e3)[ok])
-    sgen = _in_service(net.sgen)
-    if len(sgen):
-        gscal = sgen["scaling"].to_numpy(dtype=float) if "scaling" in sgen else 1.0
-        gb = np.array([pos.get(int(b), -1) for b in sgen["bus"]], dtype=np.int64)
-        gok = gb >= 0
-        np.add.at(p, gb[gok], -(sgen["p_mw"].to_numpy(dtype=float) * gscal * 1e3)[gok])
-        np.add.at(q, gb[gok], -(sgen["q_mvar"].to_numpy(dtype=float) * gscal * 1e3)[gok])
-    par = lines["parallel"].to_numpy(dtype=float) if "parallel" in lines else 1.0
-    length = lines["length_km"].to_numpy(dtype=float)
-    feeder = Feeder(
-        name=name or (getattr(net, "name", "") or "pandapower"),
-        bus=idx + bus_offset,
-        slack_bus=int(ext["bus"].iloc[0]) + bus_offset,
-        base_kv=float(kv[0]),
-        base_mva=float(net.sn_mva),
-        from_bus=lines["from_bus"].to_numpy(dtype=np.int64) + bus_offset,
-        to_bus=lines["to_bus"].to_numpy(dtype=np.int64) + bus_offset,
-        r_ohm=lines["r_ohm_per_km"].to_numpy(dtype=float) * length / par,
-        x_ohm=lines["x_ohm_per_km"].to_numpy(dtype=float) * length / par,
-        p_kw=p,
-        q_kvar=q,
-    )
-    problems = feeder.validate()
-    if problems:
-        raise FeederFileError(label or "pandapower net", problems)
-    return feeder
-
-
-def to_pandapower(feeder: Feeder, *, bus_offset: int = 1, v_slack_pu: float = 1.0):
-    """A pandapower network with the same data (for cross-checks and benchmarks).
-
-    Buses get pandapower index ``bus - bus_offset`` (so ``from_pandapower(to_pandapower(f))``
-    returns the same numbering), lines of 1 km with ``r_ohm_per_km = r_ohm`` and no shunt,
-    one constant-power load per bus with a nonzero standard load, an external grid at the
-    slack with ``vm_pu = v_slack_pu``; ``sn_mva = base_mva``. Needs pandapower (a test
-    dependency), imported here.
-    """
-    import pandapower as pp
-
-    problems = feeder.validate()
-    if problems:
-        raise FeederFileError(f"feeder {feeder.name!r}", problems)
-    net = pp.create_empty_network(name=feeder.name, sn_mva=feeder.base_mva)
-    off = int(bus_offset)
-    pp.create_buses(
-        net,
-        feeder.n_bus,
-        vn_kv=feeder.base_kv,
-        index=(feeder.bus - off).tolist(),
-        name=[str(b) for b in feeder.bus.tolist()],
-    )
-    pp.create_lines_from_parameters(
-        net,
-        (feeder.from_bus - off).tolist(),
-        (feeder.to_bus - off).tolist(),
-        length_km=1.0,
-        r_ohm_per_km=feeder.r_ohm,
-        x_ohm_per_km=feeder.x_ohm,
-        c_nf_per_km=0.0,
-        max_i_ka=1.0,
-    )
-    has = (feeder.p_kw != 0) | (feeder.q_kvar != 0)
-    if np.any(has):
-        pp.create_loads(
-            net,
-            (feeder.bus[has] - off).tolist(),
-            p_mw=feeder.p_kw[has] / 1e3,
-            q_mvar=feeder.q_kvar[has] / 1e3,
-        )
-    pp.create_ext_grid(net, int(feeder.slack_bus - bus_offset), vm_pu=v_slack_pu, va_degree=0.0)
-    return net
 
 
 BUILT_IN = {"ieee33": ieee33, "ieee69": ieee69}
