@@ -412,44 +412,58 @@ class PowerFlowModel:
         s_base_kva = feeder.base_mva * 1e3
         tol_pu = tol_kva / s_base_kva
         s_spec = -(p + 1j * q) / s_base_kva
-        slack = feeder.slack_index
 
         flat = v0 is None and theta0 is None
-        vm = np.ones(n) if v0 is None else _as_bus_array(v0, n, "v0").copy()
-        va = np.zeros(n) if theta0 is None else _as_bus_array(theta0, n, "theta0").copy()
-        vm[slack] = v_slack_pu
-        va[slack] = 0.0
-
+        vm, va = self._start(v0, theta0, v_slack_pu)
         solve = self.structure.solve
         v, ok, it, worst, worst_idx, reason = solve(s_spec, vm, va, tol_pu, max_iter)
         if not ok and not flat and retry_flat_start:
-            vm = np.ones(n)
-            vm[slack] = v_slack_pu
-            va = np.zeros(n)
+            vm, va = self._start(None, None, v_slack_pu)
             v, ok, it2, worst, worst_idx, reason = solve(s_spec, vm, va, tol_pu, max_iter)
             it += it2
             reason = f"{reason} (also after a flat-start retry)" if not ok else reason
         worst_bus = int(feeder.bus[worst_idx]) if worst_idx >= 0 else -1
-
         if not ok:
-            nan_v = np.full(n, np.nan)
-            nan_v.setflags(write=False)
-            return PowerFlowResult(
-                bus=feeder.bus,
-                v_pu=nan_v,
-                theta_rad=nan_v,
-                converged=False,
-                iterations=it,
-                max_mismatch_pu=float(worst),
-                worst_bus=worst_bus,
-                p_loss_kw=np.nan,
-                q_loss_kvar=np.nan,
-                p_slack_kw=np.nan,
-                q_slack_kvar=np.nan,
-                base_mva=feeder.base_mva,
-                reason=reason,
-            )
+            return self._failed(it, worst, worst_bus, reason)
+        return self._solved(v, p, q, it, worst, worst_bus, reason)
 
+    def _start(self, v0, theta0, v_slack_pu: float) -> tuple[np.ndarray, np.ndarray]:
+        """Start magnitudes and angles: ``v0``/``theta0`` (flat where None), the slack's set."""
+        n, slack = self.feeder.n_bus, self.feeder.slack_index
+        vm = np.ones(n) if v0 is None else _as_bus_array(v0, n, "v0").copy()
+        va = np.zeros(n) if theta0 is None else _as_bus_array(theta0, n, "theta0").copy()
+        vm[slack] = v_slack_pu
+        va[slack] = 0.0
+        return vm, va
+
+    def _failed(self, it: int, worst: float, worst_bus: int, reason: str) -> PowerFlowResult:
+        """The result of a solve that did not converge: NaN everywhere, the reason."""
+        feeder = self.feeder
+        nan_v = np.full(feeder.n_bus, np.nan)
+        nan_v.setflags(write=False)
+        return PowerFlowResult(
+            bus=feeder.bus,
+            v_pu=nan_v,
+            theta_rad=nan_v,
+            converged=False,
+            iterations=it,
+            max_mismatch_pu=float(worst),
+            worst_bus=worst_bus,
+            p_loss_kw=np.nan,
+            q_loss_kvar=np.nan,
+            p_slack_kw=np.nan,
+            q_slack_kvar=np.nan,
+            base_mva=feeder.base_mva,
+            reason=reason,
+        )
+
+    def _solved(
+        self, v, p, q, it: int, worst: float, worst_bus: int, reason: str
+    ) -> PowerFlowResult:
+        """The result of a converged solve: voltages, losses and the slack's power."""
+        feeder = self.feeder
+        s_base_kva = feeder.base_mva * 1e3
+        slack = feeder.slack_index
         yff, yft, ytf, ytt, f, t = self.branch
         s_from = v[f] * np.conj(yff * v[f] + yft * v[t])
         s_to = v[t] * np.conj(ytf * v[f] + ytt * v[t])
