@@ -76,47 +76,10 @@ def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str
         return out, [f"step() must return a Commands, got {type(cmd).__name__}"]
     for unit in ("hvac", "dhw"):
         value = getattr(cmd, unit)
-        if value is None:
-            continue
-        try:
-            a = np.asarray(value)
-        except (TypeError, ValueError) as exc:
-            problems.append(f"{unit}: not an array ({exc})")
-            continue
-        if a.shape != (n,):
-            problems.append(f"{unit}: must have one command per house, shape ({n},), got {a.shape}")
-            continue
-        if a.dtype.kind not in "biuf":
-            problems.append(f"{unit}: commands must be numbers -1, 0 or +1, got dtype {a.dtype}")
-            continue
-        bad = ~((a == -1) | (a == 0) | (a == 1))
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            problems.append(
-                f"{unit}: commands must be -1, 0 or +1; {int(bad.sum())} are not "
-                f"(first: house at position {i}: {a[i]!r})"
-            )
-            continue
-        out[unit] = a.astype(np.int8)
-    sp = cmd.hvac_setpoint_c
-    if sp is not None:
-        try:
-            a = np.asarray(sp, dtype=float)
-        except (TypeError, ValueError) as exc:
-            problems.append(f"hvac_setpoint_c: not a number or array of numbers ({exc})")
-            a = None
-        if a is not None:
-            if a.ndim == 0:
-                a = np.full(n, float(a))
-            if a.shape != (n,):
-                problems.append(
-                    f"hvac_setpoint_c: must be one number or one per house, shape ({n},), "
-                    f"got {a.shape}"
-                )
-            elif not np.isfinite(a).all():
-                problems.append("hvac_setpoint_c: every setpoint must be a finite number")
-            else:
-                out["hvac_setpoint_c"] = a
+        if value is not None and (a := _unit_commands(unit, value, n, problems)) is not None:
+            out[unit] = a
+    if cmd.hvac_setpoint_c is not None:
+        out["hvac_setpoint_c"] = _setpoints(cmd.hvac_setpoint_c, n, problems)
     v = cmd.v_pred_pu
     if v is not None:
         if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
@@ -131,23 +94,74 @@ def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str
             problems.append(f"exhausted: must be -1, 0, +1 or None, got {ex!r}")
         else:
             out["exhausted"] = int(ex)
-    rec = cmd.record
+    _check_record(cmd.record, records, out["record"], problems)
+    return out, problems
+
+
+def _unit_commands(unit: str, value: Any, n: int, problems: list[str]) -> np.ndarray | None:
+    """``hvac`` or ``dhw`` as int8 commands -1/0/+1 of shape (n,); None (and the problem
+    appended) when they are not."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        problems.append(f"{unit}: not an array ({exc})")
+        return None
+    if a.shape != (n,):
+        problems.append(f"{unit}: must have one command per house, shape ({n},), got {a.shape}")
+        return None
+    if a.dtype.kind not in "biuf":
+        problems.append(f"{unit}: commands must be numbers -1, 0 or +1, got dtype {a.dtype}")
+        return None
+    bad = ~((a == -1) | (a == 0) | (a == 1))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        problems.append(
+            f"{unit}: commands must be -1, 0 or +1; {int(bad.sum())} are not "
+            f"(first: house at position {i}: {a[i]!r})"
+        )
+        return None
+    return a.astype(np.int8)
+
+
+def _setpoints(sp: Any, n: int, problems: list[str]) -> np.ndarray | None:
+    """``hvac_setpoint_c`` as finite floats of shape (n,) (one number broadcast); None (and
+    the problem appended) when it is not."""
+    try:
+        a = np.asarray(sp, dtype=float)
+    except (TypeError, ValueError) as exc:
+        problems.append(f"hvac_setpoint_c: not a number or array of numbers ({exc})")
+        return None
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,):
+        problems.append(
+            f"hvac_setpoint_c: must be one number or one per house, shape ({n},), got {a.shape}"
+        )
+        return None
+    if not np.isfinite(a).all():
+        problems.append("hvac_setpoint_c: every setpoint must be a finite number")
+        return None
+    return a
+
+
+def _check_record(rec: Any, records: tuple[str, ...], out: dict, problems: list[str]) -> None:
+    """Copy the recorded values of the declared names into ``out`` as floats; every other
+    name or value is a problem."""
     if not hasattr(rec, "items"):
         problems.append(f"record: must be a mapping of name to number, got {type(rec).__name__}")
-    else:
-        for name, value in rec.items():
-            if name not in records:
-                problems.append(
-                    f"record: {name!r} is not one of the strategy's records "
-                    f"({', '.join(records) or 'none declared'})"
-                )
-            elif isinstance(value, bool) or not isinstance(
-                value, int | float | np.floating | np.integer
-            ):
-                problems.append(f"record: {name!r} must be a number, got {type(value).__name__}")
-            else:
-                out["record"][name] = float(value)
-    return out, problems
+        return
+    for name, value in rec.items():
+        if name not in records:
+            problems.append(
+                f"record: {name!r} is not one of the strategy's records "
+                f"({', '.join(records) or 'none declared'})"
+            )
+        elif isinstance(value, bool) or not isinstance(
+            value, int | float | np.floating | np.integer
+        ):
+            problems.append(f"record: {name!r} must be a number, got {type(value).__name__}")
+        else:
+            out[name] = float(value)
 
 
 def enforce(
