@@ -18,13 +18,13 @@ from pvcosim import scenario as S
 from pvcosim.houses import params as P
 from pvcosim.houses.energyplus import dwelling as D
 from pvcosim.houses.energyplus.engine import (
-    EnergyPlusError,
     EnergyPlusHouse,
     EnergyPlusHouseSet,
     first_severe,
     plug_w,
 )
 from pvcosim.houses.energyplus.epw import dew_point_c, pressure_pa, write_epw
+from pvcosim.houses.energyplus.runtime import EnergyPlusError
 from pvcosim.houses.pool import HousePool
 from pvcosim.plan import house_bus_of
 from pvcosim.weather.sources import load_weather

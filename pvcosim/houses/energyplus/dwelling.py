@@ -127,32 +127,37 @@ def _pvcosim_objects() -> dict[str, dict]:
                 "perimeterexposed": P.PERIMETER_M,
             }
         },
-        "WaterHeater:Mixed": {
-            "pvcosim_tank": {
-                "tank_volume": 0.1893,
-                "setpoint_temperature_schedule_name": "pvcosim_tank_sp_c",
-                "deadband_temperature_difference": 0.0,
-                "maximum_temperature_limit": 82.0,
-                "heater_control_type": "Cycle",
-                "heater_maximum_capacity": 4500.0,
-                "heater_fuel_type": "Electricity",
-                "heater_thermal_efficiency": 1.0,
-                "off_cycle_parasitic_fuel_consumption_rate": 0.0,
-                "off_cycle_parasitic_fuel_type": "Electricity",
-                "on_cycle_parasitic_fuel_consumption_rate": 0.0,
-                "on_cycle_parasitic_fuel_type": "Electricity",
-                "ambient_temperature_indicator": "Schedule",
-                "ambient_temperature_schedule_name": "pvcosim_tank_amb_c",
-                "off_cycle_loss_coefficient_to_ambient_temperature": 2.5,
-                "on_cycle_loss_coefficient_to_ambient_temperature": 2.5,
-                "peak_use_flow_rate": DHW_PEAK_M3_S,
-                "use_flow_rate_fraction_schedule_name": "pvcosim_dhw_frac",
-                "cold_water_supply_temperature_schedule_name": "pvcosim_mains_c",
-                "use_side_effectiveness": 1.0,
-                "source_side_effectiveness": 1.0,
-                "end_use_subcategory": "dhw",
-            }
-        },
+        "WaterHeater:Mixed": {"pvcosim_tank": _tank_object()},
+    }
+
+
+def _tank_object() -> dict:
+    """The 50-gal resistive tank pvcosim adds (:func:`house_epjson` sets its size, element and
+    losses per house); its setpoint, surroundings, draw and mains temperature are schedules
+    pvcosim sets every minute (:data:`ACTUATED`)."""
+    return {
+        "tank_volume": 0.1893,
+        "setpoint_temperature_schedule_name": "pvcosim_tank_sp_c",
+        "deadband_temperature_difference": 0.0,
+        "maximum_temperature_limit": 82.0,
+        "heater_control_type": "Cycle",
+        "heater_maximum_capacity": 4500.0,
+        "heater_fuel_type": "Electricity",
+        "heater_thermal_efficiency": 1.0,
+        "off_cycle_parasitic_fuel_consumption_rate": 0.0,
+        "off_cycle_parasitic_fuel_type": "Electricity",
+        "on_cycle_parasitic_fuel_consumption_rate": 0.0,
+        "on_cycle_parasitic_fuel_type": "Electricity",
+        "ambient_temperature_indicator": "Schedule",
+        "ambient_temperature_schedule_name": "pvcosim_tank_amb_c",
+        "off_cycle_loss_coefficient_to_ambient_temperature": 2.5,
+        "on_cycle_loss_coefficient_to_ambient_temperature": 2.5,
+        "peak_use_flow_rate": DHW_PEAK_M3_S,
+        "use_flow_rate_fraction_schedule_name": "pvcosim_dhw_frac",
+        "cold_water_supply_temperature_schedule_name": "pvcosim_mains_c",
+        "use_side_effectiveness": 1.0,
+        "source_side_effectiveness": 1.0,
+        "end_use_subcategory": "dhw",
     }
 
 
@@ -186,7 +191,7 @@ def template() -> dict:
         with tempfile.TemporaryDirectory(prefix="pvcosim-ep-") as tmp:
             idf = pathlib.Path(tmp) / "template.idf"
             idf.write_text(text)
-            from pvcosim.houses.energyplus.engine import energyplus_api
+            from pvcosim.houses.energyplus.runtime import energyplus_api
 
             api = energyplus_api()
             state = api.state_manager.new_state()
@@ -289,9 +294,20 @@ def house_epjson(base: dict, p: dict[str, float], run: dict) -> dict:
        WaterHeater:Mixed, Construction:FfactorGroundFloor, ZoneAirBalance:OutdoorAir.
     """
     doc = copy.deepcopy(base)
-    vint = int(p["iecc_vintage"])
-    u_ceil, u_wall, u_win, shgc, ach50, vent = P._VINTAGE_TABLE[vint][:6]
+    _set_site_and_period(doc, p, run)
+    _set_envelope(doc, p)
+    _set_heat_pump(doc, p)
+    _set_gains(doc, p)
+    _set_tank_and_thermostat(doc, p, run)
+    # paper eq (2) capacitance as the zone air's temperature capacity multiplier
+    doc["ZoneCapacitanceMultiplier:ResearchSpecial"]["pvcosim_zone_capacitance"][
+        "temperature_capacity_multiplier"
+    ] = capacity_multiplier(float(p["c_zone_j_k"]), doc)
+    return doc
 
+
+def _set_site_and_period(doc: dict, p: dict[str, float], run: dict) -> None:
+    """The location, the run period, the orientation, the warm-up and the ground."""
     loc = run["location"]
     doc["Site:Location"] = {
         loc["name"]: {
@@ -318,6 +334,10 @@ def house_epjson(base: dict, p: dict[str, float], run: dict) -> dict:
         }
     }
 
+
+def _set_envelope(doc: dict, p: dict[str, float]) -> None:
+    """The IECC edition's envelope, the slab, the air leakage and the ventilation."""
+    u_ceil, u_wall, u_win, shgc, ach50, vent = P._VINTAGE_TABLE[int(p["iecc_vintage"])][:6]
     # envelope: the edition's assembly U-factors through the consolidated layers
     _fit_layer(doc, "Exterior Wall", "wall_consol_layer", u_wall, "wall")
     _fit_layer(doc, "Interior Ceiling", "ceil_consol_layer", u_ceil, "ceiling")
@@ -346,6 +366,9 @@ def house_epjson(base: dict, p: dict[str, float], run: dict) -> dict:
         }
     }  # fmt: skip
 
+
+def _set_heat_pump(doc: dict, p: dict[str, float]) -> None:
+    """The heat pump, its supplemental heater and fan at the house's rating."""
     # the heat pump at the house's rating (no autosizing)
     cap_c, cap_h = 1000.0 * p["cap_cool_rated_kw"], 1000.0 * p["cap_heat_rated_kw"]
     flow = float(p["coil_flow_m3_s"])  # the RC model's: params.CFM_PER_TON of the rated tons
@@ -373,6 +396,9 @@ def house_epjson(base: dict, p: dict[str, float], run: dict) -> dict:
     _only(doc, "AirLoopHVAC")["design_supply_air_flow_rate"] = flow
     _only(doc, "AirTerminal:SingleDuct:ConstantVolume:NoReheat")["maximum_air_flow_rate"] = flow
 
+
+def _set_gains(doc: dict, p: dict[str, float]) -> None:
+    """The shares of the plug loads' and the occupants' heat."""
     # plug loads: radiant share and sensible share as the RC model
     plug = doc["ElectricEquipment"]["pvcosim_plug"]
     plug["fraction_radiant"] = float(p["int_rad_frac"]) * float(p["plug_sensible_frac"])
@@ -381,6 +407,9 @@ def house_epjson(base: dict, p: dict[str, float], run: dict) -> dict:
     people = _only(doc, "People")
     people["fraction_radiant"] = float(p["int_rad_frac"])
 
+
+def _set_tank_and_thermostat(doc: dict, p: dict[str, float], run: dict) -> None:
+    """The resistive tank and the schedules of EnergyPlus's own thermostat (warm-up days)."""
     # the resistive tank
     tank = doc["WaterHeater:Mixed"]["pvcosim_tank"]
     tank["tank_volume"] = float(p["v_tank_l"]) / 1000.0
@@ -399,13 +428,6 @@ def house_epjson(base: dict, p: dict[str, float], run: dict) -> dict:
     dual["cooling_setpoint_temperature_schedule_name"] = "pvcosim_sp_cool_c"
     dual["heating_setpoint_temperature_schedule_name"] = "pvcosim_sp_heat_c"
     doc["Schedule:Constant"]["pvcosim_tank_sp_c"]["hourly_value"] = float(p["t_tank_start_c"])
-
-    # paper eq (2) capacitance as the zone air's temperature capacity multiplier
-    mult = float(p["c_zone_j_k"]) / (P.RHO_CP_AIR * zone_volume_m3(doc))
-    doc["ZoneCapacitanceMultiplier:ResearchSpecial"]["pvcosim_zone_capacitance"][
-        "temperature_capacity_multiplier"
-    ] = mult
-    return doc
 
 
 _MONTHS = (
