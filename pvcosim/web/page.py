@@ -176,8 +176,28 @@ class Page:
         )
         x = self._x_range()
         self.x = x
+        self.profile_fig = pf = self._profile_figure()
+        self.monitored_fig = mf = self._monitored_figure(x)
+        self.tap_fig = tf = self._tap_figure(x)
+        self.flex_fig = ff = self._flex_figure(x)
+        self.temp_fig = hf = self._temp_figure(x)
+        self.pv_fig = pv = self._pv_figure(x)
+        self.timing_fig = sf = self._timing_figure()
+        layout = column(
+            self.head,
+            row(pf, mf, sizing_mode="stretch_width"),
+            row(tf, ff, sizing_mode="stretch_width"),
+            row(hf, pv, sizing_mode="stretch_width"),
+            row(sf, self.metrics, sizing_mode="stretch_width"),
+            sizing_mode="stretch_width",
+        )
+        doc.add_root(layout)
+        doc.title = f"pvcosim {board.run_id}"
+        self.refresh(full=True)
 
-        # the feeder now
+    # -- the figures ------------------------------------------------------------------------
+    def _profile_figure(self) -> figure:
+        """The feeder now: every bus's voltage, labelled with its step (:attr:`profile_now`)."""
         pf = figure(
             title="Voltage profile along the feeder",
             height=300,
@@ -210,9 +230,10 @@ class Page:
         )
         pf.add_layout(self.profile_now)
         pf.add_tools(HoverTool(tooltips=[("bus", "@bus{0}"), ("v", "@v_pu{0.0000} p.u.")]))
-        self.profile_fig = pf
+        return pf
 
-        # the monitored bus over the day
+    def _monitored_figure(self, x) -> figure:
+        """The monitored bus over the day, in the ANSI band, with the feeder's min and max."""
         mf = _time_fig(
             "Monitored bus voltage", "v [p.u.]", x, height=300, y_range=Range1d(0.93, 1.07)
         )
@@ -235,15 +256,19 @@ class Page:
             )
         )
         _legend(mf)
-        self.monitored_fig = mf
+        return mf
 
+    def _tap_figure(self, x) -> figure:
+        """The regulator's tap over the day."""
         tf = _time_fig("SVR tap", "tap [steps]", x, height=220)
         tf.yaxis.ticker = SingleIntervalTicker(interval=1)
         tf.step(
             "t_h", "tap", source=self.src["grid"], mode="after", color=COLORS["tap"], line_width=2
         )
-        self.tap_fig = tf
+        return tf
 
+    def _flex_figure(self, x) -> figure:
+        """The available and procured flexibility over the day."""
         ff = _time_fig("HVAC and water heater flexibility (nominal power)", "P [kW]", x, height=220)
         _lines(ff, self.src["flex"], 1.5, (
             ("avail_up_kw", COLORS["avail"], "solid", "available up"),
@@ -251,8 +276,10 @@ class Page:
             ("used_up_kw", COLORS["used"], "solid", "procured up"),
             ("used_down_kw", COLORS["used"], "dashed", "procured down"),
         ))  # fmt: skip
-        self.flex_fig = ff
+        return ff
 
+    def _temp_figure(self, x) -> figure:
+        """The houses' zone temperatures over the day: median and min-max."""
         hf = _time_fig("House zone temperatures", "T [°C]", x, height=260)
         hf.varea(
             "t_h",
@@ -264,15 +291,19 @@ class Page:
             legend_label="min-max",
         )
         _lines(hf, self.src["temp"], 2, (("t_med_c", COLORS["temp"], "solid", "median"),))
-        self.temp_fig = hf
+        return hf
 
+    def _pv_figure(self, x) -> figure:
+        """The feeder's PV and load over the day."""
         pv = _time_fig("PV and load of the feeder", "P [kW]", x, height=260)
         _lines(pv, self.src["grid"], 2, (
             ("p_load_kw", COLORS["load"], "solid", "load"),
             ("p_pv_kw", COLORS["pv"], "solid", "PV"),
         ))  # fmt: skip
-        self.pv_fig = pv
+        return pv
 
+    def _timing_figure(self) -> figure:
+        """Each participant's compute time per step (its last report)."""
         sf = figure(
             title="Step time of each participant (last report)",
             height=260,
@@ -285,19 +316,7 @@ class Page:
         sf.toolbar.logo = None
         sf.hbar(y="name", right="ms", height=0.7, source=self.timing, color="color")
         sf.add_tools(HoverTool(tooltips=[("", "@name"), ("", "@ms{0.000} ms")]))
-        self.timing_fig = sf
-
-        layout = column(
-            self.head,
-            row(pf, mf, sizing_mode="stretch_width"),
-            row(tf, ff, sizing_mode="stretch_width"),
-            row(hf, pv, sizing_mode="stretch_width"),
-            row(sf, self.metrics, sizing_mode="stretch_width"),
-            sizing_mode="stretch_width",
-        )
-        doc.add_root(layout)
-        doc.title = f"pvcosim {board.run_id}"
-        self.refresh(full=True)
+        return sf
 
     def _x_range(self):
         return Range1d(0, 24, name="time_range")
