@@ -208,6 +208,18 @@ class Feeder:
         the slack, positive bases, and that the branches form a tree spanning every bus
         (connected and radial: ``n_branch == n_bus - 1``);
         :func:`pvcosim.grid.feeder_checks.feeder_problems` makes the list.
+
+        Examples
+        --------
+        >>> from pvcosim.grid.feeders import Feeder
+        >>> bad = Feeder(name="bad", bus=[1, 2, 3], slack_bus=1, base_kv=12.66, base_mva=10.0,
+        ...              from_bus=[1, 2], to_bus=[2, 2], r_ohm=[0.5, -0.5], x_ohm=[0.3, 0.3],
+        ...              p_kw=[0.0, 500.0, 500.0], q_kvar=[0.0, 200.0, 200.0])
+        >>> for problem in bad.validate():
+        ...     print(problem)
+        branch 1 (2-2): connects a bus to itself
+        branch 1 (2-2): negative impedance (r=-0.5 ohm, x=0.3 ohm)
+        not connected: buses unreachable from the slack: [3]
         """
         return feeder_problems(self)
 
@@ -251,6 +263,15 @@ def ieee33(base_mva: float = 10.0) -> Feeder:
     .. [1] M. E. Baran and F. F. Wu, "Network reconfiguration in distribution systems for loss
        reduction and load balancing," IEEE Trans. Power Delivery, vol. 4, no. 2,
        pp. 1401-1407, 1989.
+
+    Examples
+    --------
+    >>> from pvcosim.grid.feeders import ieee33
+    >>> f = ieee33()
+    >>> f.n_bus, f.n_branch, float(f.p_kw.sum()), float(f.q_kvar.sum())
+    (33, 32, 3715.0, 2300.0)
+    >>> round(float(f.s_kva.sum()), 1)  # the paper's "4.55 MVA nominal capacity"
+    4548.5
     """
     return _built_in("ieee33", base_mva)
 

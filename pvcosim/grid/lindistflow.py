@@ -111,6 +111,30 @@ class LinDistFlow:
     -----
     Construction is vectorised (one numpy step per tree level) and costs ``O(sum of
     depths)``. Instances are immutable; build a new one for a new tap position.
+
+    Examples
+    --------
+    The three-bus line of :func:`~pvcosim.grid.powerflow.newton_raphson`'s example (500 kW +
+    200 kvar at buses 2 and 3): loss-free, the surrogate is within 2e-5 p.u. of the AC power flow
+    (0.9961 and 0.9942 p.u.):
+
+    >>> from pvcosim.grid.feeders import Feeder
+    >>> from pvcosim.grid.lindistflow import LinDistFlow
+    >>> line = Feeder(name="line", bus=[1, 2, 3], slack_bus=1, base_kv=12.66, base_mva=10.0,
+    ...               from_bus=[1, 2], to_bus=[2, 3], r_ohm=[0.5, 0.5], x_ohm=[0.3, 0.3],
+    ...               p_kw=[0.0, 500.0, 500.0], q_kvar=[0.0, 200.0, 200.0])
+    >>> lin = LinDistFlow(line)
+    >>> [round(v, 4) for v in lin.voltages(line.p_kw, line.q_kvar).tolist()]
+    [1.0, 0.9961, 0.9942]
+    >>> p_kw, q_kvar = lin.branch_flows(line.p_kw, line.q_kvar)
+    >>> p_kw.tolist(), q_kvar.tolist()
+    ([1000.0, 500.0], [400.0, 200.0])
+
+    The sensitivity of the far end's voltage to a load at each bus [p.u. per MW]:
+
+    >>> dv_dp, dv_dq = lin.sensitivities()
+    >>> [round(1e3 * d, 5) + 0.0 for d in dv_dp[2].tolist()]
+    [0.0, -0.00312, -0.00624]
     """
 
     feeder: Feeder

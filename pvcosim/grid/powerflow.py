@@ -585,6 +585,36 @@ def newton_raphson(
     .. [1] W. F. Tinney and C. E. Hart, "Power flow solution by Newton's method," IEEE Trans.
        PAS-86(11), 1967, pp. 1449-1460.
     .. [2] R. D. Zimmerman et al., "MATPOWER," IEEE Trans. Power Systems 26(1), 2011.
+
+    Examples
+    --------
+    A three-bus line, 500 kW + 200 kvar at each of buses 2 and 3:
+
+    >>> from pvcosim.grid.feeders import Feeder
+    >>> from pvcosim.grid.powerflow import newton_raphson
+    >>> line = Feeder(name="line", bus=[1, 2, 3], slack_bus=1, base_kv=12.66, base_mva=10.0,
+    ...               from_bus=[1, 2], to_bus=[2, 3], r_ohm=[0.5, 0.5], x_ohm=[0.3, 0.3],
+    ...               p_kw=[0.0, 500.0, 500.0], q_kvar=[0.0, 200.0, 200.0])
+    >>> r = newton_raphson(line, line.p_kw, line.q_kvar)
+    >>> r.converged, [round(v, 4) for v in r.v_pu.tolist()]
+    (True, [1.0, 0.9961, 0.9942])
+    >>> round(r.p_loss_kw, 2), round(r.p_slack_kw, 2)
+    (4.57, 1004.57)
+
+    The IEEE 33-bus feeder at its standard load (as :func:`~pvcosim.grid.feeders.ieee33` says):
+
+    >>> from pvcosim.grid.feeders import ieee33
+    >>> f = ieee33()
+    >>> r = newton_raphson(f, f.p_kw, f.q_kvar)
+    >>> round(float(r.v_pu.min()), 5), int(f.bus[r.v_pu.argmin()]), round(r.p_loss_kw, 3)
+    (0.91309, 18, 202.677)
+
+    An SVR tap between buses 2 and 3 raises the far end:
+
+    >>> from pvcosim.grid.svr import svr_ratio
+    >>> r = newton_raphson(line, line.p_kw, line.q_kvar, ratio={(2, 3): svr_ratio(4)})
+    >>> round(float(r.v_pu[2]), 4)
+    1.0191
     """
     return PowerFlowModel(feeder, ratio).solve(
         p_kw,

@@ -70,6 +70,12 @@ def svr_ratio(tap: int) -> float:
     ------
     ValueError
         If ``tap`` is not an integer in -16 .. 16.
+
+    Examples
+    --------
+    >>> from pvcosim.grid.svr import svr_ratio
+    >>> svr_ratio(0), svr_ratio(4), svr_ratio(-16)
+    (1.0, 1.025, 0.9)
     """
     return 1.0 + TAP_STEP_PU * _check_tap(tap)
 
@@ -130,6 +136,16 @@ def svr_control(
     A band of +-0.0125 p.u. is four steps wide, so one step can never jump across it (no
     hunting). The time delay is counted by the caller (:func:`svr_step_s`), which passes
     ``delay_expired``.
+
+    Examples
+    --------
+    >>> from pvcosim.grid.svr import svr_control
+    >>> svr_control(1.03, 0)  # above the band 0.9875-1.0125: one step down
+    -1
+    >>> svr_control(0.97, 0), svr_control(1.01, 0)  # below it: up; inside it: stays
+    (1, 0)
+    >>> svr_control(1.05, 0, max_steps=8)  # ceil((0.05 - 0.0125) / 0.00625) = 6 steps
+    -6
     """
     tap = _check_tap(tap)
     if not math.isfinite(v_reg_pu):
@@ -231,6 +247,21 @@ def svr_step_s(
        2017, sec. 7.1 (the time delay before a tap change; the operating time of the
        mechanism).
     .. [2] IEC 61970-301, ``TapChanger.initialDelay``, ``subsequentDelay`` [s].
+
+    Examples
+    --------
+    A regulator with a 30-s delay, sampled every 15 s at 1.03 p.u.: the timer runs two steps,
+    then the tap moves and the timer starts again.
+
+    >>> from pvcosim.grid.svr import svr_step_s
+    >>> tap, timer_s, busy_s = 0, 0.0, 0.0
+    >>> for _ in range(4):
+    ...     tap, timer_s, busy_s = svr_step_s(1.03, tap, timer_s, busy_s, 15.0, delay_s=30.0)
+    ...     print(tap, timer_s)
+    0 15.0
+    0 30.0
+    -1 0.0
+    -1 15.0
     """
     if not (math.isfinite(dt_s) and dt_s > 0):
         raise ValueError(f"dt_s must be > 0, got {dt_s}")
