@@ -1,6 +1,6 @@
 """The paper's four groups of controllable units and the community's flexibility (section 3).
 
-Each minute every HVAC and DHW unit falls in exactly one group:
+Each step every HVAC and DHW unit falls in exactly one group:
 
 1. ``LOCKOUT`` - anti-cycling timer not expired; cannot change status;
 2. ``MUST_CHANGE`` - its thermostat demands a change (temperature at or past a bound);
@@ -41,15 +41,30 @@ def classify(
     Parameters
     ----------
     on : numpy.ndarray of bool
-        Status during the minute just simulated.
+        Status during the step just simulated.
     lockout_s : numpy.ndarray of int
-        Anti-cycling minutes left before the unit may change status.
+        Anti-cycling time left before the unit may change status [s].
     temp_c, setpoint_c, deadband_c, mode
         Thermostat temperature [C], setpoint [C], full deadband [C], +1 cooling / -1 heating.
 
     Returns
     -------
     numpy.ndarray of int8
+
+    Examples
+    --------
+    Five air conditioners under a 22.75-23.25 C band (setpoint 23 C, deadband 0.5 C): one locked
+    out, one above its band while off, one on and one off inside it, one off below it (the module's
+    example of a unit that overshot during its lock-out):
+
+    >>> import numpy as np
+    >>> from pvcosim.control.flexibility import GROUP_NAMES, classify
+    >>> on = np.array([True, False, True, False, False])
+    >>> lockout_s = np.array([120, 0, 0, 0, 0])
+    >>> temp_c = np.array([23.0, 23.4, 23.0, 23.0, 22.6])
+    >>> group = classify(on, lockout_s, temp_c, 23.0, 0.5, 1)
+    >>> [GROUP_NAMES[g] for g in group]
+    ['lockout', 'must_change', 'ramp_down', 'ramp_up', 'held']
     """
     on = np.asarray(on, dtype=bool)
     locked = np.asarray(lockout_s) > 0
@@ -62,7 +77,31 @@ def classify(
 
 
 def available_flexibility(group: np.ndarray, p_nom_kw: np.ndarray) -> tuple[float, float]:
-    """Community ramp-up and ramp-down flexibility [kW] from the groups and nominal powers."""
+    """Community ramp-up and ramp-down flexibility [kW] from the groups and nominal powers.
+
+    Parameters
+    ----------
+    group : numpy.ndarray of int
+        Every unit's group (:func:`classify`).
+    p_nom_kw : numpy.ndarray
+        Every unit's nominal electric power [kW].
+
+    Returns
+    -------
+    up_kw, down_kw : float
+        Nominal power of the ``RAMP_UP`` units (may be switched on) and of the ``RAMP_DOWN``
+        units (may be switched off) [kW].
+
+    Examples
+    --------
+    The five units of :func:`classify`'s example, of 3, 3, 4, 5 and 3 kW:
+
+    >>> import numpy as np
+    >>> from pvcosim.control.flexibility import available_flexibility
+    >>> group = np.array([0, 1, 2, 3, 4])  # lockout, must_change, ramp_down, ramp_up, held
+    >>> available_flexibility(group, np.array([3.0, 3.0, 4.0, 5.0, 3.0]))
+    (5.0, 4.0)
+    """
     p_nom_kw = np.asarray(p_nom_kw, dtype=float)
     up = float(p_nom_kw[group == RAMP_UP].sum())
     down = float(p_nom_kw[group == RAMP_DOWN].sum())

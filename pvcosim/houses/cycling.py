@@ -30,6 +30,17 @@ def hourly_cycles_and_runtime(on: np.ndarray, minutes_per_hour: int = 60):
         Off-to-on switchings in each hour [1/h].
     x : numpy.ndarray, shape (units, hours)
         Run-time fraction of each hour [-].
+
+    Examples
+    --------
+    A unit on 5 min of every 10 for an hour, then 3 of every 15:
+
+    >>> import numpy as np
+    >>> from pvcosim.houses.cycling import hourly_cycles_and_runtime
+    >>> on = np.r_[np.tile([1] * 5 + [0] * 5, 6), np.tile([1] * 3 + [0] * 12, 4)].astype(bool)
+    >>> n_cycles, x = hourly_cycles_and_runtime(on[np.newaxis, :])
+    >>> n_cycles.tolist(), x.tolist()
+    ([[6.0, 4.0]], [[0.5, 0.2]])
     """
     on = np.asarray(on, dtype=bool)
     units, minutes = on.shape
@@ -48,6 +59,16 @@ def fit_nmax(n_cycles: np.ndarray, x: np.ndarray) -> np.ndarray:
     -----
     With :math:`g = 4X(1-X)`, minimising :math:`\\sum (N - N_{max} g)^2` gives
     :math:`N_{max} = \\sum N g / \\sum g^2`.
+
+    Examples
+    --------
+    The two hours of :func:`hourly_cycles_and_runtime`'s example: 6 cycles at X = 0.5, 4 at
+    X = 0.2 (eq 1 with Nmax = 6 would give 3.84):
+
+    >>> import numpy as np
+    >>> from pvcosim.houses.cycling import fit_nmax
+    >>> [round(v, 3) for v in fit_nmax(np.array([[6.0, 4.0]]), np.array([[0.5, 0.2]])).tolist()]
+    [6.073]
     """
     g = 4.0 * np.asarray(x) * (1.0 - np.asarray(x))
     den = (g * g).sum(axis=-1)

@@ -612,6 +612,16 @@ def zone_capacitance_j_k(
     References
     ----------
     .. [1] Paper sec 2.1.1, eq (2); H. Henderson et al. (paper ref [22]).
+
+    Examples
+    --------
+    8 kW of sensible capacity, 3 cycles an hour at most, the default 0.5 C deadband (TDB 0.25 C)
+    and realised-cycling factor 0.9:
+
+    >>> import numpy as np
+    >>> from pvcosim.houses.params import zone_capacitance_j_k
+    >>> zone_capacitance_j_k(np.array([8000.0]), np.array([3.0])).tolist()
+    [4320000.0]
     """
     tdb = 0.5 * float(deadband_c)
     f = float(nmax_realised)
@@ -682,6 +692,28 @@ def house_parameters(
         Arrays aligned to ``house_ids``: every FMU parameter name of ``fmus/house`` and
         ``p_hvac_nom_kw`` (rated cooling electric power incl. fan), ``p_dhw_nom_kw``,
         ``iecc_vintage`` (int) and ``nmax_cyc_h`` (the drawn peak cycling rate).
+
+    Examples
+    --------
+    Houses 1-3 of seed 2019: one per IECC edition in turn, each unit sized to its edition's design
+    load, the peak cycling rate and the start temperatures drawn from the seed and the house id
+    (so a house's draws do not depend on the other houses):
+
+    >>> import numpy as np
+    >>> from pvcosim.houses.params import house_parameters
+    >>> p = house_parameters(2019, np.array([1, 2, 3]))
+    >>> p["iecc_vintage"].tolist()
+    [2006, 2009, 2012]
+    >>> [round(v, 2) for v in p["cap_cool_rated_kw"].tolist()]
+    [19.34, 17.58, 14.07]
+    >>> [round(v, 2) for v in p["p_hvac_nom_kw"].tolist()]
+    [5.66, 5.14, 4.12]
+    >>> [round(v, 2) for v in p["nmax_cyc_h"].tolist()]
+    [2.7, 3.07, 3.31]
+    >>> [round(v, 2) for v in p["t_zone_start_c"].tolist()]
+    [23.13, 23.08, 23.2]
+    >>> [round(v, 2) for v in house_parameters(2019, np.array([3]))["nmax_cyc_h"].tolist()]
+    [3.31]
     """
     if not deadband_c > 0:
         raise ValueError("deadband_c must be > 0")

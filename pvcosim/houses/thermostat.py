@@ -40,6 +40,18 @@ def thermostat_demand(
     -----
     Cooling: on when :math:`T \\ge T_{sp} + \\Delta/2`, off when :math:`T \\le T_{sp} - \\Delta/2`.
     Heating mirrors it.
+
+    Examples
+    --------
+    Air conditioners (cooling) at a 23 C setpoint with a 2 C deadband switch on at 24 C and off at
+    22 C; in between they keep their status:
+
+    >>> import numpy as np
+    >>> from pvcosim.houses.thermostat import COOLING, thermostat_demand
+    >>> on = np.array([False, False, True, True])
+    >>> temp_c = np.array([24.0, 23.0, 22.0, 23.0])
+    >>> thermostat_demand(on, temp_c, 23.0, 2.0, COOLING).tolist()
+    [True, False, False, True]
     """
     half = 0.5 * deadband_c
     hi = temp_c >= setpoint_c + half
@@ -155,6 +167,26 @@ def thermostat_step(
     t + min_on_s: call :func:`count_down` with the step's length after stepping it; the unit is
     free again at the first step boundary where the lock-out has run down to 0 (with 60-s steps
     and 240 s, through step k + 3).
+
+    Examples
+    --------
+    Four air conditioners at a 23 C setpoint, 2 C deadband, 4-min lock-outs: the first is past its
+    upper bound (its thermostat switches it on, no command needed), the second is commanded off
+    inside its band (obeyed), the third too but is locked out for 120 s more (it stays on), the
+    fourth is commanded on inside its band (obeyed):
+
+    >>> import numpy as np
+    >>> from pvcosim.houses.thermostat import COOLING, count_down, thermostat_step
+    >>> on = np.array([False, True, True, False])
+    >>> lockout_s = np.array([0, 0, 120, 0])
+    >>> temp_c = np.array([24.2, 23.0, 23.0, 23.5])
+    >>> command = np.array([0, -1, -1, +1])
+    >>> new_on, new_lockout_s, switched = thermostat_step(
+    ...     on, lockout_s, temp_c, 23.0, 2.0, COOLING, command, 240, 240)
+    >>> new_on.tolist(), switched.tolist()
+    ([True, False, True, True], [True, True, False, True])
+    >>> new_lockout_s.tolist(), count_down(new_lockout_s, 60).tolist()  # after a 60-s step
+    ([240, 240, 120, 240], [180, 180, 60, 180])
     """
     demand = thermostat_demand(on, temp_c, setpoint_c, deadband_c, mode)
     command = np.asarray(command)
