@@ -36,7 +36,7 @@ WEATHER_INPUTS = (
 )  # fmt: skip
 
 
-#: The per-house arrays that carry the pool from one minute to the next (besides the FMUs).
+#: The per-house arrays that carry the pool from one step to the next (besides the FMUs).
 _STATE_ARRAYS = (
     "hvac_on", "dhw_on", "hvac_lock", "dhw_lock", "hvac_mode", "sp_cool", "sp_heat", "dhw_sp",
     "t_zone", "t_tank",
@@ -246,7 +246,7 @@ class HousePool:
         }
 
     def state(self) -> dict[str, Any]:
-        """Everything that carries one minute to the next, per house (``house`` ids, FMU
+        """Everything that carries one step to the next, per house (``house`` ids, FMU
         states, thermostat statuses, timers, modes and setpoints), for a checkpoint."""
         return {
             "house": self.ids.copy(),
