@@ -3,7 +3,7 @@
  *
  * For each instance i it calls, through the FMU's own entry points (passed in as function
  * pointers, so any FMI 2.0 FMU loaded by fmpy works), exactly what the Python loop of
- * pvcosim.houses.fmu_pool.HouseFmuSet.step calls:
+ * pvcosim.houses.fmu_set.HouseFmuSet.step calls:
  *
  *     fmi2SetReal(c[i], vr_in, n_in, in + i * n_in)
  *     fmi2DoStep(c[i], t, h, fmi2True)
