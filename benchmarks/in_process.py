@@ -4,7 +4,7 @@ The same service classes the processes run (``BuildingPool`` around ``HousePool`
 ``GridService``, ``ControllerService``) are built from the same plan
 (:func:`pvcosim.plan.make_plan`) and their ``setup()``/``step()`` are called directly, in the
 stage order of the scenario's schedule, with the input dicts the bus would deliver (the lags of
-:func:`pvcosim.bus.participant.input_lags`: an earlier stage's output of minute k, the same or a
+:func:`pvcosim.bus.lockstep.input_lags`: an earlier stage's output of minute k, the same or a
 later stage's of minute k-1). Nothing is encoded, sent or recorded. The weather of minute k is
 the orchestrator's payload (``WEATHER_FIELDS`` as floats).
 
@@ -106,7 +106,7 @@ class InProcessRun:
     """The lockstep without a bus: stages in order, inputs looked up by (topic, sender, minute)."""
 
     def __init__(self, plan, check_minutes: int = 0, codec: bool = False):
-        from pvcosim.bus.participant import input_lags
+        from pvcosim.bus.lockstep import input_lags
 
         self.plan = plan
         self.models = make_models(plan)

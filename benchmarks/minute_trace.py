@@ -3,7 +3,7 @@
 Runs ``pvcosim run`` (one building pool, every service its own process, Zenoh on loopback)
 with ``PVCOSIM_TRACE_DIR`` set: every service then stamps, on the machine's one monotonic
 clock, each message it receives (in the Zenoh callback), the start and end of each step and
-the end of its publishing (pvcosim/bus/participant.py, ``TRACE``). The critical path of a
+the end of its publishing (pvcosim/bus/transport.py, ``TRACE``). The critical path of a
 minute k in the default schedule is pool step k -> grid step k -> controller step k -> pool
 step k+1; this script splits it into the steps, the publishing (encode and put), the hops
 (from the end of the sender's put to the receiver's callback: Zenoh's threads, the router

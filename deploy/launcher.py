@@ -34,8 +34,8 @@ from pvcosim.bus import schema, security, topics
 from pvcosim.bus.codec import decode
 from pvcosim.bus.config import DEFAULT_ROUTER, open_session
 from pvcosim.bus.mirror import readers_line
-from pvcosim.bus.participant import Bus
 from pvcosim.bus.security import Identity
+from pvcosim.bus.transport import Bus
 from pvcosim.interfaces import MODULES
 from pvcosim.plan import Plan, PlanError
 from pvcosim.preflight import check_compose, check_run
@@ -1146,7 +1146,7 @@ def _verified_checkpoint(ckpt: Path, step: int | None, where: str) -> tuple[int,
 def _pools_lagged(plan) -> bool:
     """Whether any participant takes the pools' outputs a minute late (its checkpoint then
     holds the messages of each pool)."""
-    from pvcosim.bus.participant import input_lags
+    from pvcosim.bus.lockstep import input_lags
 
     pools = set(plan.names_of("building_pool"))
     return any(

@@ -106,7 +106,8 @@ def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as
     import queue
     import time
 
-    from pvcosim.bus.participant import BusError, Participant, ParticipantLoop
+    from pvcosim.bus.lockstep import Participant, ParticipantLoop
+    from pvcosim.errors import BusError
 
     def plan(houses, pools):
         return make_plan(from_dict({"houses": {"count": houses}, "deploy": {"pools": pools}}), "t")
@@ -156,7 +157,7 @@ def test_defaults_schedule_is_the_papers_order():
 
 
 def test_input_minutes_follow_the_stage_schedule():
-    from pvcosim.bus.participant import needed_inputs
+    from pvcosim.bus.lockstep import needed_inputs
 
     s = from_dict(
         {"houses": {"count": 4}, "deploy": {"pools": 2}, "controller": {"mode": "voltage_support"}}

@@ -291,7 +291,7 @@ def test_identical_messages_compare_equal_and_changed_ones_do_not():
 def test_a_participant_keeps_one_message_per_step():
     """ParticipantLoop: an identical second message for a step is ignored, a different one
     is refused (the end-to-end form is in tests/test_security.py)."""
-    from pvcosim.bus.participant import Participant, ParticipantLoop
+    from pvcosim.bus.lockstep import Participant, ParticipantLoop
 
     class Grid(Participant):
         kind = "grid"

@@ -93,7 +93,7 @@ def is_core(module: str) -> bool:
 
 def test_the_package_is_read_whole():
     """The walk sees the core and the outer folders (guards the test itself)."""
-    assert {"pvcosim.bus.participant", "pvcosim.services.grid.service"} <= set(MODULES)
+    assert {"pvcosim.bus.lockstep", "pvcosim.services.grid.service"} <= set(MODULES)
     assert ("pvcosim.interfaces", 1) != imports_of("pvcosim.plan")[0]
     assert any(m == "pvcosim.interfaces" for m, _ in imports_of("pvcosim.plan"))
     # an import inside a function counts

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pvcosim.bus.participant import Participant, ParticipantLoop, input_lags
+from pvcosim.bus.lockstep import Participant, ParticipantLoop, input_lags
 from pvcosim.plan import make_plan
 from pvcosim.scenario import load
 

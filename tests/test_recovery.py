@@ -19,7 +19,7 @@ from procs import variant
 from test_e2e import ROOT, run_ok
 
 from pvcosim.bus import recovery, schema
-from pvcosim.bus.participant import _drops
+from pvcosim.bus.transport import _drops
 
 # -- the producer's store ----------------------------------------------------------------------
 

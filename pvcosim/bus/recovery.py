@@ -108,7 +108,7 @@ class Puller:
     Parameters
     ----------
     get : callable
-        ``get(key, step)`` sends one ask (:meth:`pvcosim.bus.participant.Bus.pull`).
+        ``get(key, step)`` sends one ask (:meth:`pvcosim.bus.transport.Bus.pull`).
     after_s : float
         The first ask after this long a wait [s] (:data:`PULL_AFTER_S`; more in a paced run,
         where a release comes once a slot).

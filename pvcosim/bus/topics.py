@@ -21,6 +21,12 @@ def data_all(run_id: str, topic: str) -> str:
     return f"{ROOT}/{run_id}/data/{topic}/*"
 
 
+def topic_and_sender(key: str) -> tuple[str, str]:
+    """(topic, sender) from ``pvcosim/<run>/data/<topic>/<sender>``."""
+    parts = key.split("/")
+    return parts[3], parts[4]
+
+
 def tick(run_id: str) -> str:
     """Stage release from the orchestrator."""
     return f"{ROOT}/{run_id}/ctl/tick"

@@ -10,7 +10,8 @@ same in whichever pool or host it runs.
 
 from __future__ import annotations
 
-from pvcosim.bus.participant import Participant, service_main
+from pvcosim.bus.entry import service_main
+from pvcosim.bus.lockstep import Participant
 from pvcosim.houses.pool import HousePool
 
 

@@ -16,7 +16,8 @@ controller publishes only the flexibility, and the pools step without waiting fo
 
 from __future__ import annotations
 
-from pvcosim.bus.participant import Participant, service_main
+from pvcosim.bus.entry import service_main
+from pvcosim.bus.lockstep import Participant
 from pvcosim.bus.schema import gather_houses
 from pvcosim.control.enforce import StrategyRunner
 from pvcosim.interfaces import inputs_of

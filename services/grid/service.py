@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pvcosim.bus.participant import Participant, service_main
+from pvcosim.bus.entry import service_main
+from pvcosim.bus.lockstep import Participant
 from pvcosim.grid import placement
 from pvcosim.grid.lindistflow import LinDistFlow, surrogate_error
 from pvcosim.grid.powerflow import PowerFlowModel

@@ -6,39 +6,28 @@ import argparse
 import logging
 import sys
 
-from pvcosim.bus.config import open_session
-from pvcosim.bus.participant import (
-    Bus,
-    BusError,
-    common_arguments,
-    install_signal_handlers,
-    session_config,
-    setup_logging,
-)
+from pvcosim.bus.entry import exit_code, service_bus, start_service
+from pvcosim.errors import BusError
 from pvcosim.plan import Plan
 from pvcosim.services.orchestrator.orchestrator import Orchestrator
-from pvcosim.weather.sources import load_weather
+from pvcosim.weather.sources import Weather, load_weather
 
 log = logging.getLogger("pvcosim.orchestrator")
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = common_arguments(argparse.ArgumentParser(prog="pvcosim-orchestrator"))
+def _options(parser: argparse.ArgumentParser) -> None:
+    """The orchestrator's own options, besides every service's."""
     parser.add_argument(
         "--join-timeout",
         type=float,
         default=None,
         help="seconds to wait for every participant (default: the plan's join_timeout_s)",
     )
-    args = parser.parse_args(argv)
-    setup_logging(args.log_level, args.name)
-    install_signal_handlers()
-    plan = Plan.load(args.plan)
-    s = plan.scenario
-    weather = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
-    conf = session_config(args, plan)
-    with open_session(conf) as session:
-        bus = Bus(session, plan.run_id, args.name)
+
+
+def orchestrate(args: argparse.Namespace, plan: Plan, weather: Weather) -> int:
+    """Run the plan on the bus and stop the run however it ends; the exit code."""
+    with service_bus(args, plan) as bus:
         join_s = plan.join_timeout_s if args.join_timeout is None else args.join_timeout
         orch = Orchestrator(bus, plan, weather, args.timeout, join_s)
         try:
@@ -53,6 +42,13 @@ def main(argv: list[str] | None = None) -> int:
         orch.stop(True, "completed", wall)
         log.info("run completed: %d steps in %.2f s", plan.steps, wall)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args, plan = start_service("pvcosim-orchestrator", argv, _options)
+    s = plan.scenario
+    weather = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
+    return exit_code(args, lambda: orchestrate(args, plan, weather))
 
 
 if __name__ == "__main__":

@@ -31,8 +31,10 @@ from typing import Any
 import numpy as np
 
 from pvcosim.bus import recovery, schema, topics
-from pvcosim.bus.participant import Bus, BusError, needs_release
+from pvcosim.bus.lockstep import needs_release
 from pvcosim.bus.security import ROUTER
+from pvcosim.bus.transport import Bus
+from pvcosim.errors import BusError
 from pvcosim.interfaces import WEATHER_FIELDS
 from pvcosim.plan import Plan, data_step
 from pvcosim.weather.sources import Weather, weather_at_steps
@@ -54,7 +56,9 @@ class Orchestrator:
     plan : Plan
         The run plan.
     weather : Weather
-        Weather of the run, indexed by step k from midnight.
+        The run's minute weather (minute 0: local standard midnight of its date);
+        :meth:`release` takes each step's from it
+        (:func:`~pvcosim.weather.sources.weather_at_steps`).
     timeout_s : float
         How long the run may go without a report before the silent participants are named and
         the run stopped [s].

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pvcosim.bus.participant import Participant, service_main
+from pvcosim.bus.entry import service_main
+from pvcosim.bus.lockstep import Participant
 from pvcosim.plan import feeder_of
 from pvcosim.weather.pv import pv_power_kw
 

@@ -27,17 +27,10 @@ from typing import Any
 import numpy as np
 
 from pvcosim.bus import recovery, schema, topics
-from pvcosim.bus.config import open_session
-from pvcosim.bus.participant import (
-    Bus,
-    BusError,
-    common_arguments,
-    install_signal_handlers,
-    session_config,
-    setup_logging,
-    topic_and_sender,
-)
+from pvcosim.bus.entry import exit_code, exit_on_signal, ignore_signals, service_bus, start_service
 from pvcosim.bus.schema import gather_houses
+from pvcosim.bus.transport import Bus
+from pvcosim.errors import BusError
 from pvcosim.interfaces import FLEX_KW, INPUTS, TOPICS
 from pvcosim.plan import IDLE_REPORT_S, S_PER_DAY, Plan
 from pvcosim.results.files import LagLog, read_manifest, write_json, write_manifest
@@ -88,11 +81,11 @@ class DeferredExit:
         for s in (signal.SIGTERM, signal.SIGINT):
             signal.signal(s, self._handler)
 
-    def _handler(self, signum: int, _frame: Any) -> None:
+    def _handler(self, signum: int, frame: Any) -> None:
         if self.inside:
             self.signum = signum
         else:
-            raise SystemExit(128 + signum)
+            exit_on_signal(signum, frame)
 
     def __enter__(self) -> DeferredExit:
         self.inside = True
@@ -387,7 +380,7 @@ class Recorder:
         puller.pull(wanted, now)
 
     def _take(self, key: str, msg: dict[str, Any]) -> None:
-        topic, sender = topic_and_sender(key)
+        topic, sender = topics.topic_and_sender(key)
         for step, m in self.check.messages(key, msg, self.next_step):
             schema.keep_once(self.pending.setdefault(step, {}), (topic, sender), m, key, step)
 
@@ -487,9 +480,7 @@ class Recorder:
         """Write what is left and the manifest; ``error``: why the recorder itself stopped."""
         # Writing the files must not be cut short by the launcher's SIGTERM (it arrives while
         # every service shuts down); a recorder stuck here is still SIGKILLed after the grace.
-        # (Ignored, not blocked: Zenoh's threads would take a blocked process-wide signal.)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        ignore_signals()
         # Whatever has arrived is recorded: complete steps still queued or pending (unless
         # writing is what failed).
         if self.write_error is None:
@@ -564,31 +555,29 @@ class Recorder:
             return None
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = common_arguments(argparse.ArgumentParser(prog="pvcosim-recorder"))
-    args = parser.parse_args(argv)
-    setup_logging(args.log_level, args.name)
-    install_signal_handlers()
-    plan = Plan.load(args.plan)
+def record(args: argparse.Namespace, plan: Plan) -> int:
+    """Record the run into the participant's ``out_dir`` and write what it holds however the
+    run ends; the exit code (a resume it cannot take up raises :class:`BusError`: nothing was
+    written)."""
     out = Path(plan.participant(args.name)["out_dir"])
-    conf = session_config(args, plan)
     stop = error = None
-    with open_session(conf) as session:
-        try:
-            rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
-        except BusError as exc:  # a resume it cannot take up: nothing was written
-            log.error("%s", exc)
-            return 1
+    with service_bus(args, plan) as bus:
+        rec = Recorder(bus, plan, out)
         try:
             stop = rec.run(idle_s=max(3 * args.timeout, 30.0) + plan.slot_s,
                            before_s=plan.start_wait_s(args.timeout))  # fmt: skip
         except BusError as exc:
-            log.error("%s", exc)
+            log.error("%s", exc)  # before finish() writes the files (exit_code would after)
             error = str(exc)
             return 1
         finally:
             rec.finish(stop or rec.stop_seen, error)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args, plan = start_service("pvcosim-recorder", argv)
+    return exit_code(args, lambda: record(args, plan))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""The participant loop every pvcosim service runs, and the queue-backed bus it talks through.
+"""The lockstep every pvcosim simulator service runs: a model (:class:`Participant`) driven
+through the released steps by :class:`ParticipantLoop` over its :class:`~pvcosim.bus.transport.Bus`.
 
 A participant declares its subscriptions, then its liveliness token (the join signal the
 orchestrator waits for; host and pid ride in the token's key). The orchestrator releases
@@ -14,50 +15,25 @@ PV's outputs of k, the pools' step of k+1 for the controller's commands of k. A 
 any feedback loop (:attr:`~pvcosim.plan.Plan.batched_kinds`) holds its outputs and publishes them
 a block at a time (at the block's end, when it reports, and before it waits for inputs).
 
-Callbacks from Zenoh only put decoded messages on one queue; the service's main thread does
-all the work. Sessions are always closed (``with`` block, SIGTERM turned into SystemExit), so a
-stopped service never hangs on Zenoh's callback threads.
+What a kind consumes is declared once (:func:`pvcosim.interfaces.inputs_of`); :func:`input_lags`
+turns it into the step of each input.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import logging
-import os
 import queue
-import signal
-import socket
-import sys
 import time
 import traceback
-from dataclasses import replace
 from typing import Any
-
-import zenoh
 
 from pvcosim import interfaces
 from pvcosim.bus import recovery, schema, topics
-from pvcosim.bus.codec import decode, encode
-from pvcosim.bus.config import DEFAULT_ROUTER, open_session, zenoh_config
-from pvcosim.bus.security import (
-    LAUNCHER,
-    PEER_LOG_FILTER,
-    CredentialsError,
-    access_control,
-    client_config,
-    peer_config,
-    read_identity,
-)
-from pvcosim.checkpoint import CheckpointError
-from pvcosim.errors import SetupError, StepError
+from pvcosim.bus.transport import TRACE, Bus
+from pvcosim.errors import BusError, StepError
 from pvcosim.plan import IDLE_REPORT_S, Plan
 
 log = logging.getLogger("pvcosim")
-
-
-class BusError(RuntimeError):
-    """The co-simulation cannot go on (a peer died, stayed silent, or the run was aborted)."""
 
 
 class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
@@ -68,182 +44,18 @@ class RunStopped(Exception):  # noqa: N818 - a control-flow signal, not an error
         super().__init__(message.get("reason", "stopped"))
 
 
-#: Time stamps of a traced run (``PVCOSIM_TRACE_DIR`` set; ``benchmarks/minute_trace.py``):
-#: ``(monotonic ns, event, topic or step)`` for every message received and every step.
-#: CLOCK_MONOTONIC is one clock for all processes of a machine, so the traces of the services
-#: line up. None (the default): nothing is kept.
-TRACE: list[tuple[int, str, Any]] | None = [] if os.environ.get("PVCOSIM_TRACE_DIR") else None
-
-
-def _drops(text: str) -> frozenset[tuple[str, int]]:
-    """``{(topic/sender, step)}`` from ``"houses/pool-1@3,weather/orchestrator@0"``."""
-    out = set()
-    for item in filter(None, (x.strip() for x in text.split(","))):
-        what, _, step = item.rpartition("@")
-        out.add((what, int(step)))
-    return frozenset(out)
-
-
-#: Fault injection for the tests (``PVCOSIM_DROP="houses/pool-1@3,..."``): the messages of
-#: these ``data/<topic>/<sender>`` keys and steps are kept but never put, as if lost on the
-#: way, so that a test can check the consumers recover them (:mod:`pvcosim.bus.recovery`).
-DROP = _drops(os.environ.get("PVCOSIM_DROP", ""))
-
-
-def write_trace(name: str) -> None:
-    """Write this process's trace as ``<PVCOSIM_TRACE_DIR>/<name>.json`` (if traced)."""
-    if TRACE is not None:
-        path = os.path.join(os.environ["PVCOSIM_TRACE_DIR"], f"{name}.json")
-        with open(path, "w") as f:
-            json.dump(TRACE, f)
-
-
-def direct(callback) -> zenoh.handlers.Callback:
-    """``callback`` run by Zenoh's receiving thread itself. By default zenoh-python hands
-    every sample to a Python thread of its own to run the callback, one thread wake-up more
-    per message; these callbacks only decode and queue, so they need none."""
-    return zenoh.handlers.Callback(callback, indirect=False)
-
-
-def decoded(sample: zenoh.Sample) -> Any:
-    """A sample's message; ``{"_decode_error": ...}`` for a payload that does not decode
-    (the receiver's check refuses it, naming key and sender; it must not kill Zenoh's
-    thread)."""
-    try:
-        return decode(sample.payload.to_bytes())
-    except Exception as exc:  # noqa: BLE001 - any garbage
-        return {"_decode_error": repr(exc)}
-
-
-class Bus:
-    """One participant's connection to the bus.
-
-    Parameters
-    ----------
-    session : zenoh.Session
-        An open session (the caller closes it).
-    run_id : str
-        The run's id; every key lives under ``pvcosim/<run_id>/``.
-    name : str
-        This participant's name, the ``sender`` of everything it publishes.
-    """
-
-    def __init__(self, session: zenoh.Session, run_id: str, name: str):
-        self.session = session
-        self.run_id = run_id
-        self.name = name
-        self.inbox: queue.Queue = queue.Queue()
-        self._subscribers: list[Any] = []
-        self._fifos: list[tuple[str, zenoh.Subscriber]] = []
-        self._publishers: dict[str, zenoh.Publisher] = {}
-        self._token = None
-        self.kept: dict[str, recovery.Kept] = {}
-
-    def subscribe(self, key: str, tag: str) -> zenoh.Subscriber:
-        """Queue every sample on ``key`` as ``(tag, key, message)``; returns the subscriber
-        (``undeclare()`` it to stop early; the session's close undeclares the rest)."""
-
-        def callback(sample: zenoh.Sample, tag: str = tag) -> None:
-            if TRACE is not None:
-                TRACE.append((time.monotonic_ns(), "rx", str(sample.key_expr)))
-            self.inbox.put((tag, str(sample.key_expr), decoded(sample)))
-
-        sub = self.session.declare_subscriber(key, direct(callback))
-        self._subscribers.append(sub)
-        return sub
-
-    def subscribe_fifo(self, key: str, tag: str, capacity: int) -> zenoh.Subscriber:
-        """Keep every sample on ``key`` in a channel of Zenoh's own (no Python per message
-        until :meth:`drain` reads it). ``capacity`` must bound what can arrive between two
-        drains: a full channel holds up this session's receiving."""
-        sub = self.session.declare_subscriber(key, zenoh.handlers.FifoChannel(capacity))
-        self._subscribers.append(sub)
-        self._fifos.append((tag, sub))
-        return sub
-
-    def drain(self) -> list[tuple[str, str, Any]]:
-        """``(tag, key, message)`` of every sample waiting in the channels of
-        :meth:`subscribe_fifo`, decoded (a payload that does not decode as in
-        :meth:`subscribe`)."""
-        out = []
-        for tag, sub in self._fifos:
-            while (sample := sub.try_recv()) is not None:
-                out.append((tag, str(sample.key_expr), decoded(sample)))
-        return out
-
-    def watch_liveliness(self, key: str, tag: str, history: bool) -> None:
-        """Queue ``(tag, key, "join"|"leave")`` for liveliness tokens matching ``key``."""
-
-        def callback(sample: zenoh.Sample, tag: str = tag) -> None:
-            what = "join" if sample.kind == zenoh.SampleKind.PUT else "leave"
-            self.inbox.put((tag, str(sample.key_expr), what))
-
-        sub = self.session.liveliness().declare_subscriber(key, direct(callback), history=history)
-        self._subscribers.append(sub)
-
-    def announce(self) -> None:
-        """Declare this participant's liveliness token: the join signal."""
-        key = topics.alive(self.run_id, self.name, socket.gethostname(), os.getpid())
-        self._token = self.session.liveliness().declare_token(key)
-
-    def serve(self, keys: list[str], keep_steps: int) -> None:
-        """Keep what is published on ``keys`` (of the last ``keep_steps`` steps) and answer a
-        consumer that missed a message (:mod:`pvcosim.bus.recovery`)."""
-        for key in keys:
-            self.kept[key] = recovery.Kept(keep_steps)
-            q = self.session.declare_queryable(
-                key, direct(lambda query: recovery.answer(self.kept, query))
-            )
-            self._subscribers.append(q)
-
-    def publish(self, key: str, step: int, payload: dict[str, Any]) -> None:
-        """Publish ``payload`` stamped with run id, step and sender (congestion: block)."""
-        pub = self._publishers.get(key)
-        if pub is None:
-            pub = self.session.declare_publisher(
-                key, congestion_control=zenoh.CongestionControl.BLOCK
-            )
-            self._publishers[key] = pub
-        message = {"run": self.run_id, "step": int(step), "sender": self.name}
-        message.update(payload)
-        data = encode(message)
-        if not DROP or (key.split("/data/", 1)[-1], int(step)) not in DROP:
-            pub.put(data)
-        if (kept := self.kept.get(key)) is not None:
-            kept.add(step, step + recovery.steps_covered(step, payload) - 1, data)
-
-    def pull(self, key: str, step: int) -> None:
-        """Ask ``key``'s producer for its message holding ``step``; the answer is queued as
-        ``("pulled", key, message)``."""
-
-        def callback(reply: zenoh.Reply) -> None:
-            if (sample := reply.ok) is not None:
-                self.inbox.put(("pulled", str(sample.key_expr), decoded(sample)))
-
-        self.session.get(
-            f"{key}?step={int(step)}",
-            direct(callback),
-            target=zenoh.QueryTarget.ALL,  # not only the nearest: the key's owner answers
-            consolidation=zenoh.ConsolidationMode.NONE,
-            timeout=recovery.PULL_TIMEOUT_S,
-        )
-
-    def get(self, timeout: float | None) -> tuple[str, str, Any]:
-        """Next queued item; raises ``queue.Empty`` after ``timeout`` seconds."""
-        return self.inbox.get(timeout=timeout)
-
-
 class Participant:
-    """Base of a simulator service: subclasses set ``kind``, ``inputs`` and implement ``step``.
+    """Base of a simulator service: subclasses set ``kind`` and implement ``step``.
 
-    ``inputs`` lists ``(topic, producer_kind)`` pairs. ``step(k, inputs)`` advances step ``k``
+    What a ``kind`` consumes and publishes is declared once, in :mod:`pvcosim.interfaces`
+    (:func:`~pvcosim.interfaces.inputs_of`, :data:`~pvcosim.interfaces.OUTPUTS`); the loop
+    subscribes to those inputs and hands them over. ``step(k, inputs)`` advances step ``k``
     (seconds ``[k, k + 1) * plan.step_s`` from the scenario's minute 0), receives
     ``inputs[topic][sender] -> message`` (``None`` for a lagged input at the first step) and
     returns ``{topic: payload}`` to publish.
     """
 
     kind = "participant"
-    inputs: tuple[tuple[str, str], ...] = ()
 
     def __init__(self, plan: Plan, name: str):
         self.plan = plan
@@ -319,12 +131,6 @@ def inputs_at(
 def needed_inputs(plan: Plan, kind: str, step: int) -> list[tuple[str, str, int | None]]:
     """``(topic, sender, step or None)`` of every input a ``kind`` needs at ``step``."""
     return inputs_at(input_lags(plan, kind), step, plan.first_step)
-
-
-def topic_and_sender(key: str) -> tuple[str, str]:
-    """(topic, sender) from ``pvcosim/<run>/data/<topic>/<sender>``."""
-    parts = key.split("/")
-    return parts[3], parts[4]
 
 
 class ParticipantLoop:
@@ -417,7 +223,7 @@ class ParticipantLoop:
         if tag in ("data", "pulled"):
             if not self.puller.screen(tag, key, msg, self.next_step):
                 return
-            topic, sender = topic_and_sender(key)
+            topic, sender = topics.topic_and_sender(key)
             series = self.store.setdefault((topic, sender), {})
             for step, m in self.check.messages(key, msg, self.next_step):
                 schema.keep_once(series, step, m, key, step)
@@ -643,98 +449,3 @@ class ParticipantLoop:
             if self._advance() or (not waiting_for_inputs and self.next_step <= self.released):
                 since = time.monotonic()
                 self.puller.progress(since)
-
-
-def common_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """The options every pvcosim service takes."""
-    parser.add_argument("--plan", required=True, help="run plan (JSON) written by the launcher")
-    parser.add_argument("--name", required=True, help="this participant's name in the plan")
-    parser.add_argument(
-        "--router", default=DEFAULT_ROUTER, help=f"Zenoh router endpoint (default {DEFAULT_ROUTER})"
-    )
-    parser.add_argument(
-        "--credentials",
-        default=None,
-        help="this participant's credentials file (0600 JSON, written by the launcher); "
-        "without it the service connects unauthenticated, which a pvcosim router refuses",
-    )
-    parser.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
-    parser.add_argument(
-        "--timeout",
-        type=float,
-        default=30.0,
-        help="seconds to wait for a peer before stopping the run with an error (default 30)",
-    )
-    return parser
-
-
-def session_config(args: argparse.Namespace, plan: Plan) -> zenoh.Config:
-    """The session configuration of a service: its identity from ``--credentials`` (which
-    must be of this run and this participant), a client of the router or, where the
-    credentials say so, a peer with direct links to the others (under the access control of
-    :func:`pvcosim.bus.security.access_control`, built from the plan); an unauthenticated
-    client without credentials."""
-    if args.credentials is None:
-        return zenoh_config("client", connect=[args.router], connect_timeout_s=args.timeout)
-    ident = read_identity(args.credentials)
-    if ident.run_id != plan.run_id or ident.user != args.name:
-        raise CredentialsError(
-            f"{args.credentials}: credentials of {ident.user!r} in run {ident.run_id!r}, "
-            f"not of {args.name!r} in run {plan.run_id!r}"
-        )
-    ident = replace(ident, router=args.router)
-    if ident.mode == "peer":
-        # Its listener's refusals go to its log, where the launcher counts them.
-        zenoh.init_log_from_env_or(PEER_LOG_FILTER)
-        acl = access_control(plan, [LAUNCHER], by="cert_common_names", peer=True)
-        return peer_config(ident, acl, connect_timeout_s=args.timeout)
-    return client_config(ident, connect_timeout_s=args.timeout)
-
-
-def setup_logging(level: str, name: str) -> None:
-    logging.basicConfig(
-        level=getattr(logging, level.upper(), logging.INFO),
-        format=f"%(asctime)s {name} %(levelname)s %(message)s",
-        stream=sys.stderr,
-    )
-
-
-def install_signal_handlers() -> None:
-    """SIGTERM and SIGINT unwind the stack so ``with`` blocks close the Zenoh session."""
-
-    def handler(signum: int, _frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    signal.signal(signal.SIGTERM, handler)
-    signal.signal(signal.SIGINT, handler)
-
-
-def service_main(model_cls: type[Participant], argv: list[str] | None = None) -> int:
-    """Entry point of a simulator service: ``python -m pvcosim.services.<kind> --plan ...``."""
-    parser = common_arguments(argparse.ArgumentParser(prog=f"pvcosim-{model_cls.kind}"))
-    args = parser.parse_args(argv)
-    setup_logging(args.log_level, args.name)
-    install_signal_handlers()
-    plan = Plan.load(args.plan)
-    model = model_cls(plan, args.name)
-    try:
-        model.setup()
-        conf = session_config(args, plan)
-        with open_session(conf) as session:
-            bus = Bus(session, plan.run_id, args.name)
-            stop = ParticipantLoop(bus, plan, model, args.timeout).run()
-        write_trace(args.name)
-        if not stop.get("ok", False):
-            log.info("run aborted: %s", stop.get("reason"))
-        return 0
-    except (BusError, CredentialsError, SetupError, CheckpointError) as exc:
-        log.error("%s", exc)
-        return 1
-    except zenoh.ZError as exc:
-        log.error("%s: cannot reach the router at %s: %s", args.name, args.router, exc)
-        return 1
-    finally:
-        # Clean-up (FMU instances, temp folders) must not be cut short by a second SIGTERM.
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        model.close()
