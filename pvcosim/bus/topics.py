@@ -28,7 +28,8 @@ def topic_and_sender(key: str) -> tuple[str, str]:
 
 
 def tick(run_id: str) -> str:
-    """Stage release from the orchestrator."""
+    """The orchestrator's release of every step up to the message's ``step`` (sent with each
+    release, only where a simulator waits for it: :func:`pvcosim.bus.lockstep.needs_release`)."""
     return f"{ROOT}/{run_id}/ctl/tick"
 
 
@@ -38,7 +39,8 @@ def stop(run_id: str) -> str:
 
 
 def report(run_id: str, sender: str) -> str:
-    """A participant's report that it finished a stage (or failed)."""
+    """A participant's report that it stepped (the recorder: wrote) every step up to the
+    message's ``step``, or that it failed."""
     return f"{ROOT}/{run_id}/ctl/report/{sender}"
 
 
@@ -47,7 +49,8 @@ def report_all(run_id: str) -> str:
 
 
 def status(run_id: str) -> str:
-    """Per-minute progress and timing from the orchestrator."""
+    """Progress and timing from the orchestrator: the start, then a block's last step (in a
+    paced run every recorded step)."""
     return f"{ROOT}/{run_id}/ctl/status"
 
 
