@@ -21,6 +21,7 @@ import queue
 import signal
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +67,75 @@ def package_versions() -> dict[str, str | None]:
         except importlib.metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+def bus_rows(minute: int, t_s: int, grid: dict[str, Any]) -> dict[str, np.ndarray]:
+    """The bus table's rows of a step: one a bus of the grid's message."""
+    nb = len(grid["bus"])
+    return {
+        "minute": np.full(nb, minute, dtype=np.int64),
+        "t_s": np.full(nb, t_s, dtype=np.int64),
+        "bus": np.asarray(grid["bus"], dtype=np.int64),
+        "v_pu": np.asarray(grid["v_pu"], dtype=float),
+        "p_load_kw": np.asarray(grid["p_load_kw"], dtype=float),
+        "q_load_kvar": np.asarray(grid["q_load_kvar"], dtype=float),
+        "p_pv_kw": np.asarray(grid["p_pv_kw"], dtype=float),
+    }
+
+
+def house_rows(minute: int, t_s: int, houses: dict[str, Any]) -> dict[str, np.ndarray]:
+    """The house table's rows of a step: one a house of the pools' messages gathered
+    (:func:`~pvcosim.bus.schema.gather_houses`)."""
+    nh = len(houses["house"])
+    cols = {"minute": np.full(nh, minute, dtype=np.int64),
+            "t_s": np.full(nh, t_s, dtype=np.int64),
+            "house": houses["house"].astype(np.int64)}  # fmt: skip
+    for c in HOUSE_COLUMNS:
+        cols[c] = np.asarray(houses[c])
+    cols["hvac_mode"] = np.asarray(houses["hvac_mode"], dtype=np.int8)  # +1 cool, -1 heat
+    return cols
+
+
+def system_row(
+    minute: int,
+    t_s: int,
+    grid: dict[str, Any],
+    flex: dict[str, Any] | None,
+    weather: dict[str, Any],
+    record_names: Iterable[str],
+) -> dict[str, np.ndarray]:
+    """The system table's row of a step: the grid's regulator taps, control voltage and
+    linearisation errors, the controller's message (``flex``, None between its periods) with
+    its strategy's ``record_names`` as ``ctl_`` columns, and the step's weather."""
+    tap = grid.get("tap")
+    sys_cols = {
+        "minute": np.array([minute], dtype=np.int64),
+        "t_s": np.array([t_s], dtype=np.int64),
+        "tap": np.array([tap if tap is not None else np.nan], dtype=float),
+        "tap_moves": np.array([int(grid.get("tap_moves") or 0)], dtype=np.int64),
+        "tap_backstop": np.array([int(grid.get("tap_backstop") or 0)], dtype=np.int64),
+        "v_control_pu": np.array([grid["v_control_pu"]], dtype=float),
+        "lin_err_max_pu": np.array([grid["lin_err_max_pu"]], dtype=float),
+        "lin_err_mean_pu": np.array([grid["lin_err_mean_pu"]], dtype=float),
+    }
+    # Between the controller's periods its columns are NaN (it did not act) and its
+    # counts 0; the strategy's own columns are known from its first message
+    # (Recorder._learn_record_names).
+    for c in FLEX_COLUMNS:
+        sys_cols[c] = np.array([np.nan if flex is None else flex[c]], dtype=float)
+    exhausted = None if flex is None else flex.get("exhausted")
+    sys_cols["flex_exhausted"] = np.array([np.nan if exhausted is None else exhausted], dtype=float)
+    refused = {} if flex is None else flex["refused"]
+    sys_cols["cmd_refused"] = np.array(
+        [int(refused.get("hvac", 0)) + int(refused.get("dhw", 0))], dtype=np.int64
+    )
+    sys_cols["sp_clipped"] = np.array([int(refused.get("setpoint", 0))], dtype=np.int64)
+    record = {} if flex is None else flex["record"]
+    for name in record_names:
+        sys_cols[f"ctl_{name}"] = np.array([record.get(name, np.nan)], dtype=float)
+    sys_cols["ghi_w_m2"] = np.array([weather["ghi_w_m2"]], dtype=float)
+    sys_cols["t_out_c"] = np.array([weather["t_out_c"]], dtype=float)
+    return sys_cols
 
 
 class DeferredExit:
@@ -240,6 +310,8 @@ class Recorder:
         self.bus.announce()
 
     def _record(self, k: int, got: dict[tuple[str, str], dict]) -> None:
+        """Step ``k``'s messages (``got[(topic, sender)]``) into the metrics and, at a step
+        whose rows are written, into the tables."""
         by_topic: dict[str, dict[str, dict]] = {}
         for (t, s), msg in got.items():
             by_topic.setdefault(t, {})[s] = msg
@@ -264,56 +336,11 @@ class Recorder:
         self.daily.add(grid, houses)
         if self.every_s and t_s % self.every_s:
             return  # record.every_s: not a step whose rows are written
-        nb = len(grid["bus"])
-        self.writers["bus"].append(
-            {
-                "minute": np.full(nb, minute, dtype=np.int64),
-                "t_s": np.full(nb, t_s, dtype=np.int64),
-                "bus": np.asarray(grid["bus"], dtype=np.int64),
-                "v_pu": np.asarray(grid["v_pu"], dtype=float),
-                "p_load_kw": np.asarray(grid["p_load_kw"], dtype=float),
-                "q_load_kvar": np.asarray(grid["q_load_kvar"], dtype=float),
-                "p_pv_kw": np.asarray(grid["p_pv_kw"], dtype=float),
-            },
+        self.writers["bus"].append(bus_rows(minute, t_s, grid))
+        self.writers["house"].append(house_rows(minute, t_s, houses))
+        self.writers["system"].append(
+            system_row(minute, t_s, grid, flex, weather, self.record_names or ())
         )
-        nh = len(houses["house"])
-        cols = {"minute": np.full(nh, minute, dtype=np.int64),
-                "t_s": np.full(nh, t_s, dtype=np.int64),
-                "house": houses["house"].astype(np.int64)}  # fmt: skip
-        for c in HOUSE_COLUMNS:
-            cols[c] = np.asarray(houses[c])
-        cols["hvac_mode"] = np.asarray(houses["hvac_mode"], dtype=np.int8)  # +1 cool, -1 heat
-        self.writers["house"].append(cols)
-        tap = grid.get("tap")
-        sys_cols = {
-            "minute": np.array([minute], dtype=np.int64),
-            "t_s": np.array([t_s], dtype=np.int64),
-            "tap": np.array([tap if tap is not None else np.nan], dtype=float),
-            "tap_moves": np.array([int(grid.get("tap_moves") or 0)], dtype=np.int64),
-            "tap_backstop": np.array([int(grid.get("tap_backstop") or 0)], dtype=np.int64),
-            "v_control_pu": np.array([grid["v_control_pu"]], dtype=float),
-            "lin_err_max_pu": np.array([grid["lin_err_max_pu"]], dtype=float),
-            "lin_err_mean_pu": np.array([grid["lin_err_mean_pu"]], dtype=float),
-        }
-        # Between the controller's periods its columns are NaN (it did not act) and its
-        # counts 0; the strategy's own columns are known from its first message (_drain).
-        for c in FLEX_COLUMNS:
-            sys_cols[c] = np.array([np.nan if flex is None else flex[c]], dtype=float)
-        exhausted = None if flex is None else flex.get("exhausted")
-        sys_cols["flex_exhausted"] = np.array(
-            [np.nan if exhausted is None else exhausted], dtype=float
-        )
-        refused = {} if flex is None else flex["refused"]
-        sys_cols["cmd_refused"] = np.array(
-            [int(refused.get("hvac", 0)) + int(refused.get("dhw", 0))], dtype=np.int64
-        )
-        sys_cols["sp_clipped"] = np.array([int(refused.get("setpoint", 0))], dtype=np.int64)
-        record = {} if flex is None else flex["record"]
-        for name in self.record_names or ():
-            sys_cols[f"ctl_{name}"] = np.array([record.get(name, np.nan)], dtype=float)
-        sys_cols["ghi_w_m2"] = np.array([weather["ghi_w_m2"]], dtype=float)
-        sys_cols["t_out_c"] = np.array([weather["t_out_c"]], dtype=float)
-        self.writers["system"].append(sys_cols)
 
     def _learn_record_names(self) -> bool:
         """The strategy's record names (the system table's ``ctl_`` columns, fixed by its
@@ -430,35 +457,46 @@ class Recorder:
                     sch = schema.status_schema(msg) if tag == "status" else schema.STOP
                     self.check.control(key, msg, sch)
             except (schema.MessageError, OSError) as exc:
-                if isinstance(exc, OSError):
-                    self.write_error = f"cannot write the results in {self.out}: {exc}"
-                    detail = f"{self.bus.name}: {self.write_error} (step {self.next_step})"
-                else:
-                    detail = f"{self.bus.name}: {exc}"
-                self.bus.publish(
-                    topics.report(self.plan.run_id, self.bus.name),
-                    self.next_step,
-                    {"status": "error", "error": detail},
-                )
-                self.stop_seen = self._await_stop(10.0)
-                raise BusError(detail) from None
-            if tag == "status" and msg.get("event") == "start":
-                self.manifest["services"] = msg.get("roster")
-                self.manifest["weather_source"] = msg.get("weather_source")
-                write_manifest(self.out, self.manifest)
-                if self.status_sub is not None and self.lags is None:
-                    self.status_sub.undeclare()  # the step statuses matter only when paced
-                    self.status_sub = None
-            elif tag == "status" and self.lags is not None and "lag_s" in msg:
-                try:
-                    self.lags.add(msg["step"], msg["release_late_s"], msg["lag_s"])
-                except OSError as exc:
-                    log.error("%s: cannot write realtime.csv: %s", self.bus.name, exc)
+                raise self._fail(exc) from None
+            if tag == "status":
+                self._on_status(msg)
             elif tag == "stop":
                 return msg
             elif tag in ("orch", "router") and msg == "leave":
                 who = "orchestrator" if tag == "orch" else "router"
                 raise BusError(f"{self.bus.name}: the {who} left the run")
+
+    def _fail(self, exc: schema.MessageError | OSError) -> BusError:
+        """Report ``exc`` (a message refused, or the results not written) to the orchestrator
+        and wait for its stop (kept as :attr:`stop_seen`); the error to raise."""
+        if isinstance(exc, OSError):
+            self.write_error = f"cannot write the results in {self.out}: {exc}"
+            detail = f"{self.bus.name}: {self.write_error} (step {self.next_step})"
+        else:
+            detail = f"{self.bus.name}: {exc}"
+        self.bus.publish(
+            topics.report(self.plan.run_id, self.bus.name),
+            self.next_step,
+            {"status": "error", "error": detail},
+        )
+        self.stop_seen = self._await_stop(10.0)
+        return BusError(detail)
+
+    def _on_status(self, msg: dict[str, Any]) -> None:
+        """The orchestrator's ``ctl/status``: the start's roster and weather source into the
+        manifest; in a paced run, each step's lag into realtime.csv."""
+        if msg.get("event") == "start":
+            self.manifest["services"] = msg.get("roster")
+            self.manifest["weather_source"] = msg.get("weather_source")
+            write_manifest(self.out, self.manifest)
+            if self.status_sub is not None and self.lags is None:
+                self.status_sub.undeclare()  # the step statuses matter only when paced
+                self.status_sub = None
+        elif self.lags is not None and "lag_s" in msg:
+            try:
+                self.lags.add(msg["step"], msg["release_late_s"], msg["lag_s"])
+            except OSError as exc:
+                log.error("%s: cannot write realtime.csv: %s", self.bus.name, exc)
 
     def _await_stop(self, seconds: float) -> dict[str, Any] | None:
         """The orchestrator's stop, if it comes within ``seconds`` (after an error report:
