@@ -31,8 +31,10 @@ from typing import Any
 import numpy as np
 
 from pvcosim.bus import recovery, schema, topics
-from pvcosim.bus.participant import Bus, BusError, needs_release
+from pvcosim.bus.lockstep import needs_release
 from pvcosim.bus.security import ROUTER
+from pvcosim.bus.transport import Bus
+from pvcosim.errors import BusError
 from pvcosim.interfaces import WEATHER_FIELDS
 from pvcosim.plan import Plan, data_step
 from pvcosim.weather.series import Weather
