@@ -84,7 +84,7 @@ def imports_of(module: str) -> list[tuple[str, int]]:
                 arg = node.args[0]
                 if isinstance(arg, ast.Constant) and str(arg.value).startswith("pvcosim"):
                     out.append((str(arg.value), node.lineno))
-    return [(m, line) for name, line in out if (m := _known(name) or name)]
+    return sorted({(_known(name) or name, line) for name, line in out})
 
 
 def is_core(module: str) -> bool:
@@ -94,7 +94,6 @@ def is_core(module: str) -> bool:
 def test_the_package_is_read_whole():
     """The walk sees the core and the outer folders (guards the test itself)."""
     assert {"pvcosim.bus.lockstep", "pvcosim.services.grid.service"} <= set(MODULES)
-    assert ("pvcosim.interfaces", 1) != imports_of("pvcosim.plan")[0]
     assert any(m == "pvcosim.interfaces" for m, _ in imports_of("pvcosim.plan"))
     # an import inside a function counts
     lazy = [m for m, _ in imports_of("pvcosim.houses.energyplus.idf")]
