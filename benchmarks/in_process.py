@@ -4,7 +4,7 @@ The same service classes the processes run (``BuildingPool`` around ``HousePool`
 ``GridService``, ``ControllerService``) are built from the same plan
 (:func:`pvcosim.plan.make_plan`) and their ``setup()``/``step()`` are called directly, in the
 stage order of the scenario's schedule, with the input dicts the bus would deliver (the lags of
-:func:`pvcosim.bus.participant.input_lags`: an earlier stage's output of minute k, the same or a
+:func:`pvcosim.bus.lockstep.input_lags`: an earlier stage's output of minute k, the same or a
 later stage's of minute k-1). Nothing is encoded, sent or recorded. The weather of minute k is
 the orchestrator's payload (``WEATHER_FIELDS`` as floats).
 
@@ -88,9 +88,10 @@ def make_models(plan, names=None):
 def weather_of(plan):
     """The orchestrator's weather message of step k (the weather at the run's step, as
     ``Orchestrator.release`` computes it)."""
-    from pvcosim.bus.schema import WEATHER_FIELDS
+    from pvcosim.interfaces import WEATHER_FIELDS
     from pvcosim.plan import data_step
-    from pvcosim.weather.sources import load_weather, weather_at_steps
+    from pvcosim.weather.sources import load_weather
+    from pvcosim.weather.steps import weather_at_steps
 
     s = plan.scenario
     w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
@@ -106,7 +107,7 @@ class InProcessRun:
     """The lockstep without a bus: stages in order, inputs looked up by (topic, sender, minute)."""
 
     def __init__(self, plan, check_minutes: int = 0, codec: bool = False):
-        from pvcosim.bus.participant import input_lags
+        from pvcosim.bus.lockstep import input_lags
 
         self.plan = plan
         self.models = make_models(plan)

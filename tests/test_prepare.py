@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pvcosim.bus.participant import Participant, ParticipantLoop, input_lags
+from pvcosim.bus.lockstep import Participant, ParticipantLoop, input_lags
 from pvcosim.plan import make_plan
 from pvcosim.scenario import load
 
@@ -79,9 +79,10 @@ def test_a_model_without_prepare_is_not_handed_early_inputs():
 def weather_of(plan):
     """The weather of step k as a one-step message (benchmarks/in_process.py does the same;
     the models take a step's weather from it as from the orchestrator's block)."""
-    from pvcosim.bus.schema import WEATHER_FIELDS
+    from pvcosim.interfaces import WEATHER_FIELDS
     from pvcosim.plan import data_step
-    from pvcosim.weather.sources import load_weather, weather_at_steps
+    from pvcosim.weather.sources import load_weather
+    from pvcosim.weather.steps import weather_at_steps
 
     s = plan.scenario
     w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])

@@ -18,9 +18,9 @@ import pytest
 
 import pvcosim
 from pvcosim.control import flexibility as fx
-from pvcosim.control.api import Commands
 from pvcosim.control.enforce import StrategyFailure, StrategyRunner, check_commands, enforce
 from pvcosim.control.strategies import BUILT_IN, check
+from pvcosim.control.strategy_api import Commands
 from pvcosim.houses.thermostat import against_band, thermostat_step
 from pvcosim.plan import make_plan
 from pvcosim.scenario import ScenarioError, from_dict
@@ -182,15 +182,15 @@ def test_every_shipped_strategy_gives_well_formed_commands_over_random_states(na
 @pytest.mark.parametrize("date", ["2019-01-15", "2019-07-15"])
 def test_the_none_strategy_never_commands_so_the_pools_need_not_wait_for_it(date):
     """Cases 1 and 2 (strategy "none"): the pools take no commands message
-    (``registry.inputs_of``) and the controller sends none. That keeps the results only if
+    (``interfaces.inputs_of``) and the controller sends none. That keeps the results only if
     the strategy never commands: a pool fed the controller's commands of every minute before
     steps exactly as one fed none, over an hour of a winter and a summer day in "auto" (and
     one fed commands does not: the comparison can tell)."""
     from pvcosim.bus.schema import gather_houses
     from pvcosim.houses.pool import HousePool
+    from pvcosim.interfaces import inputs_of
     from pvcosim.plan import data_minute
     from pvcosim.services.controller.service import ControllerService
-    from pvcosim.services.registry import inputs_of
     from pvcosim.weather.sources import load_weather
 
     s = from_dict(
@@ -337,7 +337,7 @@ def doc_example(folder: Path) -> str:
 ADVERSARY = textwrap.dedent(
     '''
     import numpy as np
-    from pvcosim.control.api import Commands, Strategy
+    from pvcosim.control.strategy_api import Commands, Strategy
 
     class FlipEverything(Strategy):
         """Every minute: every unit to the other status, and a 40 C setpoint."""
@@ -451,3 +451,13 @@ def test_a_strategy_whose_setup_raises_stops_the_run_naming_it(outside, tmp_path
         res.stderr
     )
     assert "Traceback" not in res.stderr
+
+
+def test_control_api_re_exports_the_strategy_api():
+    """``pvcosim.control.api`` (the interface's former name, docs/controllers.md) still gives
+    the same classes, so users' strategies importing it keep working."""
+    from pvcosim.control import api, strategy_api
+
+    for name in api.__all__:
+        assert getattr(api, name) is getattr(strategy_api, name)
+    assert set(api.__all__) == set(strategy_api.__all__)

@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     from pvcosim.bus.security import CredentialsError
     from pvcosim.deploy.launcher import Interrupted, LaunchError
-    from pvcosim.fmus.build import FmuBuildError
+    from pvcosim.houses.build import FmuBuildError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
     from pvcosim.recover import RecoverError

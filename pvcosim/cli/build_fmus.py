@@ -15,7 +15,7 @@ def add_arguments(b: argparse.ArgumentParser) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Build both and print their paths."""
-    from pvcosim.fmus.build import build_house_fmu, build_stepper
+    from pvcosim.houses.build import build_house_fmu, build_stepper
 
     print(build_house_fmu(force=args.force))
     print(build_stepper(force=args.force))

@@ -1,11 +1,11 @@
 """What the controller service does around any strategy: the observation in, checked and
 enforced commands out.
 
-:class:`StrategyRunner` builds the strategy's :class:`~pvcosim.control.api.ControlSetup` from
-the plan, turns each minute's messages into an :class:`~pvcosim.control.api.Observation`, calls
-the strategy and then
+:class:`StrategyRunner` builds the strategy's
+:class:`~pvcosim.control.strategy_api.ControlSetup` from the plan, turns each minute's messages
+into an :class:`~pvcosim.control.strategy_api.Observation`, calls the strategy and then
 
-1. checks the :class:`~pvcosim.control.api.Commands` it returned (:func:`check_commands`):
+1. checks the :class:`~pvcosim.control.strategy_api.Commands` it returned (:func:`check_commands`):
    arrays of one value per house, commands in -1/0/+1, finite setpoints, finite recorded values
    of the declared names. Any problem stops the run: :class:`StrategyFailure` names the
    strategy, the minute and every problem; so does an exception raised by the strategy;
@@ -28,18 +28,19 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.bus.participant import StepError
 from pvcosim.control import flexibility as fx
 from pvcosim.control import voltage_control as vc
-from pvcosim.control.api import Commands, ControlSetup, GridState, HouseState, Observation
 from pvcosim.control.strategies import (
     StrategyError,
     declared_records,
     options_of,
     resolve,
 )
+from pvcosim.control.strategy_api import Commands, ControlSetup, GridState, HouseState, Observation
+from pvcosim.errors import StepError
 from pvcosim.grid import placement
 from pvcosim.houses.thermostat import HEATING
+from pvcosim.interfaces import strategy_of
 from pvcosim.plan import MIN_PER_DAY, Plan, feeder_of
 
 
@@ -50,15 +51,6 @@ class StrategyFailure(StepError):  # noqa: N818 - reads as "the strategy's failu
 #: What the house states alone give of an observation (:meth:`StrategyRunner.houses_view`):
 #: the houses, their HVAC units and their water heaters.
 HousesView = tuple[HouseState, vc.Units, vc.Units]
-
-
-def strategy_of(scenario: dict[str, Any]) -> str:
-    """The strategy a scenario runs: ``controller.strategy``, where ``"auto"`` (the default)
-    is ``"priority"`` with ``controller.mode = "voltage_support"`` and ``"none"`` otherwise."""
-    c = scenario["controller"]
-    if c["mode"] == "none":
-        return "none"
-    return "priority" if c["strategy"] == "auto" else c["strategy"]
 
 
 def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str, Any], list[str]]:
@@ -84,47 +76,10 @@ def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str
         return out, [f"step() must return a Commands, got {type(cmd).__name__}"]
     for unit in ("hvac", "dhw"):
         value = getattr(cmd, unit)
-        if value is None:
-            continue
-        try:
-            a = np.asarray(value)
-        except (TypeError, ValueError) as exc:
-            problems.append(f"{unit}: not an array ({exc})")
-            continue
-        if a.shape != (n,):
-            problems.append(f"{unit}: must have one command per house, shape ({n},), got {a.shape}")
-            continue
-        if a.dtype.kind not in "biuf":
-            problems.append(f"{unit}: commands must be numbers -1, 0 or +1, got dtype {a.dtype}")
-            continue
-        bad = ~((a == -1) | (a == 0) | (a == 1))
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            problems.append(
-                f"{unit}: commands must be -1, 0 or +1; {int(bad.sum())} are not "
-                f"(first: house at position {i}: {a[i]!r})"
-            )
-            continue
-        out[unit] = a.astype(np.int8)
-    sp = cmd.hvac_setpoint_c
-    if sp is not None:
-        try:
-            a = np.asarray(sp, dtype=float)
-        except (TypeError, ValueError) as exc:
-            problems.append(f"hvac_setpoint_c: not a number or array of numbers ({exc})")
-            a = None
-        if a is not None:
-            if a.ndim == 0:
-                a = np.full(n, float(a))
-            if a.shape != (n,):
-                problems.append(
-                    f"hvac_setpoint_c: must be one number or one per house, shape ({n},), "
-                    f"got {a.shape}"
-                )
-            elif not np.isfinite(a).all():
-                problems.append("hvac_setpoint_c: every setpoint must be a finite number")
-            else:
-                out["hvac_setpoint_c"] = a
+        if value is not None and (a := _unit_commands(unit, value, n, problems)) is not None:
+            out[unit] = a
+    if cmd.hvac_setpoint_c is not None:
+        out["hvac_setpoint_c"] = _setpoints(cmd.hvac_setpoint_c, n, problems)
     v = cmd.v_pred_pu
     if v is not None:
         if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
@@ -139,23 +94,74 @@ def check_commands(cmd: Any, n: int, records: tuple[str, ...]) -> tuple[dict[str
             problems.append(f"exhausted: must be -1, 0, +1 or None, got {ex!r}")
         else:
             out["exhausted"] = int(ex)
-    rec = cmd.record
+    _check_record(cmd.record, records, out["record"], problems)
+    return out, problems
+
+
+def _unit_commands(unit: str, value: Any, n: int, problems: list[str]) -> np.ndarray | None:
+    """``hvac`` or ``dhw`` as int8 commands -1/0/+1 of shape (n,); None (and the problem
+    appended) when they are not."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        problems.append(f"{unit}: not an array ({exc})")
+        return None
+    if a.shape != (n,):
+        problems.append(f"{unit}: must have one command per house, shape ({n},), got {a.shape}")
+        return None
+    if a.dtype.kind not in "biuf":
+        problems.append(f"{unit}: commands must be numbers -1, 0 or +1, got dtype {a.dtype}")
+        return None
+    bad = ~((a == -1) | (a == 0) | (a == 1))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        problems.append(
+            f"{unit}: commands must be -1, 0 or +1; {int(bad.sum())} are not "
+            f"(first: house at position {i}: {a[i]!r})"
+        )
+        return None
+    return a.astype(np.int8)
+
+
+def _setpoints(sp: Any, n: int, problems: list[str]) -> np.ndarray | None:
+    """``hvac_setpoint_c`` as finite floats of shape (n,) (one number broadcast); None (and
+    the problem appended) when it is not."""
+    try:
+        a = np.asarray(sp, dtype=float)
+    except (TypeError, ValueError) as exc:
+        problems.append(f"hvac_setpoint_c: not a number or array of numbers ({exc})")
+        return None
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,):
+        problems.append(
+            f"hvac_setpoint_c: must be one number or one per house, shape ({n},), got {a.shape}"
+        )
+        return None
+    if not np.isfinite(a).all():
+        problems.append("hvac_setpoint_c: every setpoint must be a finite number")
+        return None
+    return a
+
+
+def _check_record(rec: Any, records: tuple[str, ...], out: dict, problems: list[str]) -> None:
+    """Copy the recorded values of the declared names into ``out`` as floats; every other
+    name or value is a problem."""
     if not hasattr(rec, "items"):
         problems.append(f"record: must be a mapping of name to number, got {type(rec).__name__}")
-    else:
-        for name, value in rec.items():
-            if name not in records:
-                problems.append(
-                    f"record: {name!r} is not one of the strategy's records "
-                    f"({', '.join(records) or 'none declared'})"
-                )
-            elif isinstance(value, bool) or not isinstance(
-                value, int | float | np.floating | np.integer
-            ):
-                problems.append(f"record: {name!r} must be a number, got {type(value).__name__}")
-            else:
-                out["record"][name] = float(value)
-    return out, problems
+        return
+    for name, value in rec.items():
+        if name not in records:
+            problems.append(
+                f"record: {name!r} is not one of the strategy's records "
+                f"({', '.join(records) or 'none declared'})"
+            )
+        elif isinstance(value, bool) or not isinstance(
+            value, int | float | np.floating | np.integer
+        ):
+            problems.append(f"record: {name!r} must be a number, got {type(value).__name__}")
+        else:
+            out[name] = float(value)
 
 
 def enforce(
@@ -255,14 +261,12 @@ class StrategyRunner:
         self.strategy = strategy if strategy is not None else cls()
         self.records = declared_records(cls)
         feeder = feeder_of(s)
-        index = {int(b): i for i, b in enumerate(feeder.bus)}
         hb = np.asarray(plan.house_bus, dtype=np.int64)
-        self.bus_index_of_house = np.array([index[int(b)] for b in hb], dtype=np.int64)
-        self.control = index[int(c["control_bus"])]
-        self.pf = float(s["grid"]["power_factor"])
-        self.scale = placement.house_load_scale(
-            hb, feeder.bus, feeder.s_kva, h["peak_share_of_bus"], h["house_peak_kw"], self.pf
-        )
+        loading = placement.house_loading(s, feeder, hb)
+        self.bus_index_of_house = loading.bus_index
+        self.control = feeder.index_of(int(c["control_bus"]))
+        self.pf = loading.power_factor
+        self.scale = loading.scale
         self._weather = None
         self._weather_start = None
         n = len(hb)
@@ -285,7 +289,7 @@ class StrategyRunner:
             cooling=h["hvac_mode"] != "heating",
             hvac_mode=str(h["hvac_mode"]),
             hvac_heating_setpoint_c=float(h["hvac_heating_setpoint_c"]),
-            house_scale=np.asarray(self.scale, float)[self.bus_index_of_house],
+            house_scale=loading.house_scale,
             power_factor=self.pf,
             seed=int(s["run"]["seed"]),
             first_minute=plan.t_s(plan.first_step) // 60,
@@ -354,7 +358,7 @@ class StrategyRunner:
 
     def forecast(self, minute: int, horizon_min: int) -> dict[str, np.ndarray]:
         """The weather of minutes ``minute+1 .. minute+horizon_min`` (within the run)."""
-        from pvcosim.bus.schema import WEATHER_FIELDS
+        from pvcosim.interfaces import WEATHER_FIELDS
 
         end = self.setup.last_minute
         ms = np.arange(minute + 1, min(minute + 1 + int(horizon_min), end), dtype=np.int64)

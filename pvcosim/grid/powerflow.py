@@ -412,44 +412,58 @@ class PowerFlowModel:
         s_base_kva = feeder.base_mva * 1e3
         tol_pu = tol_kva / s_base_kva
         s_spec = -(p + 1j * q) / s_base_kva
-        slack = feeder.slack_index
 
         flat = v0 is None and theta0 is None
-        vm = np.ones(n) if v0 is None else _as_bus_array(v0, n, "v0").copy()
-        va = np.zeros(n) if theta0 is None else _as_bus_array(theta0, n, "theta0").copy()
-        vm[slack] = v_slack_pu
-        va[slack] = 0.0
-
+        vm, va = self._start(v0, theta0, v_slack_pu)
         solve = self.structure.solve
         v, ok, it, worst, worst_idx, reason = solve(s_spec, vm, va, tol_pu, max_iter)
         if not ok and not flat and retry_flat_start:
-            vm = np.ones(n)
-            vm[slack] = v_slack_pu
-            va = np.zeros(n)
+            vm, va = self._start(None, None, v_slack_pu)
             v, ok, it2, worst, worst_idx, reason = solve(s_spec, vm, va, tol_pu, max_iter)
             it += it2
             reason = f"{reason} (also after a flat-start retry)" if not ok else reason
         worst_bus = int(feeder.bus[worst_idx]) if worst_idx >= 0 else -1
-
         if not ok:
-            nan_v = np.full(n, np.nan)
-            nan_v.setflags(write=False)
-            return PowerFlowResult(
-                bus=feeder.bus,
-                v_pu=nan_v,
-                theta_rad=nan_v,
-                converged=False,
-                iterations=it,
-                max_mismatch_pu=float(worst),
-                worst_bus=worst_bus,
-                p_loss_kw=np.nan,
-                q_loss_kvar=np.nan,
-                p_slack_kw=np.nan,
-                q_slack_kvar=np.nan,
-                base_mva=feeder.base_mva,
-                reason=reason,
-            )
+            return self._failed(it, worst, worst_bus, reason)
+        return self._solved(v, p, q, it, worst, worst_bus, reason)
 
+    def _start(self, v0, theta0, v_slack_pu: float) -> tuple[np.ndarray, np.ndarray]:
+        """Start magnitudes and angles: ``v0``/``theta0`` (flat where None), the slack's set."""
+        n, slack = self.feeder.n_bus, self.feeder.slack_index
+        vm = np.ones(n) if v0 is None else _as_bus_array(v0, n, "v0").copy()
+        va = np.zeros(n) if theta0 is None else _as_bus_array(theta0, n, "theta0").copy()
+        vm[slack] = v_slack_pu
+        va[slack] = 0.0
+        return vm, va
+
+    def _failed(self, it: int, worst: float, worst_bus: int, reason: str) -> PowerFlowResult:
+        """The result of a solve that did not converge: NaN everywhere, the reason."""
+        feeder = self.feeder
+        nan_v = np.full(feeder.n_bus, np.nan)
+        nan_v.setflags(write=False)
+        return PowerFlowResult(
+            bus=feeder.bus,
+            v_pu=nan_v,
+            theta_rad=nan_v,
+            converged=False,
+            iterations=it,
+            max_mismatch_pu=float(worst),
+            worst_bus=worst_bus,
+            p_loss_kw=np.nan,
+            q_loss_kvar=np.nan,
+            p_slack_kw=np.nan,
+            q_slack_kvar=np.nan,
+            base_mva=feeder.base_mva,
+            reason=reason,
+        )
+
+    def _solved(
+        self, v, p, q, it: int, worst: float, worst_bus: int, reason: str
+    ) -> PowerFlowResult:
+        """The result of a converged solve: voltages, losses and the slack's power."""
+        feeder = self.feeder
+        s_base_kva = feeder.base_mva * 1e3
+        slack = feeder.slack_index
         yff, yft, ytf, ytt, f, t = self.branch
         s_from = v[f] * np.conj(yff * v[f] + yft * v[t])
         s_to = v[t] * np.conj(ytf * v[f] + ytt * v[t])
@@ -571,6 +585,36 @@ def newton_raphson(
     .. [1] W. F. Tinney and C. E. Hart, "Power flow solution by Newton's method," IEEE Trans.
        PAS-86(11), 1967, pp. 1449-1460.
     .. [2] R. D. Zimmerman et al., "MATPOWER," IEEE Trans. Power Systems 26(1), 2011.
+
+    Examples
+    --------
+    A three-bus line, 500 kW + 200 kvar at each of buses 2 and 3:
+
+    >>> from pvcosim.grid.feeders import Feeder
+    >>> from pvcosim.grid.powerflow import newton_raphson
+    >>> line = Feeder(name="line", bus=[1, 2, 3], slack_bus=1, base_kv=12.66, base_mva=10.0,
+    ...               from_bus=[1, 2], to_bus=[2, 3], r_ohm=[0.5, 0.5], x_ohm=[0.3, 0.3],
+    ...               p_kw=[0.0, 500.0, 500.0], q_kvar=[0.0, 200.0, 200.0])
+    >>> r = newton_raphson(line, line.p_kw, line.q_kvar)
+    >>> r.converged, [round(v, 4) for v in r.v_pu.tolist()]
+    (True, [1.0, 0.9961, 0.9942])
+    >>> round(r.p_loss_kw, 2), round(r.p_slack_kw, 2)
+    (4.57, 1004.57)
+
+    The IEEE 33-bus feeder at its standard load (as :func:`~pvcosim.grid.feeders.ieee33` says):
+
+    >>> from pvcosim.grid.feeders import ieee33
+    >>> f = ieee33()
+    >>> r = newton_raphson(f, f.p_kw, f.q_kvar)
+    >>> round(float(r.v_pu.min()), 5), int(f.bus[r.v_pu.argmin()]), round(r.p_loss_kw, 3)
+    (0.91309, 18, 202.677)
+
+    An SVR tap between buses 2 and 3 raises the far end:
+
+    >>> from pvcosim.grid.svr import svr_ratio
+    >>> r = newton_raphson(line, line.p_kw, line.q_kvar, ratio={(2, 3): svr_ratio(4)})
+    >>> round(float(r.v_pu[2]), 4)
+    1.0191
     """
     return PowerFlowModel(feeder, ratio).solve(
         p_kw,

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.houses.fmu_pool import HouseFmuSet
+from pvcosim.houses.fmu_set import HouseFmuSet
 from pvcosim.houses.occupancy import dhw_draws_at_step, occupancy_schedules
 from pvcosim.houses.params import COILS, house_parameters
 from pvcosim.houses.thermostat import (
@@ -37,7 +37,7 @@ WEATHER_INPUTS = (
 )  # fmt: skip
 
 
-#: The per-house arrays that carry the pool from one minute to the next (besides the FMUs).
+#: The per-house arrays that carry the pool from one step to the next (besides the FMUs).
 _STATE_ARRAYS = (
     "hvac_on", "dhw_on", "hvac_lock", "dhw_lock", "hvac_mode", "sp_cool", "sp_heat", "dhw_sp",
     "t_zone", "t_tank",
@@ -127,7 +127,7 @@ class HousePool:
 
     def _house_models(self, scenario: dict[str, Any], fmu_path, b: dict[str, int]):
         """The pool's house models: one instance or state per house (``houses.model``)."""
-        from pvcosim.fmus.build import build_house_fmu
+        from pvcosim.houses.build import build_house_fmu
 
         if self.model == "rc":
             return HouseFmuSet(fmu_path or build_house_fmu(), self.ids, self.params)
@@ -247,7 +247,7 @@ class HousePool:
         }
 
     def state(self) -> dict[str, Any]:
-        """Everything that carries one minute to the next, per house (``house`` ids, FMU
+        """Everything that carries one step to the next, per house (``house`` ids, FMU
         states, thermostat statuses, timers, modes and setpoints), for a checkpoint."""
         return {
             "house": self.ids.copy(),

@@ -32,10 +32,10 @@ import numpy as np
 
 from pvcosim.monitor import drain
 from pvcosim.plan import steps_in
-from pvcosim.scenario_keys import setting
 
 # ANSI C84.1 range A at the service entrance [p.u.]: the recorder's, which its metrics use
-from pvcosim.services.recorder.results import ANSI_HIGH_PU, ANSI_LOW_PU
+from pvcosim.results.metrics import ANSI_HIGH_PU, ANSI_LOW_PU
+from pvcosim.scenario_keys import setting
 
 #: Rows kept per series (the oldest go beyond): two days of minutes.
 KEEP_ROWS = 2 * 1440

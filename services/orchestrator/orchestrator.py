@@ -31,11 +31,14 @@ from typing import Any
 import numpy as np
 
 from pvcosim.bus import recovery, schema, topics
-from pvcosim.bus.participant import Bus, BusError, needs_release
-from pvcosim.bus.schema import WEATHER_FIELDS
+from pvcosim.bus.lockstep import needs_release
 from pvcosim.bus.security import ROUTER
+from pvcosim.bus.transport import Bus
+from pvcosim.errors import BusError
+from pvcosim.interfaces import WEATHER_FIELDS
 from pvcosim.plan import Plan, data_step
-from pvcosim.weather.sources import Weather, weather_at_steps
+from pvcosim.weather.series import Weather
+from pvcosim.weather.steps import weather_at_steps
 
 log = logging.getLogger("pvcosim.orchestrator")
 
@@ -54,7 +57,9 @@ class Orchestrator:
     plan : Plan
         The run plan.
     weather : Weather
-        Weather of the run, indexed by step k from midnight.
+        The run's minute weather (minute m covering [60 m, 60 m + 60) s from local midnight
+        of ``weather.date``); each step's is taken from it by
+        :func:`pvcosim.weather.steps.weather_at_steps`.
     timeout_s : float
         How long the run may go without a report before the silent participants are named and
         the run stopped [s].
@@ -221,7 +226,7 @@ class Orchestrator:
             k1 = self.plan.block_end(k0)
             step_s = self.plan.step_s
             d = [data_step(k, step_s) for k in range(k0, k1 + 1)]
-            # the weather at the run's step (pvcosim.weather.sources.weather_at_steps; at 60 s
+            # the weather at the run's step (pvcosim.weather.steps.weather_at_steps; at 60 s
             # the minute arrays themselves)
             at = weather_at_steps(self.weather, step_s, np.asarray(d, dtype=np.int64))
             w: dict[str, Any] = {"steps": k1 - k0 + 1}

@@ -21,57 +21,32 @@ import queue
 import signal
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pvcosim.bus import recovery, schema, topics
-from pvcosim.bus.config import open_session
-from pvcosim.bus.participant import (
-    Bus,
-    BusError,
-    common_arguments,
-    install_signal_handlers,
-    session_config,
-    setup_logging,
-    topic_and_sender,
-)
+from pvcosim.bus.entry import exit_code, exit_on_signal, ignore_signals, service_bus, start_service
 from pvcosim.bus.schema import gather_houses
+from pvcosim.bus.transport import Bus
+from pvcosim.errors import BusError
+from pvcosim.interfaces import FLEX_KW, INPUTS, TOPICS
 from pvcosim.plan import IDLE_REPORT_S, S_PER_DAY, Plan
+from pvcosim.results.files import LagLog, read_manifest, write_json, write_manifest
+from pvcosim.results.metrics import DailyMetrics, Metrics
+from pvcosim.results.tables import TableWriter, cut_tables_after, finalize_tables
 from pvcosim.scenario_keys import setting
-from pvcosim.services.recorder.results import (
-    DailyMetrics,
-    LagLog,
-    Metrics,
-    TableWriter,
-    cut_tables_after,
-    finalize_tables,
-    read_manifest,
-    write_json,
-    write_manifest,
-)
-from pvcosim.services.registry import INPUTS
 
 log = logging.getLogger("pvcosim.recorder")
 
 #: How often the recorder reads the data waiting in Zenoh's channels [s].
 DRAIN_S = 0.02
 
-HOUSE_COLUMNS = (
-    "bus",
-    "p_kw",
-    "q_kvar",
-    "p_hvac_kw",
-    "p_dhw_kw",
-    "t_zone_c",
-    "t_tank_c",
-    "hvac_on",
-    "dhw_on",
-    "hvac_setpoint_c",
-    "occupants",
-)
-FLEX_COLUMNS = schema.FLEX_KW
+#: The house table's columns: the houses' fields the simulators' declaration records.
+HOUSE_COLUMNS = tuple(n for n, f in TOPICS["houses"].fields.items() if f.recorded)
+FLEX_COLUMNS = FLEX_KW
 PACKAGES = (
     "pvcosim",
     "eclipse-zenoh",
@@ -95,6 +70,75 @@ def package_versions() -> dict[str, str | None]:
     return out
 
 
+def bus_rows(minute: int, t_s: int, grid: dict[str, Any]) -> dict[str, np.ndarray]:
+    """The bus table's rows of a step: one a bus of the grid's message."""
+    nb = len(grid["bus"])
+    return {
+        "minute": np.full(nb, minute, dtype=np.int64),
+        "t_s": np.full(nb, t_s, dtype=np.int64),
+        "bus": np.asarray(grid["bus"], dtype=np.int64),
+        "v_pu": np.asarray(grid["v_pu"], dtype=float),
+        "p_load_kw": np.asarray(grid["p_load_kw"], dtype=float),
+        "q_load_kvar": np.asarray(grid["q_load_kvar"], dtype=float),
+        "p_pv_kw": np.asarray(grid["p_pv_kw"], dtype=float),
+    }
+
+
+def house_rows(minute: int, t_s: int, houses: dict[str, Any]) -> dict[str, np.ndarray]:
+    """The house table's rows of a step: one a house of the pools' messages gathered
+    (:func:`~pvcosim.bus.schema.gather_houses`)."""
+    nh = len(houses["house"])
+    cols = {"minute": np.full(nh, minute, dtype=np.int64),
+            "t_s": np.full(nh, t_s, dtype=np.int64),
+            "house": houses["house"].astype(np.int64)}  # fmt: skip
+    for c in HOUSE_COLUMNS:
+        cols[c] = np.asarray(houses[c])
+    cols["hvac_mode"] = np.asarray(houses["hvac_mode"], dtype=np.int8)  # +1 cool, -1 heat
+    return cols
+
+
+def system_row(
+    minute: int,
+    t_s: int,
+    grid: dict[str, Any],
+    flex: dict[str, Any] | None,
+    weather: dict[str, Any],
+    record_names: Iterable[str],
+) -> dict[str, np.ndarray]:
+    """The system table's row of a step: the grid's regulator taps, control voltage and
+    linearisation errors, the controller's message (``flex``, None between its periods) with
+    its strategy's ``record_names`` as ``ctl_`` columns, and the step's weather."""
+    tap = grid.get("tap")
+    sys_cols = {
+        "minute": np.array([minute], dtype=np.int64),
+        "t_s": np.array([t_s], dtype=np.int64),
+        "tap": np.array([tap if tap is not None else np.nan], dtype=float),
+        "tap_moves": np.array([int(grid.get("tap_moves") or 0)], dtype=np.int64),
+        "tap_backstop": np.array([int(grid.get("tap_backstop") or 0)], dtype=np.int64),
+        "v_control_pu": np.array([grid["v_control_pu"]], dtype=float),
+        "lin_err_max_pu": np.array([grid["lin_err_max_pu"]], dtype=float),
+        "lin_err_mean_pu": np.array([grid["lin_err_mean_pu"]], dtype=float),
+    }
+    # Between the controller's periods its columns are NaN (it did not act) and its
+    # counts 0; the strategy's own columns are known from its first message
+    # (Recorder._learn_record_names).
+    for c in FLEX_COLUMNS:
+        sys_cols[c] = np.array([np.nan if flex is None else flex[c]], dtype=float)
+    exhausted = None if flex is None else flex.get("exhausted")
+    sys_cols["flex_exhausted"] = np.array([np.nan if exhausted is None else exhausted], dtype=float)
+    refused = {} if flex is None else flex["refused"]
+    sys_cols["cmd_refused"] = np.array(
+        [int(refused.get("hvac", 0)) + int(refused.get("dhw", 0))], dtype=np.int64
+    )
+    sys_cols["sp_clipped"] = np.array([int(refused.get("setpoint", 0))], dtype=np.int64)
+    record = {} if flex is None else flex["record"]
+    for name in record_names:
+        sys_cols[f"ctl_{name}"] = np.array([record.get(name, np.nan)], dtype=float)
+    sys_cols["ghi_w_m2"] = np.array([weather["ghi_w_m2"]], dtype=float)
+    sys_cols["t_out_c"] = np.array([weather["t_out_c"]], dtype=float)
+    return sys_cols
+
+
 class DeferredExit:
     """A ``with`` block that a SIGTERM/SIGINT does not cut short: the signal's SystemExit is
     raised when the block ends. ``install()`` replaces the service's handlers (which raise
@@ -108,11 +152,11 @@ class DeferredExit:
         for s in (signal.SIGTERM, signal.SIGINT):
             signal.signal(s, self._handler)
 
-    def _handler(self, signum: int, _frame: Any) -> None:
+    def _handler(self, signum: int, frame: Any) -> None:
         if self.inside:
             self.signum = signum
         else:
-            raise SystemExit(128 + signum)
+            exit_on_signal(signum, frame)
 
     def __enter__(self) -> DeferredExit:
         self.inside = True
@@ -267,6 +311,8 @@ class Recorder:
         self.bus.announce()
 
     def _record(self, k: int, got: dict[tuple[str, str], dict]) -> None:
+        """Step ``k``'s messages (``got[(topic, sender)]``) into the metrics and, at a step
+        whose rows are written, into the tables."""
         by_topic: dict[str, dict[str, dict]] = {}
         for (t, s), msg in got.items():
             by_topic.setdefault(t, {})[s] = msg
@@ -291,56 +337,11 @@ class Recorder:
         self.daily.add(grid, houses)
         if self.every_s and t_s % self.every_s:
             return  # record.every_s: not a step whose rows are written
-        nb = len(grid["bus"])
-        self.writers["bus"].append(
-            {
-                "minute": np.full(nb, minute, dtype=np.int64),
-                "t_s": np.full(nb, t_s, dtype=np.int64),
-                "bus": np.asarray(grid["bus"], dtype=np.int64),
-                "v_pu": np.asarray(grid["v_pu"], dtype=float),
-                "p_load_kw": np.asarray(grid["p_load_kw"], dtype=float),
-                "q_load_kvar": np.asarray(grid["q_load_kvar"], dtype=float),
-                "p_pv_kw": np.asarray(grid["p_pv_kw"], dtype=float),
-            },
+        self.writers["bus"].append(bus_rows(minute, t_s, grid))
+        self.writers["house"].append(house_rows(minute, t_s, houses))
+        self.writers["system"].append(
+            system_row(minute, t_s, grid, flex, weather, self.record_names or ())
         )
-        nh = len(houses["house"])
-        cols = {"minute": np.full(nh, minute, dtype=np.int64),
-                "t_s": np.full(nh, t_s, dtype=np.int64),
-                "house": houses["house"].astype(np.int64)}  # fmt: skip
-        for c in HOUSE_COLUMNS:
-            cols[c] = np.asarray(houses[c])
-        cols["hvac_mode"] = np.asarray(houses["hvac_mode"], dtype=np.int8)  # +1 cool, -1 heat
-        self.writers["house"].append(cols)
-        tap = grid.get("tap")
-        sys_cols = {
-            "minute": np.array([minute], dtype=np.int64),
-            "t_s": np.array([t_s], dtype=np.int64),
-            "tap": np.array([tap if tap is not None else np.nan], dtype=float),
-            "tap_moves": np.array([int(grid.get("tap_moves") or 0)], dtype=np.int64),
-            "tap_backstop": np.array([int(grid.get("tap_backstop") or 0)], dtype=np.int64),
-            "v_control_pu": np.array([grid["v_control_pu"]], dtype=float),
-            "lin_err_max_pu": np.array([grid["lin_err_max_pu"]], dtype=float),
-            "lin_err_mean_pu": np.array([grid["lin_err_mean_pu"]], dtype=float),
-        }
-        # Between the controller's periods its columns are NaN (it did not act) and its
-        # counts 0; the strategy's own columns are known from its first message (_drain).
-        for c in FLEX_COLUMNS:
-            sys_cols[c] = np.array([np.nan if flex is None else flex[c]], dtype=float)
-        exhausted = None if flex is None else flex.get("exhausted")
-        sys_cols["flex_exhausted"] = np.array(
-            [np.nan if exhausted is None else exhausted], dtype=float
-        )
-        refused = {} if flex is None else flex["refused"]
-        sys_cols["cmd_refused"] = np.array(
-            [int(refused.get("hvac", 0)) + int(refused.get("dhw", 0))], dtype=np.int64
-        )
-        sys_cols["sp_clipped"] = np.array([int(refused.get("setpoint", 0))], dtype=np.int64)
-        record = {} if flex is None else flex["record"]
-        for name in self.record_names or ():
-            sys_cols[f"ctl_{name}"] = np.array([record.get(name, np.nan)], dtype=float)
-        sys_cols["ghi_w_m2"] = np.array([weather["ghi_w_m2"]], dtype=float)
-        sys_cols["t_out_c"] = np.array([weather["t_out_c"]], dtype=float)
-        self.writers["system"].append(sys_cols)
 
     def _learn_record_names(self) -> bool:
         """The strategy's record names (the system table's ``ctl_`` columns, fixed by its
@@ -407,7 +408,7 @@ class Recorder:
         puller.pull(wanted, now)
 
     def _take(self, key: str, msg: dict[str, Any]) -> None:
-        topic, sender = topic_and_sender(key)
+        topic, sender = topics.topic_and_sender(key)
         for step, m in self.check.messages(key, msg, self.next_step):
             schema.keep_once(self.pending.setdefault(step, {}), (topic, sender), m, key, step)
 
@@ -457,35 +458,46 @@ class Recorder:
                     sch = schema.status_schema(msg) if tag == "status" else schema.STOP
                     self.check.control(key, msg, sch)
             except (schema.MessageError, OSError) as exc:
-                if isinstance(exc, OSError):
-                    self.write_error = f"cannot write the results in {self.out}: {exc}"
-                    detail = f"{self.bus.name}: {self.write_error} (step {self.next_step})"
-                else:
-                    detail = f"{self.bus.name}: {exc}"
-                self.bus.publish(
-                    topics.report(self.plan.run_id, self.bus.name),
-                    self.next_step,
-                    {"status": "error", "error": detail},
-                )
-                self.stop_seen = self._await_stop(10.0)
-                raise BusError(detail) from None
-            if tag == "status" and msg.get("event") == "start":
-                self.manifest["services"] = msg.get("roster")
-                self.manifest["weather_source"] = msg.get("weather_source")
-                write_manifest(self.out, self.manifest)
-                if self.status_sub is not None and self.lags is None:
-                    self.status_sub.undeclare()  # the step statuses matter only when paced
-                    self.status_sub = None
-            elif tag == "status" and self.lags is not None and "lag_s" in msg:
-                try:
-                    self.lags.add(msg["step"], msg["release_late_s"], msg["lag_s"])
-                except OSError as exc:
-                    log.error("%s: cannot write realtime.csv: %s", self.bus.name, exc)
+                raise self._fail(exc) from None
+            if tag == "status":
+                self._on_status(msg)
             elif tag == "stop":
                 return msg
             elif tag in ("orch", "router") and msg == "leave":
                 who = "orchestrator" if tag == "orch" else "router"
                 raise BusError(f"{self.bus.name}: the {who} left the run")
+
+    def _fail(self, exc: schema.MessageError | OSError) -> BusError:
+        """Report ``exc`` (a message refused, or the results not written) to the orchestrator
+        and wait for its stop (kept as :attr:`stop_seen`); the error to raise."""
+        if isinstance(exc, OSError):
+            self.write_error = f"cannot write the results in {self.out}: {exc}"
+            detail = f"{self.bus.name}: {self.write_error} (step {self.next_step})"
+        else:
+            detail = f"{self.bus.name}: {exc}"
+        self.bus.publish(
+            topics.report(self.plan.run_id, self.bus.name),
+            self.next_step,
+            {"status": "error", "error": detail},
+        )
+        self.stop_seen = self._await_stop(10.0)
+        return BusError(detail)
+
+    def _on_status(self, msg: dict[str, Any]) -> None:
+        """The orchestrator's ``ctl/status``: the start's roster and weather source into the
+        manifest; in a paced run, each step's lag into realtime.csv."""
+        if msg.get("event") == "start":
+            self.manifest["services"] = msg.get("roster")
+            self.manifest["weather_source"] = msg.get("weather_source")
+            write_manifest(self.out, self.manifest)
+            if self.status_sub is not None and self.lags is None:
+                self.status_sub.undeclare()  # the step statuses matter only when paced
+                self.status_sub = None
+        elif self.lags is not None and "lag_s" in msg:
+            try:
+                self.lags.add(msg["step"], msg["release_late_s"], msg["lag_s"])
+            except OSError as exc:
+                log.error("%s: cannot write realtime.csv: %s", self.bus.name, exc)
 
     def _await_stop(self, seconds: float) -> dict[str, Any] | None:
         """The orchestrator's stop, if it comes within ``seconds`` (after an error report:
@@ -507,9 +519,7 @@ class Recorder:
         """Write what is left and the manifest; ``error``: why the recorder itself stopped."""
         # Writing the files must not be cut short by the launcher's SIGTERM (it arrives while
         # every service shuts down); a recorder stuck here is still SIGKILLed after the grace.
-        # (Ignored, not blocked: Zenoh's threads would take a blocked process-wide signal.)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        ignore_signals()
         # Whatever has arrived is recorded: complete steps still queued or pending (unless
         # writing is what failed).
         if self.write_error is None:
@@ -584,31 +594,29 @@ class Recorder:
             return None
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = common_arguments(argparse.ArgumentParser(prog="pvcosim-recorder"))
-    args = parser.parse_args(argv)
-    setup_logging(args.log_level, args.name)
-    install_signal_handlers()
-    plan = Plan.load(args.plan)
+def record(args: argparse.Namespace, plan: Plan) -> int:
+    """Record the run into the participant's ``out_dir`` and write what it holds however the
+    run ends; the exit code (a resume it cannot take up raises :class:`BusError`: nothing was
+    written)."""
     out = Path(plan.participant(args.name)["out_dir"])
-    conf = session_config(args, plan)
     stop = error = None
-    with open_session(conf) as session:
-        try:
-            rec = Recorder(Bus(session, plan.run_id, args.name), plan, out)
-        except BusError as exc:  # a resume it cannot take up: nothing was written
-            log.error("%s", exc)
-            return 1
+    with service_bus(args, plan) as bus:
+        rec = Recorder(bus, plan, out)
         try:
             stop = rec.run(idle_s=max(3 * args.timeout, 30.0) + plan.slot_s,
                            before_s=plan.start_wait_s(args.timeout))  # fmt: skip
         except BusError as exc:
-            log.error("%s", exc)
+            log.error("%s", exc)  # before finish() writes the files (exit_code would after)
             error = str(exc)
             return 1
         finally:
             rec.finish(stop or rec.stop_seen, error)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args, plan = start_service("pvcosim-recorder", argv)
+    return exit_code(args, lambda: record(args, plan))
 
 
 if __name__ == "__main__":
