@@ -15,7 +15,6 @@ every one, a run that fails as :class:`RunFailed` naming the service and the min
 
 from __future__ import annotations
 
-import functools
 import json
 import shutil
 import tempfile
@@ -27,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from pvcosim.bus.config import DEFAULT_ROUTER
+from pvcosim.local_time import days_table, scenario_start
 
 __all__ = ["Results", "RunFailed", "compare", "load", "run"]
 
@@ -173,14 +173,6 @@ def load(path: str | Path) -> Results:
     return Results(p)
 
 
-@functools.cache
-def _start_time(weather_spec_json: str, seed: int) -> pd.Timestamp:
-    from pvcosim.weather.sources import load_weather
-
-    w = load_weather(json.loads(weather_spec_json), seed, 1440)
-    return pd.Timestamp(w.start())
-
-
 class Results:
     """The results of one run (``pvcosim.load(DIR)`` or the return of ``pvcosim.run``).
 
@@ -241,8 +233,7 @@ class Results:
     @property
     def start_time(self) -> pd.Timestamp:
         """Local time of minute 0."""
-        spec = json.dumps(self.scenario["weather"], sort_keys=True)
-        return _start_time(spec, int(self.scenario["run"]["seed"]))
+        return scenario_start(self.scenario)
 
     def _table(self, name: str) -> pd.DataFrame:
         if name not in self._tables:
@@ -313,11 +304,7 @@ class Results:
     def days(self) -> pd.DataFrame:
         """The metrics of every day (``days.csv``: counts, extremes and energies [kWh]),
         indexed by the local date of the day."""
-        df = pd.read_csv(self.dir / "days.csv")
-        df.index = pd.DatetimeIndex(
-            self.start_time + pd.to_timedelta(df["day"] * 1440, unit="min"), name="date"
-        )
-        return df
+        return days_table(self.dir, self.start_time)
 
     @property
     def bus(self) -> pd.DataFrame:
@@ -400,7 +387,7 @@ class Results:
     # ------------------------------------------------------------------ figures
     def _ax(self, ax):
         if ax is None:
-            from pvcosim.report import pyplot
+            from pvcosim.report.style import pyplot
 
             _fig, ax = pyplot().subplots(figsize=(8, 3.2))
         _time_axis(ax, self.start_time)
@@ -496,7 +483,7 @@ class Results:
         """The report's figures (``pvcosim report``) into ``out`` (default ``<dir>/figures``),
         in each of ``formats`` (``"png"`` at 200 dpi, ``"svg"``, ``"pdf"``); returns the
         files."""
-        from pvcosim.report import make_report
+        from pvcosim.report.day import make_report
 
         return make_report(self.dir, out, formats)
 
@@ -581,11 +568,11 @@ def comparison_markdown(table: pd.DataFrame, runs: list[Results]) -> str:
 
 def _time_axis(ax, start: pd.Timestamp) -> None:
     """Local time on the x axis of a helper's axes (any span: hours, the date as the offset
-    text), the date and zone in the label; :func:`pvcosim.report.time_axis` sets the limits
+    text), the date and zone in the label; :func:`pvcosim.report.axes.time_axis` sets the limits
     and ticks of a finished figure."""
     import matplotlib.dates as mdates
 
-    from pvcosim.report import utc_offset
+    from pvcosim.report.axes import utc_offset
 
     loc = mdates.AutoDateLocator(tz=start.tzinfo, maxticks=10)
     ax.xaxis.set_major_locator(loc)
@@ -614,7 +601,9 @@ def compare_figures(
     list of Path
         Every file written.
     """
-    from pvcosim.report import aborted_note, legend_below, pyplot, save_figure, time_axis
+    from pvcosim.report.axes import ansi_lines, legend_below, time_axis
+    from pvcosim.report.notes import aborted_note
+    from pvcosim.report.style import pyplot, save_figure
 
     plt = pyplot()
     paths = []
@@ -638,8 +627,6 @@ def compare_figures(
             getattr(r, method)(ax, label=name, lw=1.0, color=f"C{i % 7}")
             drawn += 1
         if method == "plot_voltage":
-            from pvcosim.report import ansi_lines
-
             ansi_lines(ax)
         if not drawn:
             ax.text(0.5, 0.5, "no step voltage regulator in these runs", ha="center",

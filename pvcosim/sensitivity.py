@@ -3,9 +3,9 @@
 The paper leaves several settings unpublished (or open to more than one reading). For each,
 this runs the cases it affects with the alternative values, over the same seeds and weather
 days as the defaults, and tabulates the paper's headline effects (the ones
-:func:`pvcosim.cases.effect_results` counts) as median [min-max] over the (day, seed) pairs with
-the number of pairs in which each effect holds. Cases a choice cannot affect (the controller's
-settings in Cases 1-2, the SVR's in Cases 1, 4, 5) are taken from the default runs.
+:func:`pvcosim.cases.compare.effect_results` counts) as median [min-max] over the (day, seed)
+pairs with the number of pairs in which each effect holds. Cases a choice cannot affect (the
+controller's settings in Cases 1-2, the SVR's in Cases 1, 4, 5) are taken from the default runs.
 
 Writes ``DIR/sensitivity.md`` and ``DIR/sensitivity.json``; every run is a folder under
 ``DIR/<choice>/``, and a second call resumes (finished runs are not run again).
@@ -19,21 +19,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pvcosim.cases import (
-    CASES,
+from pvcosim.cases.compare import (
+    EFFECTS,
     TAP_DIAGNOSTICS,
     TAP_EXHAUSTED_SHARE,
-    Day,
-    RunSpec,
-    _spread,
-    calibrate_loading,
     diagnostic_results,
     effect_results,
-    execute,
-    plan_runs,
-    study_command,
+    spread,
     tap_totals,
 )
+from pvcosim.cases.paper import CASES
+from pvcosim.cases.run import Day, RunSpec, calibrate_loading, execute, plan_runs, study_command
 
 ALL = CASES
 CONTROLLED = ("case3", "case4", "case5")
@@ -141,8 +137,8 @@ def run_sensitivity(
     sensitivity.md and .json, returns the .md.
 
     ``peak_share``: every run's houses are scaled so that the Case 1 of its day, seed and
-    options peaks at this share of the feeder (:func:`pvcosim.cases.calibrate_loading`), so a
-    row differs from the defaults by the one choice it names; the feeder-loading rows take
+    options peaks at this share of the feeder (:func:`pvcosim.cases.run.calibrate_loading`), so
+    a row differs from the defaults by the one choice it names; the feeder-loading rows take
     that share times their :attr:`Variant.load_factor`. None: the scenarios' own scaling."""
     out = Path(out_dir).resolve()
     base = dict(overrides or {})
@@ -201,9 +197,9 @@ def _loading(runs: list[dict], defaults: list[dict] | None) -> dict[str, Any]:
     moved = [k for k, v in kw.items() if k in base and v is not None and base[k] is not None
              and abs(v - base[k]) > 1e-9 * abs(base[k])]  # fmt: skip
     return {
-        "peak_share": _spread([x for x in share if x is not None]),
+        "peak_share": spread([x for x in share if x is not None]),
         "peak_share_values": [x for x in share if x is not None],
-        "house_peak_kw": _spread([v for v in kw.values() if v is not None]),
+        "house_peak_kw": spread([v for v in kw.values() if v is not None]),
         "recalibrated": len(moved),
     }
 
@@ -219,9 +215,9 @@ def _row(
     ok = [r for r in runs if "quantities" in r]
     effects = effect_results(summary)
     cells = {
-        "taps": {c: _spread([r["quantities"]["taps"] for r in ok if r["case"] == c])
+        "taps": {c: spread([r["quantities"]["taps"] for r in ok if r["case"] == c])
                  for c in ("case2", "case3")},
-        "excursion": {c: _spread([r["quantities"]["excursion_pu_min"] for r in ok
+        "excursion": {c: spread([r["quantities"]["excursion_pu_min"] for r in ok
                                   if r["case"] == c]) for c in ("case1", "case4", "case5")},
     }  # fmt: skip
     return {
@@ -246,17 +242,14 @@ def _row(
     }
 
 
+#: Column titles of the first five of the paper's effects (:data:`EFFECTS`), in their order.
+SHORT_EFFECTS = ("Case 3 taps <= 1/2 Case 2", "Case 4 excursion <= 1/2 Case 1",
+                 "Case 5 excursion <= 1/10 Case 1", "cycles Case 2 -> 3 +0-25 %",
+                 "zones within 0.3 °C (Cases 2-3)")  # fmt: skip
+
+
 def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> str:
     """The table: one row per choice and value, one column per headline effect."""
-    from pvcosim.cases import _effects
-
-    names = [e[0] for e in _effects()]
-    short = ["Case 3 taps <= 1/2 Case 2", "Case 4 excursion <= 1/2 Case 1",
-             "Case 5 excursion <= 1/10 Case 1", "cycles Case 2 -> 3 +0-25 %",
-             "zones within 0.3 °C (Cases 2-3)"]  # fmt: skip
-    head = ("| choice | value | Case 1 peak share | " + " | ".join(short)
-            + " | taps Case 2 / Case 3 | excursion Cases 1 / 4 / 5 [p.u.-min] |")  # fmt: skip
-    rule = "| --- | --- | --- |" + " --- |" * (len(short) + 2)
     lines = [
         "# Sensitivity of the headline effects to the unpublished choices",
         "",
@@ -271,39 +264,65 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
         "the one choice it names (runs of less than a day keep their scenario's scaling).",
         "The feeder's loading itself is varied in its own table.",
         "",
-        head,
-        rule,
     ]
+    lines += _effect_tables(data)
+    lines += _recalibration_table(data)
+    lines += _diagnostic_tables(data)
+    lines += ["", "Measures: taps Case 3 / Case 2; excursion Case 4 / Case 1 and Case 5 / Case 1;",
+              "HVAC cycles Case 3 / Case 2; the largest zone excursion of Cases 2-3 [°C].", "",
+              "Notes on the alternatives:", ""]  # fmt: skip
+    for row in data["rows"][1:]:
+        if row["note"]:
+            lines.append(f"- {row['choice']}, {row['value']}: {row['note']}.")
+    return "\n".join(lines) + "\n"
 
-    def line(row: dict[str, Any]) -> str:
-        by_name = {e["effect"]: e for e in row["effects"]}
-        cells = [row.get("loading", {}).get("peak_share", "-")]
-        for name in names[: len(short)]:
-            e = by_name.get(name)
-            cells.append(f"{e['spread']} ({e['holds']}/{e['of']})" if e and e["of"] else "-")
-        taps = " / ".join(row["cells"]["taps"].values())
-        exc = " / ".join(row["cells"]["excursion"].values())
-        value = row["value"] or "(defaults)"
-        if row["failed"]:
-            value += f" [{row['failed']} runs failed]"
-        return f"| {row['choice']} | {value} | " + " | ".join(cells) + f" | {taps} | {exc} |"
 
+def _effect_tables(data: dict[str, Any]) -> list[str]:
+    """The headline effects of every row but the loading's, then those of the defaults and the
+    loading's rows in a table of their own."""
+    head = ("| choice | value | Case 1 peak share | " + " | ".join(SHORT_EFFECTS)
+            + " | taps Case 2 / Case 3 | excursion Cases 1 / 4 / 5 [p.u.-min] |")  # fmt: skip
+    rule = "| --- | --- | --- |" + " --- |" * (len(SHORT_EFFECTS) + 2)
     loads = [r for r in data["rows"] if r.get("load_factor", 1.0) != 1.0]
-    lines += [line(r) for r in data["rows"] if r not in loads]
+    lines = [head, rule]
+    lines += [_effect_line(r) for r in data["rows"] if r not in loads]
     if loads:
         lines += ["", "## The feeder's loading itself", "",
                   "The same effects with every run's houses scaled to a Case 1 peak 10 % below "
                   "or above the defaults'.", "", head, rule]  # fmt: skip
-        lines += [line(r) for r in data["rows"][:1] + loads]
-    lines += ["", "## What every row recalibrated", "",
-              "houses.house_peak_kw (median [min-max] over the pairs) is set per (day, seed) "
-              "pair so that Case 1 peaks at the row's share; a row whose choice changes the "
-              "houses' load gets its own value (recalibrated: the pairs whose value differs "
-              "from the defaults'). A start-up row also sets eq (2)'s factor "
-              "(houses.nmax_realised) that keeps the fitted Nmax the drawn one at its start-up.",
-              "", "| choice | value | Case 1 peak share | houses.house_peak_kw [kW] | "
-              "recalibrated pairs | other keys set |",
-              "| --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+        lines += [_effect_line(r) for r in data["rows"][:1] + loads]
+    return lines
+
+
+def _effect_line(row: dict[str, Any]) -> str:
+    """A row's line of the effects table: its loading, each effect's measure with the pairs it
+    holds in, its taps and excursions."""
+    names = [e[0] for e in EFFECTS]
+    by_name = {e["effect"]: e for e in row["effects"]}
+    cells = [row.get("loading", {}).get("peak_share", "-")]
+    for name in names[: len(SHORT_EFFECTS)]:
+        e = by_name.get(name)
+        cells.append(f"{e['spread']} ({e['holds']}/{e['of']})" if e and e["of"] else "-")
+    taps = " / ".join(row["cells"]["taps"].values())
+    exc = " / ".join(row["cells"]["excursion"].values())
+    value = row["value"] or "(defaults)"
+    if row["failed"]:
+        value += f" [{row['failed']} runs failed]"
+    return f"| {row['choice']} | {value} | " + " | ".join(cells) + f" | {taps} | {exc} |"
+
+
+def _recalibration_table(data: dict[str, Any]) -> list[str]:
+    """Every row's ``houses.house_peak_kw``, the pairs it recalibrated and the other keys it
+    sets."""
+    lines = ["", "## What every row recalibrated", "",
+             "houses.house_peak_kw (median [min-max] over the pairs) is set per (day, seed) "
+             "pair so that Case 1 peaks at the row's share; a row whose choice changes the "
+             "houses' load gets its own value (recalibrated: the pairs whose value differs "
+             "from the defaults'). A start-up row also sets eq (2)'s factor "
+             "(houses.nmax_realised) that keeps the fitted Nmax the drawn one at its start-up.",
+             "", "| choice | value | Case 1 peak share | houses.house_peak_kw [kW] | "
+             "recalibrated pairs | other keys set |",
+             "| --- | --- | --- | --- | --- | --- |"]  # fmt: skip
     for row in data["rows"]:
         ld = row.get("loading", {})
         other = ", ".join(f"{k} = {v}" for k, v in row["overrides"].items()) or "-"
@@ -311,17 +330,25 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
         lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
                      f"{ld.get('peak_share', '-')} | {ld.get('house_peak_kw', '-')} | "
                      f"{moved} | {other} |")  # fmt: skip
+    return lines
 
-    def moves(row: dict[str, Any]) -> str:
-        t = row.get("tap_totals") or {}
-        return f"{t.get('tap_move_minutes', '-')} ({t.get('tap_moves_exhausted', '-')})"
 
+def _tap_moves(row: dict[str, Any]) -> str:
+    """A row's Case 3 tap moves, in brackets those after exhausted flexibility."""
+    t = row.get("tap_totals") or {}
+    return f"{t.get('tap_move_minutes', '-')} ({t.get('tap_moves_exhausted', '-')})"
+
+
+def _diagnostic_tables(data: dict[str, Any]) -> list[str]:
+    """Case 4 and Case 3's tap moves taken apart, by choice: the rows whose choice can change
+    the case (and the defaults)."""
     # (title, key of the row's diagnostics, the case that must vary, lines left out, first column)
     tables = (
         ("Case 4 taken apart, by choice", "diagnostics", "case4", (), None),
         ("Case 3's tap moves taken apart, by choice", "tap_diagnostics", "case3",
-         (TAP_EXHAUSTED_SHARE,), ("tap moves (after exhausted flexibility)", moves)),
+         (TAP_EXHAUSTED_SHARE,), ("tap moves (after exhausted flexibility)", _tap_moves)),
     )  # fmt: skip
+    lines: list[str] = []
     for title, key, case, skip, first in tables:
         diag = [d["quantity"] for d in data["rows"][0].get(key, []) if d["quantity"] not in skip]
         if not diag:
@@ -336,10 +363,4 @@ def sensitivity_markdown(data: dict[str, Any], command: str | None = None) -> st
             cells = ([first[1](row)] if first else []) + [got.get(q, "-") for q in diag]
             lines.append(f"| {row['choice']} | {row['value'] or '(defaults)'} | "
                          + " | ".join(cells) + " |")  # fmt: skip
-    lines += ["", "Measures: taps Case 3 / Case 2; excursion Case 4 / Case 1 and Case 5 / Case 1;",
-              "HVAC cycles Case 3 / Case 2; the largest zone excursion of Cases 2-3 [°C].", "",
-              "Notes on the alternatives:", ""]  # fmt: skip
-    for row in data["rows"][1:]:
-        if row["note"]:
-            lines.append(f"- {row['choice']}, {row['value']}: {row['note']}.")
-    return "\n".join(lines) + "\n"
+    return lines

@@ -3,7 +3,7 @@
 Case 3's grid (SVR between buses 5 and 6, the controller's band 1 +- 0.0125 p.u. at bus 6) and
 Case 4's (no SVR, band 1 +- 0.05 p.u. at bus 33) are run with ``controller.strategy`` set to
 each strategy (``none`` is the grid alone: Case 2 on Case 3's grid, Case 1 on Case 4's), for
-every seed, each run its own ``pvcosim run`` process set (pvcosim.cases.execute: several at
+every seed, each run its own ``pvcosim run`` process set (pvcosim.cases.run.execute: several at
 once, each on its own router port; a finished run is not run again). Results go to
 ``DIR/runs/<case>/<strategy>/seed-<seed>/``; ``DIR/strategies.md`` holds one table per grid
 set-up, each quantity as median [min-max] over the seeds, and ``DIR/figures/<case>/`` the
@@ -18,15 +18,17 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from pvcosim.cases import (
+from pvcosim.cases.compare import spread
+from pvcosim.cases.paper import scenario_dir
+from pvcosim.cases.quantities import case_summary
+from pvcosim.cases.run import (
+    Day,
     RunSpec,
-    _spread,
     calibrate_loading,
     default_jobs,
     execute,
     parse_day,
     parse_seeds,
-    scenario_dir,
     study_command,
 )
 
@@ -34,7 +36,7 @@ STRATEGY_CASES = ("case3", "case4")
 FIGURES = ("voltage", "taps", "hvac", "comfort")  # the overlays of pvcosim.api.compare
 STRATEGIES = ("none", "priority", "local_droop", "broadcast", "precool")
 
-#: Columns of the table: (key, title). Keys from pvcosim.cases.case_summary and
+#: Columns of the table: (key, title). Keys from pvcosim.cases.quantities.case_summary and
 #: pvcosim.api.Results.comfort_metrics.
 COLUMNS = (
     ("taps", "SVR taps"),
@@ -54,7 +56,6 @@ def run_quantities(d: Path) -> dict[str, Any]:
     import pandas as pd
 
     from pvcosim.api import load
-    from pvcosim.cases import case_summary
 
     r = load(d)
     q = case_summary(d)
@@ -98,7 +99,7 @@ def strategies_markdown(entries: list[dict[str, Any]], seeds, days, command: str
         for strat in STRATEGIES:
             mine = [e["quantities"] for e in runs if e["strategy"] == strat]
             if mine:
-                cells = [_spread([q.get(k) for q in mine]) for k, _ in COLUMNS]
+                cells = [spread([q.get(k) for q in mine]) for k, _ in COLUMNS]
                 lines.append(f"| `{strat}` | " + " | ".join(cells) + " |")
         lines += ["", f"Seed {seeds[0]}, {days[0]}:", ""]
         lines += [f"![{case} {what}](strategies/{case}_{what}.png)" for what in FIGURES]
@@ -132,8 +133,7 @@ def run_strategies(
     log=print,
 ) -> Path:
     """Run the study; returns the path of strategies.md (see the module notes)."""
-    from pvcosim.api import compare
-    from pvcosim.scenario import DEFAULTS, ScenarioError, load
+    from pvcosim.scenario import DEFAULTS, ScenarioError
 
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -154,11 +154,41 @@ def run_strategies(
         base["houses.count"] = houses
     if minutes is not None:
         base["run.minutes"] = minutes
-    specs, errors, strat_of = [], [], {}
-    for day in day_list:
+    specs = _plan_runs(out, day_list, names, seed_list, base)
+    calibrate_loading(specs, peak_share, log if progress else (lambda *_: None),
+                      "pvcosim strategies")  # fmt: skip
+    results = execute(specs, router=router, timeout_s=timeout_s, jobs=jobs or default_jobs(),
+                      log=log if progress else (lambda *_: None))  # fmt: skip
+    entries = [_entry(spec, results, out) for spec in specs]
+    days_out = [d.label for d in day_list]
+    summary = {"seeds": seed_list, "days": days_out, "runs": entries}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
+    _strategy_figures(out, specs, seed_list[0], day_list[0])
+    path = out / "strategies.md"
+    text = strategies_markdown(entries, seed_list, days_out, study_command(sys.argv[1:]))
+    path.write_text(text)
+    return path
+
+
+def _plan_runs(
+    out: Path, days: list[Day], names: tuple[str, ...], seeds: list[int], base: dict[str, Any]
+) -> list[RunSpec]:
+    """Every (day, grid set-up, strategy, seed) run with its folder and overrides (the
+    strategy its :attr:`~pvcosim.cases.run.RunSpec.tag`); the scenarios are loaded and checked
+    here, every problem of every run reported at once.
+
+    Raises
+    ------
+    ScenarioError
+        Every problem of every run's scenario.
+    """
+    from pvcosim.scenario import ScenarioError, load
+
+    specs, errors = [], []
+    for day in days:
         for case in STRATEGY_CASES:
             for strat in names:
-                for seed in seed_list:
+                for seed in seeds:
                     ov = {**base, **day.overrides, "run.seed": seed, "controller.strategy": strat}
                     try:
                         load(scenario_dir() / f"{case}.toml", ov)
@@ -166,29 +196,31 @@ def run_strategies(
                         errors.extend(f"{case}, {strat}, seed {seed}: {e}" for e in exc.errors)
                     d = out / "runs" / day.label / case / strat / f"seed-{seed}"
                     specs.append(RunSpec(case, seed, day, d, ov, tag=strat))
-                    strat_of[d] = strat
     if errors:
         raise ScenarioError(sorted(set(errors)), "pvcosim strategies")
-    calibrate_loading(specs, peak_share, log if progress else (lambda *_: None),
-                      "pvcosim strategies")  # fmt: skip
-    results = execute(specs, router=router, timeout_s=timeout_s, jobs=jobs or default_jobs(),
-                      log=log if progress else (lambda *_: None))  # fmt: skip
-    entries = []
-    for spec in specs:
-        e = results.get(spec.out, {"error": "not run"})
-        entry = {"case": spec.case, "strategy": strat_of[spec.out], "seed": spec.seed,
-                 "day": spec.day.label, "dir": str(spec.out.relative_to(out))}  # fmt: skip
-        if "error" in e:
-            entry["error"] = e["error"]
-        else:
-            entry["quantities"] = run_quantities(spec.out)
-        entries.append(entry)
-    days_out = [d.label for d in day_list]
-    summary = {"seeds": seed_list, "days": days_out, "runs": entries}
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
+    return specs
+
+
+def _entry(spec: RunSpec, results: dict[Path, dict[str, Any]], out: Path) -> dict[str, Any]:
+    """A run's entry of ``summary.json``: who it is and its quantities, or its error."""
+    e = results.get(spec.out, {"error": "not run"})
+    entry = {"case": spec.case, "strategy": spec.tag, "seed": spec.seed,
+             "day": spec.day.label, "dir": str(spec.out.relative_to(out))}  # fmt: skip
+    if "error" in e:
+        entry["error"] = e["error"]
+    else:
+        entry["quantities"] = run_quantities(spec.out)
+    return entry
+
+
+def _strategy_figures(out: Path, specs: list[RunSpec], seed: int, day: Day) -> None:
+    """The overlay figures (:func:`pvcosim.api.compare`) of each grid set-up's runs of ``seed``
+    on ``day``, in ``figures/<case>/``, copied to ``strategies/<case>_<what>.png``."""
+    from pvcosim.api import compare
+
     for case in STRATEGY_CASES:
-        first = [s.out for s in specs if s.case == case and s.seed == seed_list[0]
-                 and s.day == day_list[0] and (s.out / "metrics.json").exists()]  # fmt: skip
+        first = [s.out for s in specs if s.case == case and s.seed == seed
+                 and s.day == day and (s.out / "metrics.json").exists()]  # fmt: skip
         if first:
             figs = out / "figures" / case
             compare(first, out=figs)
@@ -197,7 +229,3 @@ def run_strategies(
                 shutil.copyfile(
                     figs / f"compare_{what}.png", out / "strategies" / f"{case}_{what}.png"
                 )
-    path = out / "strategies.md"
-    text = strategies_markdown(entries, seed_list, days_out, study_command(sys.argv[1:]))
-    path.write_text(text)
-    return path

@@ -23,6 +23,10 @@ from procs import free_port
 
 import pvcosim
 from pvcosim import report
+from pvcosim.cases import figures as case_figures
+from pvcosim.report import day as report_day
+from pvcosim.report import style as report_style
+from pvcosim.report import year as report_year
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "deploy" / "scenarios"
@@ -57,19 +61,22 @@ def two_days(tmp_path_factory) -> Path:
 
 
 class Recorder:
-    """Keeps every figure :func:`pvcosim.report.save_figure` writes (by file stem), open."""
+    """Keeps every figure :func:`pvcosim.report.style.save_figure` writes (by file stem), open:
+    in every module that draws (the API's comparison imports it from the style when it
+    draws)."""
 
     def __init__(self, monkeypatch):
         self.figures: dict[str, object] = {}
         self.notes: dict[str, str | None] = {}
-        original = report.save_figure
+        original = report_style.save_figure
 
         def keep(fig, path, formats=("png",), note=None):
             self.figures[Path(path).stem] = fig  # closed, but its artists (and ticks) stay
             self.notes[Path(path).stem] = note
             return original(fig, path, formats, note)
 
-        monkeypatch.setattr(report, "save_figure", keep)
+        for module in (report_style, report_day, report_year, case_figures):
+            monkeypatch.setattr(module, "save_figure", keep)
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,296 @@
+"""The figures of one run's (first) day, after the paper's (:func:`make_report`, ``pvcosim
+report``): Figs. 3, 5, 7, 8 (16), 9 (12, 15, 18) and 13; a run of several days adds the year
+figures (:func:`pvcosim.report.year.year_figures`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pvcosim.houses.cycling import fit_nmax, hourly_cycles_and_runtime
+from pvcosim.local_time import run_start, times
+from pvcosim.report.axes import ansi_lines, band_span, day_span, legend_below, svr_band, time_axis
+from pvcosim.report.notes import NothingRecorded, aborted_note, partial_note
+from pvcosim.report.style import COLORS, parse_formats, pyplot, save_figure
+from pvcosim.report.year import year_figures
+
+
+def make_report(
+    results_dir: str | Path,
+    out_dir: str | Path | None = None,
+    formats: Iterable[str] = ("png",),
+    log: Callable[[str], None] | None = None,
+) -> list[Path]:
+    """Draw every figure of one run.
+
+    Parameters
+    ----------
+    results_dir : str or Path
+        The run's results folder.
+    out_dir : str or Path, optional
+        Where to write (default ``results_dir/figures``).
+    formats : iterable of str
+        Of :data:`pvcosim.report.FORMATS` (``("png", "svg", "pdf")``: all three); default PNG only.
+    log : callable, optional
+        Told, one line each, of a figure the run cannot give (fig03 needs a whole hour) and,
+        for an aborted run, of what is partial (:func:`partial_note`).
+
+    Returns
+    -------
+    list of Path
+        Every file written.
+
+    Raises
+    ------
+    NothingRecorded
+        The run recorded no step (nothing is written).
+    """
+    plt = pyplot()
+    formats = parse_formats(list(formats))
+    d = Path(results_dir)
+    out = Path(out_dir) if out_dir else d / "figures"
+    manifest = json.loads((d / "manifest.json").read_text())
+    scenario = manifest["scenario"]
+    note = aborted_note(d)
+    day_files = sorted((d / "bus.parquet").glob("day-*.parquet"))
+    first = day_files[0].name if day_files else None  # the day figures show the first day
+    recorded = bool(day_files) or (d / "bus.parquet").is_file()  # (a folder of before days)
+    if recorded:
+        bus = _read_day(d, "bus", first)
+        house = _read_day(d, "house", first)
+        system = _read_day(d, "system", first)
+    if not recorded or not len(system):
+        why = f": {manifest['abort_reason']}" if manifest.get("abort_reason") else ""
+        raise NothingRecorded(f"{d}: the run recorded no step ({manifest.get('status')}{why}): "
+                              "nothing to draw")  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    partial = partial_note(d)
+    if partial is not None and log is not None:
+        log(f"{d}: {partial}")
+    # Runs of any step: each step's start in minutes (float), one point a step; the
+    # controller's columns (NaN between its periods) hold their last value.
+    step_s = int(scenario["run"].get("step_s", 60))
+    for df in (bus, house, system):
+        if "t_s" in df.columns and step_s != 60:
+            df["minute"] = df["t_s"] / 60.0
+    system = system.set_index("minute")
+    if step_s != 60:
+        system = system.ffill()
+    start = run_start(d)
+    span = day_span(start, system.index, step_s)
+
+    def save(fig, name):
+        return save_figure(fig, out / f"{name}.png", formats, note)
+
+    paths: list[Path] = []
+    fig03 = _fig03(plt, house, step_s, save)
+    if not fig03 and log is not None:
+        log(f"{d}: no fig03_cycling: cycles per hour need at least one whole hour of steps "
+            f"(the run recorded {len(system.index) * step_s / 60:g} min)")  # fmt: skip
+    paths += fig03
+    paths += _fig05(plt, house, step_s, start, span, save)
+    paths += _fig07(plt, bus, start, span, save)
+    paths += _fig08(plt, bus, system, scenario, start, span, save)
+    paths += _fig09(plt, house, system, start, span, save)
+    paths += _fig13(plt, house, scenario, start, span, save)
+    if len(day_files) > 1:
+        paths.extend(year_figures(d, out, formats, log=log))
+    return paths
+
+
+def _fig03(plt, house: pd.DataFrame, step_s: int, save) -> list[Path]:
+    """Fig. 3: cycles per hour against run-time fraction with the eq (1) fit."""
+    on = house.pivot(index="house", columns="minute", values="hvac_on").to_numpy().astype(bool)
+    per_hour = 3600 // step_s if step_s <= 3600 else 1
+    if on.shape[1] < per_hour or 3600 % step_s != 0:
+        return []
+    n, x = hourly_cycles_and_runtime(on, per_hour)
+    nmax = fit_nmax(n, x)
+    fig, ax = plt.subplots(figsize=(5.0, 3.8))
+    j = 0.08
+    jitter = np.random.default_rng(0).uniform(-j, j, n.shape)  # display only
+    ax.scatter(x.ravel(), (n + jitter).ravel(), s=4, alpha=0.3, color=COLORS["bus6"],
+               linewidths=0, label=f"house-hours ({n.size})")  # fmt: skip
+    xs = np.linspace(0, 1, 101)
+    med = float(np.nanmedian(nmax))
+    ax.plot(xs, 4 * med * xs * (1 - xs), color=COLORS["ref"],
+            label=f"eq (1), median fitted $N_{{max}}$ = {med:.2f} h$^{{-1}}$")  # fmt: skip
+    lo, hi = np.nanmin(nmax), np.nanmax(nmax)
+    text = f"fitted $N_{{max}}$ range {lo:.2f}-{hi:.2f} h$^{{-1}}$"
+    ax.fill_between(xs, 4 * lo * xs * (1 - xs), 4 * hi * xs * (1 - xs), color=COLORS["ref"],
+                    alpha=0.12, lw=0, label=text)  # fmt: skip
+    ax.set_xlim(0, 1)
+    ax.set_ylim(bottom=-0.3)
+    ax.set_xlabel("run-time fraction X in the hour")
+    ax.set_ylabel("cycles per hour N (h$^{-1}$)")
+    ax.set_title("HVAC cycling rate vs run-time fraction (cf. paper Fig. 3)")
+    ax.legend(loc="upper right", title=f"N of the points jittered by ±{j} h$^{{-1}}$ (uniform)\n"
+              "for display only; the fit uses the counts", title_fontsize=7)  # fmt: skip
+    return save(fig, "fig03_cycling")
+
+
+def _fig05(plt, house, step_s: int, start, span, save) -> list[Path]:
+    """Fig. 5: the active occupants of every house over the day (none without occupancy)."""
+    if "occupants" not in house.columns:
+        return []
+    import matplotlib.dates as mdates
+
+    occ = house.pivot(index="house", columns="minute", values="occupants")
+    fig, ax = plt.subplots(figsize=(7.0, 3.4))
+    x0, x1 = times(start, [occ.columns[0], occ.columns[-1] + step_s / 60.0])
+    top = max(int(np.nanmax(occ.to_numpy())), 1)
+    im = ax.imshow(occ.to_numpy(), aspect="auto", interpolation="nearest",
+                   cmap=plt.get_cmap("viridis", top + 1), vmin=-0.5, vmax=top + 0.5,
+                   extent=(mdates.date2num(x0), mdates.date2num(x1), occ.index[-1] + 0.5,
+                           occ.index[0] - 0.5))  # fmt: skip
+    fig.colorbar(im, ax=ax, label="active occupants", ticks=range(top + 1))
+    ax.set_ylabel("house")
+    ax.grid(False)
+    ax.set_title("Occupancy schedules of all houses (cf. paper Fig. 5)")
+    time_axis(ax, *span)
+    return save(fig, "fig05_occupancy")
+
+
+def _fig07(plt, bus, start, span, save) -> list[Path]:
+    """Fig. 7: PV output and the total building load on the feeder."""
+    feeder = bus.groupby("minute")[["p_load_kw", "p_pv_kw"]].sum() / 1000.0
+    t = times(start, feeder.index)
+    fig, ax = plt.subplots(figsize=(7.0, 3.0))
+    ax.plot(t, feeder.p_load_kw, color=COLORS["load"], label="building load (scaled to the buses)")
+    ax.plot(t, feeder.p_pv_kw, color=COLORS["pv"], label="PV output")
+    ax.set_ylabel("power (MW)")
+    ax.set_ylim(bottom=0)
+    legend_below(fig, [ax])
+    ax.set_title("PV output and total building load on the feeder (cf. paper Fig. 7)")
+    time_axis(ax, *span)
+    return save(fig, "fig07_pv_load")
+
+
+def _fig08(plt, bus, system, scenario, start, span, save) -> list[Path]:
+    """Fig. 8 / 16: voltages of buses 6 and 33; with an SVR its band and, in a panel below,
+    its tap position."""
+    band = svr_band(scenario)
+    has_tap = band is not None and "tap" in system.columns and system["tap"].notna().any()
+    if has_tap:
+        fig, (ax, tax) = plt.subplots(2, 1, figsize=(7.0, 4.6), sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 1]})  # fmt: skip
+    else:
+        fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    band_span(ax, band)
+    for b in (6, 33):
+        v = bus[bus.bus == b].set_index("minute").v_pu
+        ax.plot(times(start, v.index), v, color=COLORS[f"bus{b}"], lw=0.9, label=f"bus {b}")
+    ansi_lines(ax)
+    ax.set_ylabel("voltage (p.u.)")
+    axes = [ax]
+    title = "Feeder voltage (cf. paper Figs. 8 and 16)"
+    if has_tap:
+        from matplotlib.ticker import MaxNLocator
+
+        tap = system["tap"]
+        tax.step(times(start, tap.index), tap.to_numpy(), where="post", color=COLORS["tap"],
+                 lw=1.0, label="SVR tap position")  # fmt: skip
+        lo_t, hi_t = np.nanmin(tap), np.nanmax(tap)
+        tax.set_ylim(lo_t - 0.5, hi_t + 0.5)
+        tax.yaxis.set_major_locator(MaxNLocator(integer=True, nbins=4))
+        tax.set_ylabel("SVR tap")
+        time_axis(ax, *span, label=False)
+        axes.append(tax)
+        title = "Feeder voltage, SVR band and tap position (cf. paper Figs. 8 and 16)"
+    time_axis(axes[-1], *span)
+    legend_below(fig, axes)
+    ax.set_title(title)
+    return save(fig, "fig08_voltage")
+
+
+def _fig09(plt, house, system, start, span, save) -> list[Path]:
+    """Fig. 9: power with the available flexibility; the procured in a panel below each unit
+    that was procured from."""
+    units = (("p_hvac_kw", "hvac", "HVAC"), ("p_dhw_kw", "dhw", "Water heater (DHW)"))
+
+    def procured(kind, side):
+        return system[f"used_{kind}_{side}_kw"].fillna(0).to_numpy()
+
+    used = [bool((procured(k, "up") > 0).any() or (procured(k, "down") > 0).any())
+            for _, k, _ in units]  # fmt: skip
+    ratios = [r for u in used for r in ([3, 1.2] if u else [3])]
+    fig, axes = plt.subplots(len(ratios), 1, figsize=(7.0, 3.0 + 1.25 * len(ratios)),
+                             sharex=True, gridspec_kw={"height_ratios": ratios})  # fmt: skip
+    row = 0
+    for (col, kind, name), u in zip(units, used, strict=True):
+        ax = axes[row]
+        p = house.groupby("minute")[col].sum()
+        t = times(start, p.index)
+        up, down = system[f"flex_{kind}_up_kw"], system[f"flex_{kind}_down_kw"]
+        ax.fill_between(t, p, p + up, color=COLORS["up"], alpha=0.25, lw=0,
+                        label="available ramp-up flexibility")  # fmt: skip
+        ax.fill_between(t, np.maximum(p - down, 0), p, color=COLORS["down"], alpha=0.3, lw=0,
+                        label="available ramp-down flexibility")  # fmt: skip
+        ax.plot(t, p, color="k", lw=0.8, label="power of the units (houses, unscaled)")
+        ax.set_ylabel("power (kW)")
+        ax.set_ylim(bottom=0)
+        ax.set_title(f"{name} power and available flexibility (cf. paper Fig. 9)")
+        time_axis(ax, *span, label=False)
+        row += 1
+        if u:
+            pax = axes[row]
+            row += 1
+            uu, ud = procured(kind, "up"), procured(kind, "down")
+            up_label = "procured ramp-up (nominal power)" if uu.any() else None
+            down_label = "procured ramp-down (nominal power, below 0)" if ud.any() else None
+            pax.fill_between(t, 0, uu, step="post", color=COLORS["up_used"], lw=0.6,
+                             label=up_label)  # fmt: skip
+            pax.fill_between(t, -ud, 0, step="post", color=COLORS["down_used"], lw=0.6,
+                             label=down_label)  # fmt: skip
+            pax.axhline(0, color="k", lw=0.5)
+            lim = max(float(uu.max(initial=0)), float(ud.max(initial=0)), 1.0) * 1.25
+            pax.set_ylim(-lim, lim)
+            pax.set_ylabel("procured\n(kW)")
+            text = f"procured: {uu.sum() / 60:.1f} kWh up, {ud.sum() / 60:.1f} kWh down"
+            pax.text(0.995, 0.93, text, transform=pax.transAxes, ha="right", va="top",
+                     fontsize=7)  # fmt: skip
+            time_axis(pax, *span, label=False)
+    time_axis(axes[-1], *span)
+    legend_below(fig, axes, ncol=2)
+    return save(fig, "fig09_flexibility")
+
+
+def _fig13(plt, house, scenario, start, span, save) -> list[Path]:
+    """Fig. 13: zone temperatures as percentile bands over the houses, with the deadband."""
+    tz = house.pivot(index="minute", columns="house", values="t_zone_c")
+    t = times(start, tz.index)
+    q = np.nanpercentile(tz.to_numpy(), [0, 5, 50, 95, 100], axis=1)
+    fig, ax = plt.subplots(figsize=(7.0, 3.4))
+    c = COLORS["temp"]
+    ax.fill_between(t, q[0], q[4], color=c, alpha=0.15, lw=0, label="min-max of the houses")
+    ax.fill_between(t, q[1], q[3], color=c, alpha=0.4, lw=0, label="5-95 % of the houses")
+    ax.plot(t, q[2], color="#7A2E5F", lw=1.0, label=f"median of {tz.shape[1]} houses")
+    h = scenario["houses"]
+    half = 0.5 * float(h["deadband_c"])
+    bands = [("cooling", float(h["hvac_setpoint_c"]))]
+    if "hvac_mode" in house.columns and (house["hvac_mode"] == -1).any():
+        bands = [("heating", float(h.get("hvac_heating_setpoint_c", 21.0)))] + (
+            bands if (house["hvac_mode"] == 1).any() else [])  # fmt: skip
+    base = "base " if scenario.get("controller", {}).get("mode") == "setpoint_reset" else ""
+    for i, (mode, sp) in enumerate(bands):
+        ls = "--" if i == 0 else ":"
+        ax.axhline(sp - half, color=COLORS["ref"], lw=0.8, ls=ls,
+                   label=f"{base}{mode} deadband {sp - half:g}-{sp + half:g} °C")  # fmt: skip
+        ax.axhline(sp + half, color=COLORS["ref"], lw=0.8, ls=ls)
+    ax.set_ylabel("zone temperature (°C)")
+    legend_below(fig, [ax])
+    ax.set_title("Zone temperatures of all houses (cf. paper Fig. 13)")
+    time_axis(ax, *span)
+    return save(fig, "fig13_zone_temperatures")
+
+
+def _read_day(d: Path, table: str, day_name: str | None) -> pd.DataFrame:
+    """One day of a table (the whole table of a folder without day files)."""
+    if day_name is None:
+        return pd.read_parquet(d / f"{table}.parquet")
+    return pd.read_parquet(d / f"{table}.parquet" / day_name)
