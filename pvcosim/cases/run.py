@@ -89,6 +89,9 @@ def parse_seeds(text: str | int | None, default: int) -> list[int]:
 # --------------------------------------------------------------------------- the ensemble
 @dataclass
 class RunSpec:
+    """One run of a study: its case, seed and weather day, its results folder and the scenario
+    keys it sets (``--set`` of its ``pvcosim run``)."""
+
     case: str
     seed: int
     day: Day
