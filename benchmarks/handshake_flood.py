@@ -27,7 +27,7 @@ from bench_common import free_port, write_result
 from pvcosim.bus.config import open_session, zenoh_config
 from pvcosim.bus.security import _tls_link, router_config
 from pvcosim.bus.topics import base
-from pvcosim.deploy import keys
+from pvcosim.launch import keys
 
 
 def certificates(folder: Path) -> dict[str, dict[str, str]]:

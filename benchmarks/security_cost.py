@@ -71,7 +71,7 @@ def client(router: str, ident: security.Identity | None) -> zenoh.Config:
 
 def certificates(plan, router: str, folder: Path) -> dict[str, dict[str, str]]:
     """A CA and a certificate per identity and the router, as ``pvcosim run`` makes them."""
-    from pvcosim.deploy import keys
+    from pvcosim.launch import keys
 
     ca_key, ca_cert = keys.make_ca(days=1)
     ca = folder / "ca.pem"

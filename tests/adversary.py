@@ -63,7 +63,7 @@ def attempts(out: dict, router: str, run: str, ident: Identity | None, plain: st
     if ident is not None and ident.by_certificate:
         # The identity's name and the run's CA, but a key of its own making: a certificate of
         # the same common name signed by another CA.
-        from pvcosim.deploy import keys
+        from pvcosim.launch import keys
 
         folder = tempfile.mkdtemp(prefix="adversary-")
         ca_key, ca = keys.make_ca(days=1)

@@ -137,7 +137,7 @@ def endpoint_host(endpoint: str) -> str:
 
 def make_keys(compose_path: str | Path, folder: str | Path, days: int = 365) -> list[Path]:
     """Write the keys of a compose file's run into ``folder``; returns the host folders."""
-    from pvcosim.deploy.launcher import load_compose
+    from pvcosim.launch.launcher import load_compose
 
     comp, plan = load_compose(compose_path, need_keys=False)
     folder = Path(folder)

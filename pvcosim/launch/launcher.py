@@ -223,8 +223,8 @@ class BusAccess:
     @classmethod
     def for_host(cls, plan, host: str, keys: Path, router: str, is_router: bool) -> BusAccess:
         """The keys of one host of a compose file, from ``keys/<host>/credentials.json``
-        (:func:`pvcosim.deploy.keys.make_keys`)."""
-        from pvcosim.deploy.keys import read_bundle
+        (:func:`pvcosim.launch.keys.make_keys`)."""
+        from pvcosim.launch.keys import read_bundle
 
         path = keys / host / "credentials.json"
         bundle = read_bundle(path)
@@ -259,7 +259,7 @@ class BusAccess:
         ``router`` names its address (``tcp/H:P`` becomes ``tls/H:P``). The services this
         launcher starts join as peers; ``external`` ones, the launcher and the monitor as
         clients of the router."""
-        from pvcosim.deploy import keys
+        from pvcosim.launch import keys
 
         names = security.identities(plan, [security.LAUNCHER])
         endpoint = "tls/" + router.split("/", 1)[1] if router.startswith("tcp/") else router
@@ -1235,7 +1235,7 @@ def is_loopback(endpoint: str) -> bool:
     """Whether a Zenoh endpoint (``tcp/127.0.0.1:7447``) listens on loopback only."""
     import ipaddress
 
-    from pvcosim.deploy.keys import endpoint_host
+    from pvcosim.launch.keys import endpoint_host
 
     host = endpoint_host(endpoint)
     if host == "localhost":

@@ -1,0 +1,1 @@
+"""The launcher: start a run's services as processes, watch them, stop them."""
