@@ -27,18 +27,18 @@ from bench_common import free_port, write_result
 from pvcosim.bus.config import open_session, zenoh_config
 from pvcosim.bus.security import _tls_link, router_config
 from pvcosim.bus.topics import base
-from pvcosim.launch import keys
+from pvcosim.launch.certs import make_ca, make_cert, pem_cert, pem_key
 
 
 def certificates(folder: Path) -> dict[str, dict[str, str]]:
     """A CA and certificates for ``router`` and ``client``: {name: {ca, cert, key}}."""
-    ca_key, ca_cert = keys.make_ca(days=1)
-    (folder / "ca.pem").write_text(keys.pem_cert(ca_cert))
+    ca_key, ca_cert = make_ca(days=1)
+    (folder / "ca.pem").write_text(pem_cert(ca_cert))
     out = {}
     for name in ("router", "client"):
-        key, cert = keys.make_cert(ca_key, ca_cert, name, ["127.0.0.1"], days=1)
-        (folder / f"{name}.pem").write_text(keys.pem_cert(cert))
-        (folder / f"{name}.key").write_text(keys.pem_key(key))
+        key, cert = make_cert(ca_key, ca_cert, name, ["127.0.0.1"], days=1)
+        (folder / f"{name}.pem").write_text(pem_cert(cert))
+        (folder / f"{name}.key").write_text(pem_key(key))
         out[name] = {"ca": str(folder / "ca.pem"), "cert": str(folder / f"{name}.pem"),
                      "key": str(folder / f"{name}.key")}  # fmt: skip
     return out

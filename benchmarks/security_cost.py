@@ -71,16 +71,16 @@ def client(router: str, ident: security.Identity | None) -> zenoh.Config:
 
 def certificates(plan, router: str, folder: Path) -> dict[str, dict[str, str]]:
     """A CA and a certificate per identity and the router, as ``pvcosim run`` makes them."""
-    from pvcosim.launch import keys
+    from pvcosim.launch import certs
 
-    ca_key, ca_cert = keys.make_ca(days=1)
+    ca_key, ca_cert = certs.make_ca(days=1)
     ca = folder / "ca.pem"
-    ca.write_text(keys.pem_cert(ca_cert))
+    ca.write_text(certs.pem_cert(ca_cert))
     out = {}
     for name in [*security.identities(plan, [security.LAUNCHER]), security.ROUTER]:
-        key, cert = keys.make_cert(ca_key, ca_cert, name, ["127.0.0.1", "localhost"], days=1)
-        (folder / f"{name}.pem").write_text(keys.pem_cert(cert))
-        security.write_private(folder / f"{name}.key", keys.pem_key(key))
+        key, cert = certs.make_cert(ca_key, ca_cert, name, ["127.0.0.1", "localhost"], days=1)
+        (folder / f"{name}.pem").write_text(certs.pem_cert(cert))
+        security.write_private(folder / f"{name}.key", certs.pem_key(key))
         out[name] = {"ca": str(ca), "cert": str(folder / f"{name}.pem"),
                      "key": str(folder / f"{name}.key")}  # fmt: skip
     return out

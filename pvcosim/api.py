@@ -123,7 +123,8 @@ def run(
     RunFailed
         The run stopped early (a service failed, a strategy raised ...).
     """
-    from pvcosim.launch.launcher import LaunchError, run_scenario
+    from pvcosim.launch import LaunchError
+    from pvcosim.launch.run import run_scenario
 
     ov: dict[str, Any] = dict(overrides or {})
     for key, value in (

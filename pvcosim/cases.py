@@ -555,7 +555,8 @@ def _another_port(endpoint: str) -> str:
 
 #: A run whose router could not listen is started again on another port, this many times:
 #: the services' own direct links listen on ports of the system's choosing, so a run in
-#: flight may hold the next run's port (the message of :mod:`pvcosim.launch.launcher`).
+#: flight may hold the next run's port (the message of
+#: :func:`pvcosim.launch.processes.start_router`).
 PORT_RETRIES = 2
 
 

@@ -63,7 +63,7 @@ def _overrides(args: argparse.Namespace) -> dict:
 
 
 def _resume(args: argparse.Namespace) -> int:
-    from pvcosim.launch.launcher import resume_run
+    from pvcosim.launch.run import resume_run
 
     out = resume_run(
         args.results,
@@ -89,7 +89,7 @@ def _web_address(text: str) -> tuple[str, int]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from pvcosim.launch.launcher import run_scenario
+    from pvcosim.launch.run import run_scenario
 
     if args.web is not None:
         _web_address(args.web)
@@ -196,7 +196,7 @@ def _strategies(args: argparse.Namespace) -> int:
 
 
 def _up(args: argparse.Namespace) -> int:
-    from pvcosim.launch.launcher import up
+    from pvcosim.launch.compose import up
 
     stop = up(
         args.compose,
@@ -399,7 +399,7 @@ def _recover(args: argparse.Namespace) -> int:
 def _certs(args: argparse.Namespace) -> int:
     import os
 
-    from pvcosim.launch.keys import make_keys
+    from pvcosim.launch.compose import make_keys
 
     for d in make_keys(args.compose, args.folder, days=args.days):
         if d.name == "monitor":
@@ -818,7 +818,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     from pvcosim.bus.security import CredentialsError
     from pvcosim.fmus.build import FmuBuildError
-    from pvcosim.launch.launcher import Interrupted, LaunchError
+    from pvcosim.launch import Interrupted, LaunchError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
     from pvcosim.recover import RecoverError

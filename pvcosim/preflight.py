@@ -254,7 +254,7 @@ def check_compose(
     PlanError
         With every problem found (the scenario's included).
     """
-    from pvcosim.launch.launcher import is_loopback
+    from pvcosim.launch.access import is_loopback
 
     path = Path(path)
     comp = read_toml(path, PlanError)
@@ -350,7 +350,7 @@ def _services(raw: Any, errors: list[str]) -> list[dict[str, Any]]:
 def _keys_problems(keys: Path, plan: Plan, hosts: list[str], host: str | None, comp) -> list[str]:
     """The keys folder of ``pvcosim certs``: each host's folder that should be here reads."""
     from pvcosim.bus.security import CredentialsError
-    from pvcosim.launch.launcher import BusAccess
+    from pvcosim.launch.access import BusAccess
 
     if not keys.is_dir():
         return [f"security: no folder {keys} (make it with `pvcosim certs`)"]

@@ -63,13 +63,13 @@ def attempts(out: dict, router: str, run: str, ident: Identity | None, plain: st
     if ident is not None and ident.by_certificate:
         # The identity's name and the run's CA, but a key of its own making: a certificate of
         # the same common name signed by another CA.
-        from pvcosim.launch import keys
+        from pvcosim.launch import certs
 
         folder = tempfile.mkdtemp(prefix="adversary-")
-        ca_key, ca = keys.make_ca(days=1)
-        key, cert = keys.make_cert(ca_key, ca, ident.user, ["127.0.0.1", "localhost"], days=1)
-        Path(folder, "cert.pem").write_text(keys.pem_cert(cert))
-        Path(folder, "key.pem").write_text(keys.pem_key(key))
+        ca_key, ca = certs.make_ca(days=1)
+        key, cert = certs.make_cert(ca_key, ca, ident.user, ["127.0.0.1", "localhost"], days=1)
+        Path(folder, "cert.pem").write_text(certs.pem_cert(cert))
+        Path(folder, "key.pem").write_text(certs.pem_key(key))
         forged = dict(ident.tls, cert=f"{folder}/cert.pem", key=f"{folder}/key.pem")
         tries["wrong_key"] = client_config(replace(ident, tls=forged), 2)
         conf = zenoh_config("client", connect=[ident.router], connect_timeout_s=2)

@@ -571,7 +571,7 @@ def _special(name: str, d: Path) -> bytes | None:
     if name == "TMY3-EXCERPT":
         return TMY3.read_bytes()
     if name.startswith("KEYS"):
-        from pvcosim.launch.keys import make_keys
+        from pvcosim.launch.compose import make_keys
 
         # from the valid compose file and scenario: the keys of this run (or another's)
         valid, scenario = d / ".valid-compose.toml", d / ".valid-s.toml"

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import datetime as dt
 
-from pvcosim.launch.launcher import Progress, _duration
+from pvcosim.launch.supervision import Progress, _duration
 from pvcosim.weather.sources import start_date
 
 

@@ -56,7 +56,7 @@ OVERRIDES = {
 }
 LAUNCH = (
     "import json, sys\n"
-    "from pvcosim.launch.launcher import run_scenario\n"
+    "from pvcosim.launch.run import run_scenario\n"
     "run_scenario(sys.argv[1], sys.argv[2], router=sys.argv[3], web=sys.argv[4],\n"
     "             overrides=json.loads(sys.argv[5]), progress=False)\n"
 )

@@ -57,7 +57,7 @@ def test_services_start_with_the_one_thread_runtime(tmp_path, monkeypatch):
     ZENOH_RUNTIME is kept (docs/performance.md, "Zenoh's runtime handed over")."""
     import sys
 
-    from pvcosim.launch.launcher import SERVICE_ZENOH_RUNTIME, start_process
+    from pvcosim.launch.processes import SERVICE_ZENOH_RUNTIME, start_process
 
     show = [sys.executable, "-c", "import os; print(os.environ.get('ZENOH_RUNTIME'))"]
     for preset, expected in ((None, SERVICE_ZENOH_RUNTIME), ("()", "()")):
