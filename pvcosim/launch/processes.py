@@ -77,7 +77,7 @@ class RouterChild(Child):
 def start_router(access: BusAccess, log_dir: Path, timeout_s: float) -> RouterChild:
     """Start the run's router as a process and wait until it listens (its first line).
 
-    Raises :class:`LaunchError` naming the endpoint if it cannot listen."""
+    Raises :class:`~pvcosim.launch.LaunchError` naming the endpoint if it cannot listen."""
     log_dir.mkdir(parents=True, exist_ok=True)
     log_path = log_dir / "router.log"
     refused_file = access.dir / "refused.json"

@@ -306,9 +306,10 @@ def supervise(
     stops (:class:`Watch`).
 
     Returns the orchestrator's stop message, what the router refused and what it copied to
-    readers (:meth:`RouterChild.readers`; both only known on the
-    router's host; see :class:`pvcosim.bus.security.RefusalLog`); raises :class:`LaunchError`
-    on failure, naming the first cause and the minute the launcher last saw completed.
+    readers (:meth:`~.processes.RouterChild.readers`; both only known on the router's host;
+    see :class:`pvcosim.bus.security.RefusalLog`); raises
+    :class:`~pvcosim.launch.LaunchError` on failure, naming the first cause and the minute the
+    launcher last saw completed.
     """
     children: list[Child] = []
     router_child: RouterChild | None = None
@@ -412,7 +413,8 @@ def _bus_refusals(
     router_child: RouterChild | None, children: list[Child], access: BusAccess
 ) -> tuple[list[str], dict[str, int]]:
     """What the router and the peer services' listeners refused, and the readers' copy
-    (:meth:`RouterChild.readers`), once they stopped; the router's known on its host only."""
+    (:meth:`~.processes.RouterChild.readers`), once they stopped; the router's are known on its
+    host only."""
     refused = router_child.refused() if router_child is not None else []
     refused += security.peer_port_refusals(
         {c.name: c.log_path for c in children if c.name in access.peers}
@@ -425,7 +427,7 @@ def _run_failed(
     failure: str, refused: list[str], readers: dict[str, int], interrupted: signal.Signals | None
 ) -> LaunchError:
     """The error of a failed share of the run: the first cause, then what the router refused
-    and the readers' note; :class:`Interrupted` if a signal stopped it."""
+    and the readers' note; :class:`~pvcosim.launch.Interrupted` if a signal stopped it."""
     if refused:
         failure += "\nthe router refused: " + "; ".join(refused)
     if (line := readers_line(readers)) is not None:
