@@ -252,8 +252,8 @@ def results_folder(path: str, command: str) -> str:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from pvcosim.recover import needs_recovery, recover
     from pvcosim.report import NothingRecorded, make_report
+    from pvcosim.results.recover import needs_recovery, recover
 
     results_folder(args.results, "report")
     formats = _formats(args.format)
@@ -385,7 +385,7 @@ def _monitor_web(args: argparse.Namespace) -> int:
 
 
 def _recover(args: argparse.Namespace) -> int:
-    from pvcosim.recover import recover
+    from pvcosim.results.recover import recover
 
     m = recover(args.results, force=args.force)
     print(
@@ -821,7 +821,7 @@ def _main(argv: list[str] | None) -> int:
     from pvcosim.launch import Interrupted, LaunchError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
-    from pvcosim.recover import RecoverError
+    from pvcosim.results.recover import RecoverError
     from pvcosim.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)

@@ -206,7 +206,7 @@ def main(argv: list[str]) -> dict:
             replies = s.get(f"{b}/{k}?step={m}", target=zenoh.QueryTarget.ALL, timeout=3.0)
             pulled[k] = sum(1 for r in replies if r.ok is not None)
         out["pulled"] = pulled
-        # Answers in others' names to a consumer that missed a message (pvcosim.bus.recovery),
+        # Answers in others' names to a consumer that missed a message (pvcosim.bus.resend),
         # house powers x10; ``asked`` counts the queries that came. (Declared after its own
         # asks: Zenoh gives a session's queries to its own queryables.)
         asked = {}

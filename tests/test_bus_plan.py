@@ -145,7 +145,7 @@ def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as
     with pytest.raises(BusError, match="nothing from the orchestrator for 438 s"):
         loop.run()
     assert sum(bus.waits) == pytest.approx(438.0)
-    # meanwhile it asked for its first inputs (pvcosim.bus.recovery), after 2, 4, 8, 8 ... s
+    # meanwhile it asked for its first inputs (pvcosim.bus.resend), after 2, 4, 8, 8 ... s
     first = big.first_step
     assert set(bus.asked) == {("houses/pool-1", first), ("pv/pv", first)}
     assert bus.waits[:4] == [pytest.approx(2.0), pytest.approx(4.0), pytest.approx(8.0),

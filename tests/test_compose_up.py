@@ -80,7 +80,7 @@ def test_two_hosts_from_one_compose_file_equal_a_single_run(tmp_path, router_end
     for f in (tmp_path / "keys").rglob("credentials.json"):
         assert f.stat().st_mode & 0o777 == 0o600, f
     cmd = [sys.executable, "-m", "pvcosim", "up", str(compose), "--quiet", "--timeout", "20"]
-    # Two messages lost on the way (tests/test_recovery.py), one of them across the hosts:
+    # Two messages lost on the way (tests/test_resend.py), one of them across the hosts:
     # the consumers ask for them through the router, under its password access control.
     env = dict(os.environ, PVCOSIM_DROP=",".join(LOST))
     main = subprocess.Popen(

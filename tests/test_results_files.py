@@ -216,7 +216,7 @@ def test_a_folder_its_launcher_left_before_any_service_is_recovered(tmp_path):
     import subprocess
     import sys
 
-    from pvcosim.recover import RecoverError, needs_recovery, recover
+    from pvcosim.results.recover import RecoverError, needs_recovery, recover
 
     # a live process with "pvcosim" on its command line, as a launcher has
     code = "import sys; print('up', flush=True); sys.stdin.read()"

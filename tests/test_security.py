@@ -47,7 +47,7 @@ def adversary(router: str, run: str, cred: Path | None = None, *extra: str) -> s
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-#: Messages the attacked run loses (tests/test_recovery.py), so that its consumers ask for them
+#: Messages the attacked run loses (tests/test_resend.py), so that its consumers ask for them
 #: while the adversaries' forged answers are there.
 LOST = "houses/pool-1@200,grid/grid@230,weather/orchestrator@250"
 

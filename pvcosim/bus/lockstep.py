@@ -28,7 +28,7 @@ import traceback
 from typing import Any
 
 from pvcosim import interfaces
-from pvcosim.bus import recovery, schema, topics
+from pvcosim.bus import resend, schema, topics
 from pvcosim.bus.transport import TRACE, Bus
 from pvcosim.errors import BusError, StepError
 from pvcosim.plan import IDLE_REPORT_S, Plan
@@ -168,8 +168,8 @@ class ParticipantLoop:
         self.reported = plan.start_stepping - 1  # the last step reported
         # Without ticks the same-step inputs do the releasing (see needs_release).
         self.released = plan.first_step - 1 if self.wants_tick else self.last_step
-        self.puller = recovery.Puller(
-            lambda key, step: self.bus.pull(key, step), after_s=recovery.PULL_AFTER_S + plan.slot_s
+        self.puller = resend.Puller(
+            lambda key, step: self.bus.pull(key, step), after_s=resend.PULL_AFTER_S + plan.slot_s
         )
         if plan.resume_step is not None:
             self._resume(plan.resume_step)
@@ -215,7 +215,7 @@ class ParticipantLoop:
         self.bus.watch_liveliness(topics.router_alive(run), "router", history=True)
         outputs = interfaces.OUTPUTS.get(self.model.kind, ())
         keys = [topics.data(run, t, self.model.name) for t in outputs]
-        self.bus.serve(keys, recovery.keep_steps(self.plan))
+        self.bus.serve(keys, resend.keep_steps(self.plan))
         self.bus.announce()
 
     def _handle(self, tag: str, key: str, msg: Any) -> None:
@@ -246,7 +246,7 @@ class ParticipantLoop:
 
     def _pull(self, now: float, started: bool) -> None:
         """Ask the producers for the inputs of the step in hand that have not come
-        (:mod:`pvcosim.bus.recovery`); logged once the run has ``started``."""
+        (:mod:`pvcosim.bus.resend`); logged once the run has ``started``."""
         run = self.plan.run_id
         wanted = [
             (topics.data(run, t, s), m)
@@ -254,7 +254,7 @@ class ParticipantLoop:
             if self.plan.produces_at(s, m)
         ]
         if started:  # before, the others may still be joining
-            recovery.log_asks(log, self.model.name, wanted, now - self.puller.wait_began)
+            resend.log_asks(log, self.model.name, wanted, now - self.puller.wait_began)
         self.puller.pull(wanted, now)
 
     def _advance(self) -> bool:

@@ -377,7 +377,7 @@ def access_control(
         if r["token"]:
             rules.append(_rule(f"{name}:token", ["ingress"], ["liveliness_token"], r["token"]))
             mine.append(f"{name}:token")
-        if r["serve"]:  # answers to a consumer that missed a message (bus.recovery)
+        if r["serve"]:  # answers to a consumer that missed a message (bus.resend)
             rules.append(_rule(f"{name}:serve", ["ingress"], ["declare_queryable", "reply"],
                                r["serve"]))  # fmt: skip
             rules.append(_rule(f"{name}:asked", ["egress"], ["query"], r["serve"]))

@@ -3,7 +3,7 @@
 Callbacks from Zenoh only put decoded messages on one queue (:attr:`Bus.inbox`), or leave them
 in a channel of Zenoh's own until :meth:`Bus.drain` reads them; the service's main thread does
 all the work. :class:`Bus` also keeps what it publishes on the keys it serves and answers a
-consumer that missed a message (:mod:`pvcosim.bus.recovery`), and asks its producers for one
+consumer that missed a message (:mod:`pvcosim.bus.resend`), and asks its producers for one
 that this participant missed (:meth:`Bus.pull`). The tests' fault injection
 (``PVCOSIM_DROP``) and the traces of ``benchmarks/minute_trace.py`` (``PVCOSIM_TRACE_DIR``)
 live here, where the messages go out and come in.
@@ -20,7 +20,7 @@ from typing import Any
 
 import zenoh
 
-from pvcosim.bus import recovery, topics
+from pvcosim.bus import resend, topics
 from pvcosim.bus.codec import decode, encode
 
 #: Time stamps of a traced run (``PVCOSIM_TRACE_DIR`` set; ``benchmarks/minute_trace.py``):
@@ -41,7 +41,7 @@ def _drops(text: str) -> frozenset[tuple[str, int]]:
 
 #: Fault injection for the tests (``PVCOSIM_DROP="houses/pool-1@3,..."``): the messages of
 #: these ``data/<topic>/<sender>`` keys and steps are kept but never put, as if lost on the
-#: way, so that a test can check the consumers recover them (:mod:`pvcosim.bus.recovery`).
+#: way, so that a test can check the consumers recover them (:mod:`pvcosim.bus.resend`).
 DROP = _drops(os.environ.get("PVCOSIM_DROP", ""))
 
 
@@ -92,7 +92,7 @@ class Bus:
         self._fifos: list[tuple[str, zenoh.Subscriber]] = []
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._token = None
-        self.kept: dict[str, recovery.Kept] = {}
+        self.kept: dict[str, resend.Kept] = {}
 
     def subscribe(self, key: str, tag: str) -> zenoh.Subscriber:
         """Queue every sample on ``key`` as ``(tag, key, message)``; returns the subscriber
@@ -143,11 +143,11 @@ class Bus:
 
     def serve(self, keys: list[str], keep_steps: int) -> None:
         """Keep what is published on ``keys`` (of the last ``keep_steps`` steps) and answer a
-        consumer that missed a message (:mod:`pvcosim.bus.recovery`)."""
+        consumer that missed a message (:mod:`pvcosim.bus.resend`)."""
         for key in keys:
-            self.kept[key] = recovery.Kept(keep_steps)
+            self.kept[key] = resend.Kept(keep_steps)
             q = self.session.declare_queryable(
-                key, direct(lambda query: recovery.answer(self.kept, query))
+                key, direct(lambda query: resend.answer(self.kept, query))
             )
             self._subscribers.append(q)
 
@@ -165,7 +165,7 @@ class Bus:
         if not DROP or (key.split("/data/", 1)[-1], int(step)) not in DROP:
             pub.put(data)
         if (kept := self.kept.get(key)) is not None:
-            kept.add(step, step + recovery.steps_covered(step, payload) - 1, data)
+            kept.add(step, step + resend.steps_covered(step, payload) - 1, data)
 
     def pull(self, key: str, step: int) -> None:
         """Ask ``key``'s producer for its message holding ``step``; the answer is queued as
@@ -180,7 +180,7 @@ class Bus:
             direct(callback),
             target=zenoh.QueryTarget.ALL,  # not only the nearest: the key's owner answers
             consolidation=zenoh.ConsolidationMode.NONE,
-            timeout=recovery.PULL_TIMEOUT_S,
+            timeout=resend.PULL_TIMEOUT_S,
         )
 
     def get(self, timeout: float | None) -> tuple[str, str, Any]:

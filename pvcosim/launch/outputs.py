@@ -35,7 +35,7 @@ def clear_earlier_run(out: Path) -> str | None:
     ScenarioError
         A run is still writing into ``out`` on this host.
     """
-    from pvcosim.recover import recorder_alive
+    from pvcosim.results.recover import recorder_alive
 
     if not any((out / name).exists() for name in RUN_OUTPUTS):
         return None
@@ -87,7 +87,7 @@ def settle_results(out: Path, failure: str, plan: Plan | None = None,
     A run stopped before its recorder wrote a manifest gets one (``aborted``, with the
     reason); one the user ``interrupted`` is marked so, whatever the recorder, stopped by the
     launcher, wrote as its reason."""
-    from pvcosim.recover import RecoverError, needs_recovery, recover
+    from pvcosim.results.recover import RecoverError, needs_recovery, recover
 
     reason = failure.splitlines()[0]
     try:

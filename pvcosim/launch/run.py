@@ -184,7 +184,7 @@ def resume_run(
         not verify: every bad file named with what is wrong, and the older complete
         checkpoint that verifies offered (``--step K``).
     """
-    from pvcosim.recover import recorder_alive
+    from pvcosim.results.recover import recorder_alive
 
     out = Path(results_dir).resolve()
     where = f"pvcosim resume {out}"

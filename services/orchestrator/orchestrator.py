@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.bus import recovery, schema, topics
+from pvcosim.bus import resend, schema, topics
 from pvcosim.bus.lockstep import needs_release
 from pvcosim.bus.security import ROUTER
 from pvcosim.bus.transport import Bus
@@ -193,9 +193,9 @@ class Orchestrator:
         run = self.plan.run_id
         self.bus.subscribe(topics.report_all(run), "report")
         self.bus.watch_liveliness(topics.alive_all(run), "alive", history=True)
-        # the weather kept for a participant that missed a block (pvcosim.bus.recovery)
+        # the weather kept for a participant that missed a block (pvcosim.bus.resend)
         weather = topics.data(run, "weather", "orchestrator")
-        self.bus.serve([weather], recovery.keep_steps(self.plan))
+        self.bus.serve([weather], resend.keep_steps(self.plan))
         self.bus.announce()
 
     def join(self) -> None:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from pvcosim.bus import recovery, schema, topics
+from pvcosim.bus import resend, schema, topics
 from pvcosim.bus.entry import exit_code, exit_on_signal, ignore_signals, service_bus, start_service
 from pvcosim.bus.schema import gather_houses
 from pvcosim.bus.transport import Bus
@@ -397,13 +397,13 @@ class Recorder:
         for w in self.writers.values():
             w.flush()
 
-    def _pull(self, puller: recovery.Puller, now: float) -> None:
-        """Ask for what the step in hand still lacks (:mod:`pvcosim.bus.recovery`)."""
+    def _pull(self, puller: resend.Puller, now: float) -> None:
+        """Ask for what the step in hand still lacks (:mod:`pvcosim.bus.resend`)."""
         run, k = self.plan.run_id, self.next_step
         have = self.pending.get(k, {})
         wanted = sorted((topics.data(run, t, s), k) for t, s in self._expected_at(k) - set(have))
         if self.pending or k > self.plan.first_step:
-            recovery.log_asks(log, self.bus.name, wanted, now - puller.wait_began)
+            resend.log_asks(log, self.bus.name, wanted, now - puller.wait_began)
         puller.pull(wanted, now)
 
     def _take(self, key: str, msg: dict[str, Any]) -> None:
@@ -418,7 +418,7 @@ class Recorder:
         handled, so a stop finds every step sent before it)."""
         self.wire()
         since = time.monotonic()
-        puller = recovery.Puller(self.bus.pull, after_s=recovery.PULL_AFTER_S + self.plan.slot_s)
+        puller = resend.Puller(self.bus.pull, after_s=resend.PULL_AFTER_S + self.plan.slot_s)
         while True:
             started = self.next_step > self.plan.first_step or self.pending
             limit = idle_s if started else before_s

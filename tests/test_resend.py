@@ -1,4 +1,4 @@
-"""A message lost on the way is asked for again and the run goes on (pvcosim.bus.recovery).
+"""A message lost on the way is asked for again and the run goes on (pvcosim.bus.resend).
 
 The start race this heals: a participant that joins last may see its first inputs go out before
 its subscriptions reach their producers, and wait for them until the run times out. The
@@ -18,14 +18,14 @@ from pandas.testing import assert_frame_equal
 from procs import variant
 from test_e2e import ROOT, run_ok
 
-from pvcosim.bus import recovery, schema
+from pvcosim.bus import resend, schema
 from pvcosim.bus.transport import _drops
 
 # -- the producer's store ----------------------------------------------------------------------
 
 
 def test_kept_holds_the_last_steps_and_finds_the_message_of_a_step():
-    kept = recovery.Kept(keep_steps=5)
+    kept = resend.Kept(keep_steps=5)
     for k in range(0, 20, 2):  # messages of two steps each: (0, 1), (2, 3), ...
         kept.add(k, k + 1, bytes([k]))
     # the last five steps published are 15..19: the messages holding them are (14, 15)...
@@ -35,8 +35,8 @@ def test_kept_holds_the_last_steps_and_finds_the_message_of_a_step():
 
 
 def test_kept_is_bounded_in_bytes_and_always_keeps_the_newest(monkeypatch):
-    monkeypatch.setattr(recovery, "KEEP_BYTES", 100)
-    kept = recovery.Kept(keep_steps=1000)
+    monkeypatch.setattr(resend, "KEEP_BYTES", 100)
+    kept = resend.Kept(keep_steps=1000)
     for k in range(10):
         kept.add(k, k, b"x" * 40)
     assert [f for f, _, _ in kept.items] == [8, 9] and kept.nbytes == 80
@@ -45,9 +45,9 @@ def test_kept_is_bounded_in_bytes_and_always_keeps_the_newest(monkeypatch):
 
 
 def test_steps_covered_counts_a_batch_and_a_weather_block():
-    assert recovery.steps_covered(3, {schema.BATCH: [{}, {}, {}]}) == 3
-    assert recovery.steps_covered(3, {"steps": 10, "ghi_w_m2": np.zeros(10)}) == 10
-    assert recovery.steps_covered(3, {"p_kw": np.zeros(4)}) == 1
+    assert resend.steps_covered(3, {schema.BATCH: [{}, {}, {}]}) == 3
+    assert resend.steps_covered(3, {"steps": 10, "ghi_w_m2": np.zeros(10)}) == 10
+    assert resend.steps_covered(3, {"p_kw": np.zeros(4)}) == 1
 
 
 def test_the_fault_injection_reads_topic_sender_and_step():
@@ -68,10 +68,10 @@ def message(step: int, v: float = 1.0) -> dict:
 
 def test_the_asks_back_off_and_start_again_after_progress():
     asked = []
-    p = recovery.Puller(lambda key, step: asked.append((key, step)))
+    p = resend.Puller(lambda key, step: asked.append((key, step)))
     t0 = p.wait_began
-    assert not p.due(t0 + recovery.PULL_AFTER_S - 0.01) and p.due(t0 + recovery.PULL_AFTER_S)
-    now, gaps = t0 + recovery.PULL_AFTER_S, []
+    assert not p.due(t0 + resend.PULL_AFTER_S - 0.01) and p.due(t0 + resend.PULL_AFTER_S)
+    now, gaps = t0 + resend.PULL_AFTER_S, []
     for _ in range(6):
         p.pull([(KEY, 5)], now)
         gaps.append(p.next_at - now)
@@ -79,11 +79,11 @@ def test_the_asks_back_off_and_start_again_after_progress():
     assert gaps == [4.0, 8.0, 8.0, 8.0, 8.0, 8.0]  # doubling up to PULL_EVERY_S
     assert asked == [(KEY, 5)] * 6
     p.progress(now)
-    assert p.seconds_left(now) == recovery.PULL_AFTER_S
+    assert p.seconds_left(now) == resend.PULL_AFTER_S
 
 
 def test_a_late_answer_is_dropped_and_a_late_original_compared():
-    p = recovery.Puller(lambda key, step: None)
+    p = resend.Puller(lambda key, step: None)
     # the answer of step 5 is taken while the consumer is at step 5
     assert p.screen("pulled", KEY, message(5), next_step=5)
     # an answer for a step already used is dropped (the original came first)
@@ -132,7 +132,7 @@ def test_lost_messages_are_asked_for_and_the_run_is_the_same(tmp_path, router_en
     ref_wall = json.loads((ref / "metrics.json").read_text())["wall_s"]
     lossy_wall = json.loads((lossy / "metrics.json").read_text())["wall_s"]
     # each loss held the lockstep for a first wait: the messages were really lost
-    assert lossy_wall > ref_wall + 4 * recovery.PULL_AFTER_S, (ref_wall, lossy_wall)
+    assert lossy_wall > ref_wall + 4 * resend.PULL_AFTER_S, (ref_wall, lossy_wall)
     # The same run: every table equal, value for value, and the controller acted.
     for t in ("bus", "house", "system"):
         a, b = pd.read_parquet(ref / f"{t}.parquet"), pd.read_parquet(lossy / f"{t}.parquet")

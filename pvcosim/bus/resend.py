@@ -1,4 +1,4 @@
-"""Recovery of a message that did not arrive: producers keep their recent outputs, consumers ask.
+"""Resending of a message that did not arrive: producers keep their recent outputs, consumers ask.
 
 Zenoh delivers every message published once the publisher knows of the subscriber, but a
 subscription declared just before the run starts can still be on its way when the first
