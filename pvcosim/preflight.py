@@ -246,7 +246,7 @@ def check_compose(
     PlanError
         With every problem found (the scenario's included).
     """
-    from pvcosim.deploy.launcher import is_loopback
+    from pvcosim.launch.access import is_loopback
 
     path = Path(path)
     comp = read_toml(path, PlanError)
@@ -342,7 +342,7 @@ def _services(raw: Any, errors: list[str]) -> list[dict[str, Any]]:
 def _keys_problems(keys: Path, plan: Plan, hosts: list[str], host: str | None, comp) -> list[str]:
     """The keys folder of ``pvcosim certs``: each host's folder that should be here reads."""
     from pvcosim.bus.security import CredentialsError
-    from pvcosim.deploy.launcher import BusAccess
+    from pvcosim.launch.access import BusAccess
 
     if not keys.is_dir():
         return [f"security: no folder {keys} (make it with `pvcosim certs`)"]

@@ -107,11 +107,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     from pvcosim.bus.security import CredentialsError
-    from pvcosim.deploy.launcher import Interrupted, LaunchError
     from pvcosim.houses.build import FmuBuildError
+    from pvcosim.launch import Interrupted, LaunchError
     from pvcosim.monitor import MonitorError
     from pvcosim.plan import PlanError
-    from pvcosim.recover import RecoverError
+    from pvcosim.results.recover import RecoverError
     from pvcosim.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)

@@ -20,7 +20,7 @@ def handle(args: argparse.Namespace) -> int:
     """Write the keys and print where each sub-folder goes."""
     import os
 
-    from pvcosim.deploy.keys import make_keys
+    from pvcosim.launch.compose import make_keys
 
     for d in make_keys(args.compose, args.folder, days=args.days):
         if d.name == "monitor":

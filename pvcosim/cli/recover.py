@@ -18,7 +18,7 @@ def add_arguments(rc: argparse.ArgumentParser) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Recover the folder and print its status and rows."""
-    from pvcosim.recover import recover
+    from pvcosim.results.recover import recover
 
     m = recover(args.results, force=args.force)
     print(

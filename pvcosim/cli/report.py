@@ -22,8 +22,8 @@ def add_arguments(rp: argparse.ArgumentParser) -> None:
 def handle(args: argparse.Namespace) -> int:
     """Draw the figures (recovering a folder a recorder left unfinished first) and print
     their paths."""
-    from pvcosim.recover import needs_recovery, recover
     from pvcosim.report import NothingRecorded, make_report
+    from pvcosim.results.recover import needs_recovery, recover
 
     results_folder(args.results, "report")
     figure_formats = formats(args.format)

@@ -30,7 +30,7 @@ def add_arguments(rs: argparse.ArgumentParser) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Resume the run, then print its headline metrics."""
-    from pvcosim.deploy.launcher import resume_run
+    from pvcosim.launch.run import resume_run
 
     out = resume_run(
         args.results,

@@ -100,7 +100,7 @@ def _run_keys(r: argparse.ArgumentParser) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run the scenario, then print its headline metrics."""
-    from pvcosim.deploy.launcher import run_scenario
+    from pvcosim.launch.run import run_scenario
 
     if args.web is not None:
         web_address(args.web)

@@ -21,7 +21,7 @@ def add_arguments(u: argparse.ArgumentParser) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Run the host's services; on the host of the recorder, print the run's metrics."""
-    from pvcosim.deploy.launcher import up
+    from pvcosim.launch.compose import up
 
     stop = up(
         args.compose,
