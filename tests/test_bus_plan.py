@@ -8,7 +8,15 @@ from hypothesis import strategies as st
 from pvcosim.bus import topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.grid.placement import assign_houses, bus_loads, house_load_scale
-from pvcosim.plan import REPORT_EVERY_S, PlanError, compress_ids, make_plan, parse_ids, split_houses
+from pvcosim.plan import (
+    REPORT_EVERY_S,
+    PlanError,
+    compress_ids,
+    house_bus_of,
+    make_plan,
+    parse_ids,
+    split_houses,
+)
 from pvcosim.scenario import DEFAULTS, ScenarioError, from_dict
 
 
@@ -50,6 +58,35 @@ def test_bus_scaling_reaches_share_of_capacity():
     assert p[1] == pytest.approx(72.0, rel=1e-12)
     assert np.hypot(p[1], q[1]) == pytest.approx(80.0, rel=1e-12)
     assert p[0] == 0.0
+
+
+def test_the_grid_takes_the_reactive_power_the_houses_report():
+    """Given the houses' reactive power, a bus's is theirs scaled like their real power (the
+    houses' power factor, not the grid's): hand calc 2 x 3 kvar x scale 2 = 12 kvar."""
+    p, q = bus_loads(np.array([6.0, 6.0]), np.array([1, 1]), np.array([0.0, 2.0]), 0.9,
+                     np.array([3.0, 3.0]))  # fmt: skip
+    assert p.tolist() == [0.0, 24.0] and q.tolist() == [0.0, 12.0]
+
+
+def test_the_houses_reactive_power_is_at_the_scenarios_power_factor():
+    """A pool's houses report q_kvar = p_kw tan(acos(grid.power_factor)) (one number for the
+    houses and the feeder's scaling), at 0.95 as at the default 0.9."""
+    from pvcosim.houses.pool import HousePool
+
+    for pf in (0.9, 0.95):
+        s = from_dict({"houses": {"count": 3, "prewarm_days": 0},
+                       "grid": {"power_factor": pf}})  # fmt: skip
+        pool = HousePool(s, np.array([1, 2, 3]), house_bus_of(s), prewarm=False)
+        w = {"ghi_w_m2": 800.0, "dni_w_m2": 700.0, "dhi_w_m2": 100.0, "t_out_c": 38.0,
+             "rh_pct": 20.0, "t_mains_c": 25.0, "sun_zenith_deg": 30.0,
+             "sun_azimuth_deg": 180.0, "t_ground_c": 24.0}  # fmt: skip
+        try:
+            out = pool.step(int(s["run"]["start_minute"]), w, None)
+        finally:
+            pool.close()
+        assert np.any(out["p_kw"] > 0)
+        # tolerance: the FMU's double tan(acos()) against numpy's, a few ulps
+        np.testing.assert_allclose(out["q_kvar"], out["p_kw"] * np.tan(np.arccos(pf)), rtol=1e-12)
 
 
 def test_split_and_ids():

@@ -106,6 +106,7 @@ def bus_loads(
     bus_index_of_house: np.ndarray,
     scale: np.ndarray,
     power_factor: float,
+    q_house_kvar: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Scaled per-bus real and reactive house load.
 
@@ -118,15 +119,19 @@ def bus_loads(
     scale : numpy.ndarray
         Per-bus scale from :func:`house_load_scale`.
     power_factor : float
-        Load power factor; Q = P tan(arccos pf).
+        Load power factor; Q = P tan(arccos pf) where the houses' reactive power is not given.
+    q_house_kvar : numpy.ndarray, optional
+        Reactive power of every house [kvar], as each house reports it; scaled as its real
+        power is.
 
     Returns
     -------
     p_load_kw, q_load_kvar : numpy.ndarray, shape (n_bus,)
     """
     p = np.bincount(bus_index_of_house, weights=p_house_kw, minlength=len(scale)) * scale
-    q = p * np.tan(np.arccos(power_factor))
-    return p, q
+    if q_house_kvar is None:
+        return p, p * np.tan(np.arccos(power_factor))
+    return p, np.bincount(bus_index_of_house, weights=q_house_kvar, minlength=len(scale)) * scale
 
 
 @dataclass(frozen=True)
@@ -154,9 +159,11 @@ class HouseLoading:
         """The scale of every house's bus, shape (n_houses,)."""
         return self.scale[self.bus_index]
 
-    def bus_loads(self, p_house_kw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def bus_loads(
+        self, p_house_kw: np.ndarray, q_house_kvar: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Scaled per-bus real and reactive house load [kW, kvar] (:func:`bus_loads`)."""
-        return bus_loads(p_house_kw, self.bus_index, self.scale, self.power_factor)
+        return bus_loads(p_house_kw, self.bus_index, self.scale, self.power_factor, q_house_kvar)
 
 
 def house_loading(

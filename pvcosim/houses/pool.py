@@ -86,6 +86,9 @@ class HousePool:
         self.params["coil_model"] = np.full(n, COILS[str(self.h["coil"])])
         # The heat pump's capacity rise after a start (cycling losses), a scenario choice.
         self.params["tau_start_s"] = np.full(n, float(self.h["hvac_start_tau_s"]))
+        # The load power factor of every house (its reactive power, q_kvar): the scenario's
+        # grid.power_factor, which also scales the houses to their buses (one number).
+        self.params["pf"] = np.full(n, float(scenario["grid"]["power_factor"]))
         self.seed = seed
         # The schedules of one day at a time (a year of 100 houses would hold 2 x 52 million
         # values otherwise); each day's are the same as those of a whole-span draw.

@@ -90,10 +90,13 @@ class GridService(Participant):
     def step(self, k, inputs):
         # A lagged input (fully parallel schedule) is None at the first minute: no load yet.
         p_house = np.zeros(self.plan.n_houses)
+        q_house = np.zeros(self.plan.n_houses)
         for msg in inputs["houses"].values():
             if msg is not None:
-                p_house[np.asarray(msg["house"]) - 1] = msg["p_kw"]
-        p_load, q_load = self.loading.bus_loads(p_house)
+                rows = np.asarray(msg["house"]) - 1
+                p_house[rows], q_house[rows] = msg["p_kw"], msg["q_kvar"]
+        # each house's reactive power as the house reports it (its FMU's power factor)
+        p_load, q_load = self.loading.bus_loads(p_house, q_house)
         if self.has_generation:  # nothing to add on a feeder without generation buses
             p_load, q_load = p_load + self.p_fixed, q_load + self.q_fixed
         pv = next(iter(inputs["pv"].values()))
