@@ -34,7 +34,10 @@ import pickle
 import re
 import shutil
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from pvcosim.timebase import Clock
 
 COMPLETE = "COMPLETE.json"
 #: A checkpoint file's digest, beside it: ``{"sha256": HEX, "bytes": N}`` of what its writer wrote.
@@ -259,3 +262,65 @@ def latest_complete(ckpt_dir: Path) -> tuple[int, dict[str, Any]] | None:
 def is_checkpoint(every: int, step: int) -> bool:
     """Whether the boundary after ``step`` is a checkpoint (every ``every`` steps)."""
     return every > 0 and (step + 1) % every == 0
+
+
+class Checkpoints:
+    """A run's checkpoint policy: every how many steps, where, and the checkpoint it resumes
+    from.
+
+    Parameters
+    ----------
+    data : dict
+        The plan's data (:attr:`pvcosim.plan.Plan.data`, the content of ``plan.json``): its
+        scenario's ``run.checkpoint_every_min``, and ``checkpoint_dir`` and ``resume``, which
+        the launcher sets after the plan is made (so they are read when asked).
+    clock : Clock
+        The run's time.
+    """
+
+    def __init__(self, data: dict[str, Any], clock: Clock):
+        self.data = data
+        self.clock = clock
+
+    @property
+    def checkpoint_every(self) -> int:
+        """Steps between checkpoints (``run.checkpoint_every_min``; 0: none)."""
+        return self.clock.steps_in(int(self.data["scenario"]["run"].get("checkpoint_every_min", 0)))
+
+    @property
+    def checkpoint_dir(self) -> Path | None:
+        """Where the services write their checkpoints (set by the launcher)."""
+        d = self.data.get("checkpoint_dir")
+        return Path(d) if d else None
+
+    @property
+    def resume_step(self) -> int | None:
+        """The checkpoint a resumed run starts after (it steps from this step + 1)."""
+        r = self.data.get("resume")
+        return None if r is None else int(r["step"])
+
+    @property
+    def resume_wall_s(self) -> float | None:
+        """The lockstep wall time a resumed run's earlier parts took up to the checkpoint it
+        resumes from (its ``COMPLETE.json``'s ``wall_s``) [s]; None if not a resume."""
+        r = self.data.get("resume")
+        return None if r is None or r.get("wall_s") is None else float(r["wall_s"])
+
+    @property
+    def start_stepping(self) -> int:
+        """The first step this run steps: the clock's ``first_step``, or the one after the
+        checkpoint it resumes from."""
+        r = self.resume_step
+        return self.clock.first_step if r is None else r + 1
+
+    def saves_checkpoint(self, step: int) -> bool:
+        """Whether the services save a checkpoint at the boundary after ``step`` (one of
+        this run's, not the one it resumed from, and not after the last step)."""
+        last = self.clock.last_step
+        r = self.resume_step
+        return (
+            self.checkpoint_dir is not None
+            and is_checkpoint(self.checkpoint_every, step)
+            and self.clock.first_step <= step < last
+            and (r is None or step > r)
+        )
