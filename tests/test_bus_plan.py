@@ -471,3 +471,26 @@ def test_zone_excursions_are_told_apart_by_what_began_their_period():
     assert got["zone_exc_commanded_c"] == pytest.approx(0.30)
     assert got["zone_exc_thermostat_c"] == pytest.approx(0.10)
     assert got["commanded_switches"] == 1
+
+
+def test_the_plan_file_is_who_takes_part_and_its_clock_schedule_and_checkpoints_follow(tmp_path):
+    """plan.json holds the same data after the split of Plan; the clock, the schedule and the
+    checkpoint policy are made from it in every service (one clock, shared), and the
+    checkpoint policy reads what the launcher sets after the plan is made."""
+    from pvcosim.plan import Plan
+
+    s = from_dict({"houses": {"count": 4}, "run": {"checkpoint_every_min": 10}})
+    plan = make_plan(s, "t")
+    plan.save(tmp_path / "plan.json")
+    again = Plan.load(tmp_path / "plan.json")
+    assert again.data == plan.data and set(plan.data) == {
+        "run_id", "scenario", "participants", "house_bus"
+    }  # fmt: skip
+    assert again.schedule.clock is again.clock is again.checkpoints.clock
+    assert again.clock.step_range() == plan.clock.step_range()
+    assert again.checkpoints.checkpoint_every == 10 and again.checkpoints.checkpoint_dir is None
+    assert not again.checkpoints.saves_checkpoint(9)
+    again.data["checkpoint_dir"] = str(tmp_path / "ckpt")
+    again.data["resume"] = {"step": 9, "wall_s": 1.5}
+    assert again.checkpoints.saves_checkpoint(19) and not again.checkpoints.saves_checkpoint(9)
+    assert (again.checkpoints.start_stepping, again.checkpoints.resume_wall_s) == (10, 1.5)
