@@ -89,15 +89,15 @@ def weather_of(plan):
     """The orchestrator's weather message of step k (the weather at the run's step, as
     ``Orchestrator.release`` computes it)."""
     from pvcosim.interfaces import WEATHER_FIELDS
-    from pvcosim.plan import data_step
+    from pvcosim.timebase import data_step
     from pvcosim.weather.sources import load_weather
     from pvcosim.weather.steps import weather_at_steps
 
     s = plan.scenario
-    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
-    ks = list(plan.step_range())
-    d = np.array([data_step(k, plan.step_s) for k in ks], dtype=np.int64)
-    at = weather_at_steps(w, plan.step_s, d)
+    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.clock.data_span()[1])
+    ks = list(plan.clock.step_range())
+    d = np.array([data_step(k, plan.clock.step_s) for k in ks], dtype=np.int64)
+    at = weather_at_steps(w, plan.clock.step_s, d)
     row = {k: i for i, k in enumerate(ks)}
     return lambda k: {"step": k, "sender": "orchestrator",
                       **{f: float(at[f][row[k]]) for f in WEATHER_FIELDS}}  # fmt: skip
@@ -115,7 +115,7 @@ class InProcessRun:
         self.lags = {n: input_lags(plan, m.kind) for n, m in self.models.items()}
         self.stages = [
             [n for kind in stage for n in plan.names_of(kind) if n in self.models]
-            for stage in plan.stages
+            for stage in plan.schedule.stages
         ]
         self.check_minutes = check_minutes
         self.codec = codec  # round-trip every payload through the bus codec (msgpack)
@@ -126,19 +126,19 @@ class InProcessRun:
         from pvcosim.bus.codec import decode, encode
 
         plan = self.plan
-        first = plan.first_step
+        first = plan.clock.first_step
         store: dict[tuple[str, str], dict[int, dict]] = {}
         t0 = time.perf_counter()
-        for k in plan.step_range():
+        for k in plan.clock.step_range():
             store[("weather", "orchestrator")] = {k: self.weather(k)}
             for stage in self.stages:
                 for name in stage:
-                    if not plan.acts_at(self.models[name].kind, k):
+                    if not plan.schedule.acts_at(self.models[name].kind, k):
                         continue  # the controller between its periods
                     inputs: dict[str, dict] = {}
                     for topic, sender, lag in self.lags[name]:
                         want = k - lag
-                        sent = want >= first and plan.produces_at(sender, want)
+                        sent = want >= first and plan.schedule.produces_at(sender, want)
                         msg = store[(topic, sender)][want] if sent else None
                         inputs.setdefault(topic, {})[sender] = msg
                     out = self.models[name].step(k, inputs)
@@ -181,7 +181,7 @@ def in_process(
     rss0 = rss_kb()
     t0 = time.perf_counter()
     plan = build_plan(houses, minutes, scenario_path=scenario, overrides={"run.step_s": step_s})
-    r = InProcessRun(plan, plan.steps_in(check_minutes), codec=codec)
+    r = InProcessRun(plan, plan.clock.steps_in(check_minutes), codec=codec)
     setup_s = time.perf_counter() - t0
     rss_setup = rss_kb()
     try:
@@ -192,12 +192,12 @@ def in_process(
         "houses": houses,
         "minutes": minutes,
         "step_s": step_s,
-        "steps": plan.steps,
+        "steps": plan.clock.steps,
         "codec_roundtrip": codec,
         "wall_s": wall,
         "setup_s": setup_s,
         "ms_per_minute": 1000.0 * wall / minutes,
-        "ms_per_step": 1000.0 * wall / plan.steps,
+        "ms_per_step": 1000.0 * wall / plan.clock.steps,
         "rss_before_models_kb": rss0,
         "rss_after_setup_kb": rss_setup,
         "peak_rss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,

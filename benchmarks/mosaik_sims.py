@@ -60,7 +60,7 @@ class PvcosimSim(mosaik_api_v3.Simulator):
 
         self.kind, self.name, self.json = kind, name, json
         self.plan = Plan.load(plan)
-        self.first = self.plan.first_step
+        self.first = self.plan.clock.first_step
         self.record, self.record_minutes = record, record_minutes
         self.v_pu: list = []
         self.p_house: list = []

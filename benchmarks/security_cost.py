@@ -182,8 +182,8 @@ def check_costs(houses: int, number: int = 2000) -> dict:
     msgs = {
         "houses": houses_message(plan, 5),
         # a release block's weather (minute 5 to the block's end, as the orchestrator sends it)
-        "weather": {"steps": plan.block_end(5) - 4,
-                    **{f: np.ones(plan.block_end(5) - 4) for f in interfaces.WEATHER}},
+        "weather": {"steps": plan.schedule.block_end(5) - 4,
+                    **{f: np.ones(plan.schedule.block_end(5) - 4) for f in interfaces.WEATHER}},
         "pv": {"bus": np.arange(1, n_bus + 1), "p_pv_kw": ones},
         "grid": {**{f: ones for f, s in schema.GRID.items() if s.length},
                  "bus": np.arange(1, n_bus + 1), "tap": None, "tap_moves": 0,

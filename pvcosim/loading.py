@@ -142,7 +142,8 @@ def _unit_load(part: dict[str, Any]) -> np.ndarray:
     from pvcosim.grid import placement
     from pvcosim.houses.pool import HousePool
     from pvcosim.interfaces import WEATHER_FIELDS
-    from pvcosim.plan import data_span, data_step, feeder_of, house_bus_of, minute_bounds, steps_in
+    from pvcosim.plan import feeder_of, house_bus_of
+    from pvcosim.timebase import data_span, data_step, minute_bounds, steps_in
     from pvcosim.weather.sources import load_weather
     from pvcosim.weather.steps import weather_at_steps
 

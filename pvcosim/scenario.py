@@ -67,7 +67,7 @@ DEFAULTS: dict[str, Any] = {
         # Minutes of one release block: the orchestrator sends a block's weather in one message
         # and every simulator reports its progress once a block (and at least every second), so
         # the bus carries per minute only the interface variables; a simulator outside any
-        # feedback loop sends a block's outputs in one message (Plan.batched_kinds). Results
+        # feedback loop sends a block's outputs in one message (Schedule.batched_kinds). Results
         # are identical for any value (the data dependencies order the steps, not the reports).
         "block_min": 10,
     },
@@ -511,7 +511,8 @@ def validate(s: dict[str, Any]) -> list[str]:
                 errors.append(f"{key}: must be >= 0, got {v}")
             else:
                 errors.append(f"{key}: must be in {_range_text(lo, hi, low_open)}, got {v}")
-    from pvcosim.plan import key_safe, step_problems
+    from pvcosim.plan import key_safe
+    from pvcosim.timebase import step_problems
 
     errors += step_problems(s["run"])
     errors += _period_problems(s)

@@ -8,8 +8,9 @@ from hypothesis import strategies as st
 from pvcosim.bus import topics
 from pvcosim.bus.codec import decode, encode
 from pvcosim.grid.placement import assign_houses, bus_loads, house_load_scale
-from pvcosim.plan import REPORT_EVERY_S, PlanError, compress_ids, make_plan, parse_ids, split_houses
+from pvcosim.plan import PlanError, compress_ids, make_plan, parse_ids, split_houses
 from pvcosim.scenario import DEFAULTS, ScenarioError, from_dict
+from pvcosim.schedule import REPORT_EVERY_S
 
 
 def test_codec_roundtrip_arrays_and_scalars():
@@ -112,9 +113,9 @@ def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as
     def plan(houses, pools):
         return make_plan(from_dict({"houses": {"count": houses}, "deploy": {"pools": pools}}), "t")
 
-    assert plan(100, 1).join_timeout_s == pytest.approx(120 + 5e-6 * 100 * 4 * 1440)
-    assert plan(10000, 1).join_timeout_s == pytest.approx(408.0)
-    assert plan(10000, 4).join_timeout_s == pytest.approx(120 + 5e-6 * 2500 * 4 * 1440)
+    assert plan(100, 1).schedule.join_timeout_s == pytest.approx(120 + 5e-6 * 100 * 4 * 1440)
+    assert plan(10000, 1).schedule.join_timeout_s == pytest.approx(408.0)
+    assert plan(10000, 4).schedule.join_timeout_s == pytest.approx(120 + 5e-6 * 2500 * 4 * 1440)
 
     clock = [1000.0]  # the loop's time: each wait of the silent bus below takes its timeout
     monkeypatch.setattr(time, "monotonic", lambda: clock[0])
@@ -146,7 +147,7 @@ def test_the_join_timeout_covers_the_largest_pools_set_up_and_the_others_wait_as
         loop.run()
     assert sum(bus.waits) == pytest.approx(438.0)
     # meanwhile it asked for its first inputs (pvcosim.bus.resend), after 2, 4, 8, 8 ... s
-    first = big.first_step
+    first = big.clock.first_step
     assert set(bus.asked) == {("houses/pool-1", first), ("pv/pv", first)}
     assert bus.waits[:4] == [pytest.approx(2.0), pytest.approx(4.0), pytest.approx(8.0),
                              pytest.approx(8.0)]  # fmt: skip
@@ -176,7 +177,7 @@ def test_input_minutes_follow_the_stage_schedule():
     assert ("grid", "grid", 5) in needed_inputs(plan, "controller", 5)
     # the first stepped minute (the warm-up's): the controller's commands before it do not
     # exist; at minute 0 those of the warm-up's last minute are taken
-    first = plan.first_step
+    first = plan.clock.first_step
     assert first == -DEFAULTS["run"]["warmup_min"]
     assert ("commands", "controller", None) in needed_inputs(plan, "building_pool", first)
     assert ("commands", "controller", -1) in needed_inputs(plan, "building_pool", 0)
@@ -212,21 +213,21 @@ def test_every_shipped_scenario_validates():
 
 
 def test_warm_up_minutes_and_the_data_they_take():
-    from pvcosim.plan import data_minute, data_span
+    from pvcosim.timebase import data_minute, data_span
 
     s = from_dict({"run": {"minutes": 60, "start_minute": 0, "warmup_min": 120}})
     plan = make_plan(s, "r")
     # stepped: 120 warm-up minutes before 0, then the 60 recorded ones
-    assert (plan.first_step, plan.record_from, plan.steps) == (-120, 0, 180)
-    assert plan.warmup_steps == 120 and list(plan.step_range())[:2] == [-120, -119]
+    assert (plan.clock.first_step, plan.clock.record_from, plan.clock.steps) == (-120, 0, 180)
+    assert plan.clock.warmup_steps == 120 and list(plan.clock.step_range())[:2] == [-120, -119]
     # before minute 0 the first day repeats (EnergyPlus warm-up days): -120 is 22:00
     assert [data_minute(m) for m in (-120, -1, 0, 59)] == [1320, 1439, 0, 59]
-    assert plan.data_span() == (0, 1440)
+    assert plan.clock.data_span() == (0, 1440)
     # a warm-up inside the day takes the earlier minutes themselves
     assert data_span(600, 90) == (600, 690)
     assert data_span(-1440, 1440) == (0, 1440)
     later = make_plan(from_dict({"run": {"start_minute": 700, "warmup_min": 60}}), "r")
-    assert (later.first_step, later.record_from) == (640, 700)
+    assert (later.clock.first_step, later.clock.record_from) == (640, 700)
     with pytest.raises(ScenarioError, match="run.warmup_min: must be >= 0"):
         from_dict({"run": {"warmup_min": -5}})
 
@@ -400,22 +401,22 @@ def test_release_blocks_cover_the_run_once_in_order(block, warmup, minutes, star
     plan = make_plan(from_dict({"houses": {"count": 4}, "schedule": {"block_min": block},
                                 "run": {"minutes": minutes, "warmup_min": warmup,
                                         "start_minute": start}}), "r")  # fmt: skip
-    ends = [k for k in plan.step_range() if plan.reports_at(k, 0.0)]
-    assert ends[-1] == plan.last_step
-    starts = [plan.first_step] + [e + 1 for e in ends[:-1]]
+    ends = [k for k in plan.clock.step_range() if plan.schedule.reports_at(k, 0.0)]
+    assert ends[-1] == plan.clock.last_step
+    starts = [plan.clock.first_step] + [e + 1 for e in ends[:-1]]
     for a, e in zip(starts, ends, strict=True):
-        assert e - a + 1 == (block if e != plan.last_step else e - a + 1) <= block
-        assert all(plan.block_end(k) == e for k in range(a, e + 1))
+        assert e - a + 1 == (block if e != plan.clock.last_step else e - a + 1) <= block
+        assert all(plan.schedule.block_end(k) == e for k in range(a, e + 1))
     # Case 1's chain pools -> grid -> controller batches (two hops) once a block is longer
     # than a minute: released two blocks further
-    assert plan.pipeline_blocks == (2 if block > 1 else 0)
-    assert plan.release_ahead_steps == 1 + (1 + plan.pipeline_blocks) * block
-    assert plan.ahead_steps == plan.release_ahead_steps + block
-    assert plan.recorder_window == 30 + 2 * block
+    assert plan.schedule.pipeline_blocks == (2 if block > 1 else 0)
+    assert plan.schedule.release_ahead_steps == 1 + (1 + plan.schedule.pipeline_blocks) * block
+    assert plan.schedule.ahead_steps == plan.schedule.release_ahead_steps + block
+    assert plan.schedule.recorder_window == 30 + 2 * block
     # within a block a report is due once a second has passed since the last
-    assert all(plan.reports_at(k, REPORT_EVERY_S) for k in plan.step_range())
-    inside = [k for k in plan.step_range() if k not in ends]
-    assert not any(plan.reports_at(k, 0.99 * REPORT_EVERY_S) for k in inside)
+    assert all(plan.schedule.reports_at(k, REPORT_EVERY_S) for k in plan.clock.step_range())
+    inside = [k for k in plan.clock.step_range() if k not in ends]
+    assert not any(plan.schedule.reports_at(k, 0.99 * REPORT_EVERY_S) for k in inside)
 
 
 def test_flexibility_use_counts_after_the_strategys_masks_per_direction_and_group():

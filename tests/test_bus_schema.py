@@ -39,7 +39,7 @@ def valid(topic: str, step: int = NEXT) -> dict:
     sender = SENDER[topic]
     pool = np.asarray(PLAN.participant("pool-2")["houses"]) if topic == "houses" else None
     n = {"pool": None if pool is None else len(pool), "houses": PLAN.n_houses, "buses": 33,
-         "block": PLAN.block_end(step) - step + 1}  # fmt: skip
+         "block": PLAN.schedule.block_end(step) - step + 1}  # fmt: skip
     msg = {"run": "r1", "step": step, "sender": sender}
     for name, f in schema.DATA[topic].items():
         if f.length is None and f.values is not None:
@@ -190,7 +190,7 @@ def test_control_messages_are_checked():
 def test_a_weather_block_is_checked_whole_and_taken_step_by_step():
     """The orchestrator's weather of a block is one message; a receiver checks its length
     against the plan's block and takes one message of floats per step."""
-    assert PLAN.block_steps == 10 and PLAN.block_end(NEXT) - NEXT + 1 == 10
+    assert PLAN.schedule.block_steps == 10 and PLAN.schedule.block_end(NEXT) - NEXT + 1 == 10
     m = valid("weather")
     m["t_out_c"] = np.arange(10.0) + 20.0
     c = schema.InboundCheck(PLAN, "building_pool", ahead_steps=30)
@@ -225,8 +225,8 @@ def test_batches_are_checked_step_by_step_and_taken_as_their_steps():
     """A simulator with no feedback to itself sends a block's outputs in one message (the PV
     here; in Cases 1 and 2 every simulator): every payload is checked as a message of its
     step would be, and is taken as one."""
-    assert PLAN.batched_kinds == {"pv"}
-    c = schema.InboundCheck(PLAN, "grid", ahead_steps=PLAN.ahead_steps)
+    assert PLAN.schedule.batched_kinds == {"pv"}
+    c = schema.InboundCheck(PLAN, "grid", ahead_steps=PLAN.schedule.ahead_steps)
     key = "pvcosim/r1/data/pv/pv"
     got = c.messages(key, batch_of("pv", NEXT, 10), NEXT)
     assert [k for k, _ in got] == list(range(NEXT, NEXT + 10))
@@ -249,7 +249,9 @@ def test_batches_are_checked_step_by_step_and_taken_as_their_steps():
     no(batch_of("pv", NEXT, 11), "a list of 1 to 10 steps", "got 11")
     no(batch_of("pv", NEXT + 4, 7), "a list of 1 to 6 steps")  # past the block's end
     no(batch_of("pv", NEXT, 0), "got 0")
-    assert PLAN.ahead_steps == 21  # the block from 120 starts inside the window, ends beyond
+    assert (
+        PLAN.schedule.ahead_steps == 21
+    )  # the block from 120 starts inside the window, ends beyond
     no(batch_of("pv", 120, 3), "step 122 was not released yet", "nobody can be more than 21")
     bad = batch_of("pv", NEXT, 10)
     bad[schema.BATCH][3]["p_pv_kw"] = np.where(np.arange(33) == 7, np.nan, 1.0)
@@ -267,7 +269,7 @@ def test_batches_are_checked_step_by_step_and_taken_as_their_steps():
     no(junk, "got str")
     # the grid feeds back through the controller here: its messages go a step at a time
     grid = batch_of("grid", NEXT, 2)
-    ctl = schema.InboundCheck(PLAN, "controller", ahead_steps=PLAN.ahead_steps)
+    ctl = schema.InboundCheck(PLAN, "controller", ahead_steps=PLAN.schedule.ahead_steps)
     no(grid, "a batch from grid, which feeds back", sender="grid", topic="grid", consumer=ctl)
 
 

@@ -338,8 +338,9 @@ def test_in_tucson_s_july_air_the_coil_runs_nearly_dry():
     parameter: another day's air gives another humidity (the same houses on a humid day,
     outdoor RH raised to 70 %, run a wetter coil)."""
     from pvcosim.houses.pool import HousePool
-    from pvcosim.plan import data_minute, house_bus_of
+    from pvcosim.plan import house_bus_of
     from pvcosim.scenario import from_dict
+    from pvcosim.timebase import data_minute
     from pvcosim.weather.sources import load_weather
 
     def day(humid: bool):

@@ -11,8 +11,9 @@ from pvcosim.control import flexibility as fx
 from pvcosim.houses.cycling import fit_nmax, hourly_cycles_and_runtime
 from pvcosim.houses.pool import HousePool
 from pvcosim.houses.thermostat import HEATING
-from pvcosim.plan import data_minute, house_bus_of
+from pvcosim.plan import house_bus_of
 from pvcosim.scenario import from_dict
+from pvcosim.timebase import data_minute
 from pvcosim.weather.sources import load_weather
 
 

@@ -149,7 +149,7 @@ def test_the_zone_volume_is_the_prototypes(base):
 
 def test_the_weather_file_is_the_runs_minute_by_minute(tmp_path, weather):
     """One record a minute, the minute's dry bulb and irradiance, negative days repeating day 0
-    (pvcosim.plan.data_minute), and a dew point and pressure from published relations."""
+    (pvcosim.timebase.data_minute), and a dew point and pressure from published relations."""
     d0, d1 = write_epw(tmp_path / "w.epw", weather, -1, 2, 777.0)
     assert (d0.isoformat(), d1.isoformat()) == ("2019-07-14", "2019-07-15")
     lines = (tmp_path / "w.epw").read_text().splitlines()

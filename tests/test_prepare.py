@@ -80,14 +80,16 @@ def weather_of(plan):
     """The weather of step k as a one-step message (benchmarks/in_process.py does the same;
     the models take a step's weather from it as from the orchestrator's block)."""
     from pvcosim.interfaces import WEATHER_FIELDS
-    from pvcosim.plan import data_step
+    from pvcosim.timebase import data_step
     from pvcosim.weather.sources import load_weather
     from pvcosim.weather.steps import weather_at_steps
 
     s = plan.scenario
-    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
-    ks = list(plan.step_range())
-    at = weather_at_steps(w, plan.step_s, np.array([data_step(k, plan.step_s) for k in ks]))
+    w = load_weather(dict(s["weather"]), s["run"]["seed"], plan.clock.data_span()[1])
+    ks = list(plan.clock.step_range())
+    at = weather_at_steps(
+        w, plan.clock.step_s, np.array([data_step(k, plan.clock.step_s) for k in ks])
+    )
     row = {k: i for i, k in enumerate(ks)}
     return lambda k: {"step": k, "sender": "orchestrator",
                       **{f: float(at[f][row[k]]) for f in WEATHER_FIELDS}}  # fmt: skip
@@ -122,7 +124,7 @@ def test_the_controller_prepared_early_returns_what_it_returns_unprepared():
     prev_cmd = None
     switched = 0
     try:
-        for k in plan.step_range():
+        for k in plan.clock.step_range():
             weather = weather_message(k)
             houses = {}
             for name in pools:

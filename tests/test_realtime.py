@@ -42,9 +42,13 @@ FIRST = 1080 * 6  # the first recorded step, 18:00
 def test_a_paced_plan_releases_a_step_a_slot():
     s = from_dict({"houses": {"count": 4}, "run": {"step_s": 10, "realtime": 2.5}})
     plan = make_plan(s, "t")
-    assert plan.slot_s == 4.0 and plan.block_steps == 1 and plan.batched_kinds == frozenset()
+    assert (
+        plan.clock.slot_s == 4.0
+        and plan.schedule.block_steps == 1
+        and plan.schedule.batched_kinds == frozenset()
+    )
     plain = make_plan(from_dict({"houses": {"count": 4}, "run": {"step_s": 10}}), "t")
-    assert plain.slot_s == 0.0 and plain.block_steps == 60  # block_min = 10 minutes
+    assert plain.clock.slot_s == 0.0 and plain.schedule.block_steps == 60  # block_min = 10 minutes
 
 
 def test_pacing_and_devices_are_checked_with_every_other_problem():

@@ -189,8 +189,8 @@ def test_the_none_strategy_never_commands_so_the_pools_need_not_wait_for_it(date
     from pvcosim.bus.schema import gather_houses
     from pvcosim.houses.pool import HousePool
     from pvcosim.interfaces import inputs_of
-    from pvcosim.plan import data_minute
     from pvcosim.services.controller.service import ControllerService
+    from pvcosim.timebase import data_minute
     from pvcosim.weather.sources import load_weather
 
     s = from_dict(

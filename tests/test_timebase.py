@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from pvcosim.plan import data_step, step_problems, steps_in
-from pvcosim.timebase import STEP_S_ALLOWED, check_step_s
+from pvcosim.timebase import STEP_S_ALLOWED, check_step_s, data_step, step_problems, steps_in
 
 
 def test_allowed_lengths_are_the_divisors_of_a_minute_and_whole_minutes_to_900_s():
@@ -50,26 +49,28 @@ def _plan(**run):
 
 def test_the_plan_counts_steps_and_tells_the_time_of_each():
     p = _plan(step_s=10, start_minute=1439)
-    assert (p.first_step, p.last_step, p.steps) == (8634, 8693, 60)
-    assert p.t_s(8634) == 86_340 and p.step_text(8634) == "step 8634 (23:59:00)"
-    assert p.step_text(8640) == "step 8640 (day 1, 00:00:00)"
-    assert p.block_steps == 60 and p.block_end(8634) == 8693  # 10 minutes, cut at the end
+    assert (p.clock.first_step, p.clock.last_step, p.clock.steps) == (8634, 8693, 60)
+    assert p.clock.t_s(8634) == 86_340 and p.clock.step_text(8634) == "step 8634 (23:59:00)"
+    assert p.clock.step_text(8640) == "step 8640 (day 1, 00:00:00)"
+    assert (
+        p.schedule.block_steps == 60 and p.schedule.block_end(8634) == 8693
+    )  # 10 minutes, cut at the end
 
 
 def test_the_controller_acts_at_the_last_step_of_each_period():
     p = _plan(step_s=10)
-    acts = [k for k in p.step_range() if p.acts_at("controller", k)]
+    acts = [k for k in p.clock.step_range() if p.schedule.acts_at("controller", k)]
     assert acts == list(range(5, 60, 6))  # t = 50 s of every minute
-    assert all(p.acts_at("building_pool", k) for k in p.step_range())
-    assert p.produces_at("controller", 5) and not p.produces_at("controller", 6)
-    assert p.produces_at("orchestrator", 6) and p.produces_at("pool-1", 6)
+    assert all(p.schedule.acts_at("building_pool", k) for k in p.clock.step_range())
+    assert p.schedule.produces_at("controller", 5) and not p.schedule.produces_at("controller", 6)
+    assert p.schedule.produces_at("orchestrator", 6) and p.schedule.produces_at("pool-1", 6)
     # a controller that acts once a period sends step by step (a batch holds consecutive steps)
-    assert "controller" not in p.batched_kinds
+    assert "controller" not in p.schedule.batched_kinds
     p5 = _plan(step_s=60, period_s=300)
-    assert [k for k in p5.step_range() if p5.acts_at("controller", k)] == [4, 9]
+    assert [k for k in p5.clock.step_range() if p5.schedule.acts_at("controller", k)] == [4, 9]
     p300 = _plan(step_s=300)  # period 0: every step when steps are longer than a minute
-    assert p300.controller_period_s == 300 and all(
-        p300.acts_at("controller", k) for k in p300.step_range()
+    assert p300.schedule.controller_period_s == 300 and all(
+        p300.schedule.acts_at("controller", k) for k in p300.clock.step_range()
     )
     p60 = _plan()
-    assert all(p60.acts_at("controller", k) for k in p60.step_range())
+    assert all(p60.schedule.acts_at("controller", k) for k in p60.clock.step_range())

@@ -52,11 +52,12 @@ def _scenario(seed: int, warmup_min: int, prewarm_days: int | None = None) -> di
 
 def _pool_and_weather(s: dict):
     from pvcosim.houses.pool import HousePool
-    from pvcosim.plan import data_span, house_bus_of
+    from pvcosim.plan import house_bus_of
+    from pvcosim.timebase import data_span
     from pvcosim.weather.sources import load_weather
 
     try:
-        from pvcosim.plan import minute_bounds
+        from pvcosim.timebase import minute_bounds
     except ImportError:  # a tree from before houses.prewarm_days (the old model's)
         minute_bounds = None
     run = s["run"]
@@ -86,7 +87,7 @@ def _node_names(pool) -> list[tuple[str, str]]:
 def baseline(seed: int = 2019, warmup_min: int = 1440, prewarm_days: int | None = None) -> dict:
     """Case 1 day in-process: run-time range, cycles, excursion, energy, peak, eq (1) fit."""
     from pvcosim.houses.cycling import fit_nmax, hourly_cycles_and_runtime
-    from pvcosim.plan import data_minute
+    from pvcosim.timebase import data_minute
 
     s = _scenario(seed, warmup_min, prewarm_days)
     pool, weather = _pool_and_weather(s)
@@ -188,7 +189,7 @@ def budget(seed: int = 2019, warmup_min: int = 1440, prewarm_days: int | None = 
     ``ua_slab_ground (T_ground - T_slab) + ua_slab_edge (T_out - T_slab)``; and the sensible
     heat the heat pumps removed (``q_cool_kw``). Means per IECC edition and over all houses.
     """
-    from pvcosim.plan import data_minute
+    from pvcosim.timebase import data_minute
 
     s = _scenario(seed, warmup_min, prewarm_days)
     pool, weather = _pool_and_weather(s)
@@ -254,7 +255,7 @@ def shed(
     end in the two hours after ``start_hour`` are given for comparison, and the eq (1)-(2)
     estimate of an off time from mid-band, 1 / (8 Nmax X) h at run-time fraction X.
     """
-    from pvcosim.plan import data_minute
+    from pvcosim.timebase import data_minute
 
     res = {"seed": seed, "warmup_min": warmup_min, "start_hours": {}}
     res["prewarm_days"] = _scenario(seed, warmup_min, prewarm_days)["houses"].get("prewarm_days", 0)
@@ -387,7 +388,7 @@ def cost(reps: int = 5) -> dict:
     """
     import time
 
-    from pvcosim.plan import data_minute
+    from pvcosim.timebase import data_minute
 
     best_pool = best_fmu = float("inf")
     for _ in range(reps):

@@ -42,7 +42,8 @@ SETPOINT_C = 23.0
 def _pools(model: str, seed: int, n: int):
     from pvcosim import scenario as S
     from pvcosim.houses.pool import HousePool
-    from pvcosim.plan import data_span, house_bus_of, minute_bounds
+    from pvcosim.plan import house_bus_of
+    from pvcosim.timebase import data_span, minute_bounds
     from pvcosim.weather.sources import load_weather
 
     over = {"run.seed": seed, "houses.model": "rc" if model == "rc_fixed" else model}
@@ -60,7 +61,7 @@ def _pools(model: str, seed: int, n: int):
 def compare(model: str, seed: int, n: int, shed_hour: float = 18.0) -> dict:
     """One engine, one seed: the day's measures (see the module)."""
     from pvcosim.houses.cycling import fit_nmax, hourly_cycles_and_runtime
-    from pvcosim.plan import data_minute
+    from pvcosim.timebase import data_minute
 
     t0 = time.perf_counter()
     s, base, shed, weather, b = _pools(model, seed, n)

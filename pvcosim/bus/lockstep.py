@@ -6,14 +6,15 @@ orchestrator waits for; host and pid ride in the token's key). The orchestrator 
 steps (their weather, a block at a time, and ``ctl/tick`` where needed); a participant steps
 step k once k is released and it holds every input it needs for step k, calls the model's
 ``step``, publishes the outputs stamped with k, and reports its progress at the end of each
-block (:meth:`~pvcosim.plan.Plan.reports_at`) or when a second passed since its last report.
+block (:meth:`~pvcosim.schedule.Schedule.reports_at`) or when a second passed since its last report.
 Which step of an input is needed follows the stage schedule: an input produced in an earlier
 stage is taken from step k, one produced in the same or a later stage from step k-1 (the
 paper's loose coupling, where the controller's commands of step k take effect at step k+1).
 So the stages order the steps through their data: the grid's step of k waits for the pools' and
 PV's outputs of k, the pools' step of k+1 for the controller's commands of k. A simulator outside
-any feedback loop (:attr:`~pvcosim.plan.Plan.batched_kinds`) holds its outputs and publishes them
-a block at a time (at the block's end, when it reports, and before it waits for inputs).
+any feedback loop (:attr:`~pvcosim.schedule.Schedule.batched_kinds`) holds its outputs and
+publishes them a block at a time (at the block's end, when it reports, and before it waits for
+inputs).
 
 What a kind consumes is declared once (:func:`pvcosim.interfaces.inputs_of`); :func:`input_lags`
 turns it into the step of each input.
@@ -31,7 +32,8 @@ from pvcosim import interfaces
 from pvcosim.bus import resend, schema, topics
 from pvcosim.bus.transport import TRACE, Bus
 from pvcosim.errors import BusError, StepError
-from pvcosim.plan import IDLE_REPORT_S, Plan
+from pvcosim.plan import Plan
+from pvcosim.schedule import IDLE_REPORT_S
 
 log = logging.getLogger("pvcosim")
 
@@ -50,7 +52,7 @@ class Participant:
     What a ``kind`` consumes and publishes is declared once, in :mod:`pvcosim.interfaces`
     (:func:`~pvcosim.interfaces.inputs_of`, :data:`~pvcosim.interfaces.OUTPUTS`); the loop
     subscribes to those inputs and hands them over. ``step(k, inputs)`` advances step ``k``
-    (seconds ``[k, k + 1) * plan.step_s`` from the scenario's minute 0), receives
+    (seconds ``[k, k + 1) * plan.clock.step_s`` from the scenario's minute 0), receives
     ``inputs[topic][sender] -> message`` (``None`` for a lagged input at the first step) and
     returns ``{topic: payload}`` to publish.
     """
@@ -98,10 +100,10 @@ def input_lags(plan: Plan, kind: str) -> list[tuple[str, str, int]]:
     An input produced in an earlier stage than the consumer's has lag 0; one produced in the
     same or a later stage has lag 1. Observers (no stage) take everything at lag 0.
     """
-    my_stage = plan.stage_of(kind)
+    my_stage = plan.schedule.stage_of(kind)
     out = []
     for topic, producer_kind in interfaces.inputs_of(plan.scenario, kind):
-        p_stage = plan.stage_of(producer_kind)
+        p_stage = plan.schedule.stage_of(producer_kind)
         same_step = my_stage is None or (p_stage is not None and p_stage < my_stage)
         for sender in plan.names_of(producer_kind):
             out.append((topic, sender, 0 if same_step else 1))
@@ -130,7 +132,7 @@ def inputs_at(
 
 def needed_inputs(plan: Plan, kind: str, step: int) -> list[tuple[str, str, int | None]]:
     """``(topic, sender, step or None)`` of every input a ``kind`` needs at ``step``."""
-    return inputs_at(input_lags(plan, kind), step, plan.first_step)
+    return inputs_at(input_lags(plan, kind), step, plan.clock.first_step)
 
 
 class ParticipantLoop:
@@ -152,27 +154,28 @@ class ParticipantLoop:
         self.timeout_s = timeout_s
         self.store: dict[tuple[str, str], dict[int, Any]] = {}
         self.lags = input_lags(plan, model.kind)
-        self.next_step = plan.first_step
-        self.last_step = plan.last_step
+        self.next_step = plan.clock.first_step
+        self.last_step = plan.clock.last_step
         self.wants_tick = needs_release(plan, model.kind)
         # No producer can be further ahead than the orchestrator releases (see Orchestrator).
-        self.check = schema.InboundCheck(plan, model.kind, ahead_steps=plan.ahead_steps)
-        # Outputs held to go a block at a time (Plan.batched_kinds): (first step, {topic:
+        self.check = schema.InboundCheck(plan, model.kind, ahead_steps=plan.schedule.ahead_steps)
+        # Outputs held to go a block at a time (Schedule.batched_kinds): (first step, {topic:
         # [payload of each step since]}).
-        self.batched = model.kind in plan.batched_kinds
+        self.batched = model.kind in plan.schedule.batched_kinds
         # Only a model with a prepare() of its own is handed its early inputs.
         self.prepares = type(model).prepare is not Participant.prepare
         self.held: tuple[int, dict[str, list[dict[str, Any]]]] | None = None
         self.compute_s = 0.0  # since the last report
         self.reported_at = time.monotonic()
-        self.reported = plan.start_stepping - 1  # the last step reported
+        self.reported = plan.checkpoints.start_stepping - 1  # the last step reported
         # Without ticks the same-step inputs do the releasing (see needs_release).
-        self.released = plan.first_step - 1 if self.wants_tick else self.last_step
+        self.released = plan.clock.first_step - 1 if self.wants_tick else self.last_step
         self.puller = resend.Puller(
-            lambda key, step: self.bus.pull(key, step), after_s=resend.PULL_AFTER_S + plan.slot_s
+            lambda key, step: self.bus.pull(key, step),
+            after_s=resend.PULL_AFTER_S + plan.clock.slot_s,
         )
-        if plan.resume_step is not None:
-            self._resume(plan.resume_step)
+        if plan.checkpoints.resume_step is not None:
+            self._resume(plan.checkpoints.resume_step)
 
     def _resume(self, k: int) -> None:
         """Start after the checkpoint of step ``k``: the model's state, and the inputs of
@@ -180,9 +183,11 @@ class ParticipantLoop:
         against the digest ``COMPLETE.json`` records before it is unpickled."""
         from pvcosim import checkpoint
 
-        info = checkpoint.read_complete(self.plan.checkpoint_dir, k)
+        info = checkpoint.read_complete(self.plan.checkpoints.checkpoint_dir, k)
         names = [n for n, kind in info["kinds"].items() if kind == self.model.kind]
-        saved = [checkpoint.load(self.plan.checkpoint_dir, k, n, info) for n in sorted(names)]
+        saved = [
+            checkpoint.load(self.plan.checkpoints.checkpoint_dir, k, n, info) for n in sorted(names)
+        ]
         self.model.restore_state([f["state"] for f in saved])
         for (topic, sender), msg in (saved[0]["inputs"] if saved else {}).items():
             self.store.setdefault((topic, sender), {})[k] = msg
@@ -196,8 +201,8 @@ class ParticipantLoop:
         from pvcosim import checkpoint
 
         lagged = {(t, s): inputs[t][s] for t, s, lag in self.lags if lag == 1}
-        checkpoint.save_state(self.plan.checkpoint_dir, k, self.model.name, self.model.kind,
-                              self.model.checkpoint_state(), lagged)  # fmt: skip
+        checkpoint.save_state(self.plan.checkpoints.checkpoint_dir, k, self.model.name,
+                              self.model.kind, self.model.checkpoint_state(), lagged)  # fmt: skip
 
     def wire(self) -> None:
         run = self.plan.run_id
@@ -239,7 +244,7 @@ class ParticipantLoop:
             raise BusError("the router left the run")
 
     def _missing(self, step: int) -> list[tuple[str, str, int]]:
-        need = inputs_at(self.lags, step, self.plan.first_step)
+        need = inputs_at(self.lags, step, self.plan.clock.first_step)
         return [
             (t, s, m) for t, s, m in need if m is not None and m not in self.store.get((t, s), {})
         ]
@@ -251,7 +256,7 @@ class ParticipantLoop:
         wanted = [
             (topics.data(run, t, s), m)
             for t, s, m in self._missing(self.next_step)
-            if self.plan.produces_at(s, m)
+            if self.plan.schedule.produces_at(s, m)
         ]
         if started:  # before, the others may still be joining
             resend.log_asks(log, self.model.name, wanted, now - self.puller.wait_began)
@@ -266,22 +271,22 @@ class ParticipantLoop:
             complete = True
             # Every step's inputs, also of a step this one does not act at (the controller
             # between its periods): it goes through the steps in order like every other.
-            for t, s, m in inputs_at(self.lags, k, self.plan.first_step):
-                if m is None or not self.plan.produces_at(s, m):
+            for t, s, m in inputs_at(self.lags, k, self.plan.clock.first_step):
+                if m is None or not self.plan.schedule.produces_at(s, m):
                     inputs.setdefault(t, {})[s] = None  # before the run, or not sent at m
                 elif (msg := self.store.get((t, s), {}).get(m)) is not None:
                     inputs.setdefault(t, {})[s] = msg
                 else:
                     complete = False  # an input of k is still missing
             if not complete:
-                if self.prepares and self.plan.acts_at(self.model.kind, k):
+                if self.prepares and self.plan.schedule.acts_at(self.model.kind, k):
                     self._prepare(k, inputs)
                 return stepped
-            if self.plan.saves_checkpoint(k - 1):
+            if self.plan.checkpoints.saves_checkpoint(k - 1):
                 self._save_checkpoint(k - 1, inputs)
-            if self.plan.acts_at(self.model.kind, k):
+            if self.plan.schedule.acts_at(self.model.kind, k):
                 self._step(k, inputs)
-            elif self.plan.reports_at(k, time.monotonic() - self.reported_at):
+            elif self.plan.schedule.reports_at(k, time.monotonic() - self.reported_at):
                 self.report(k)  # not a step this one acts at: its inputs are in, nothing to do
             # Keep only what a later step can still ask for (lags are 0 or 1).
             for series in self.store.values():
@@ -324,7 +329,9 @@ class ParticipantLoop:
         try:
             self.model.prepare(step, inputs)
         except Exception as exc:
-            detail = f"{self.model.name}: prepare failed at {self.plan.step_text(step)}: {exc}"
+            detail = (
+                f"{self.model.name}: prepare failed at {self.plan.clock.step_text(step)}: {exc}"
+            )
             log.error("%s\n%s", detail, traceback.format_exc())
             raise self.fail(step, detail) from exc
         self.compute_s += time.perf_counter() - t0
@@ -341,7 +348,7 @@ class ParticipantLoop:
             log.error("%s\n%s", detail, traceback.format_exc())
             raise self.fail(step, detail) from exc
         except Exception as exc:
-            detail = f"{self.model.name}: step failed at {self.plan.step_text(step)}: {exc}"
+            detail = f"{self.model.name}: step failed at {self.plan.clock.step_text(step)}: {exc}"
             log.error("%s\n%s", detail, traceback.format_exc())
             raise self.fail(step, detail) from exc
         self.compute_s += time.perf_counter() - t0
@@ -355,14 +362,14 @@ class ParticipantLoop:
                                 f"step {step}, {sorted(self.held[1])} before")  # fmt: skip
             for topic, payload in outputs.items():
                 self.held[1][topic].append(payload)
-            if step == self.plan.block_end(step):
+            if step == self.plan.schedule.block_end(step):
                 self.send_held()
         else:
             for topic, payload in outputs.items():
                 self.bus.publish(topics.data(run, topic, self.model.name), step, payload)
             if TRACE is not None:
                 TRACE.append((time.monotonic_ns(), "published", step))
-        if self.plan.reports_at(step, time.monotonic() - self.reported_at):
+        if self.plan.schedule.reports_at(step, time.monotonic() - self.reported_at):
             self.report(step)
 
     def send_held(self) -> None:
@@ -396,13 +403,13 @@ class ParticipantLoop:
         """Step released steps until the orchestrator stops the run; returns the stop message."""
         self.wire()
         # A paced run (run.realtime) waits a slot for each release.
-        idle_s = max(3 * self.timeout_s, 30.0) + self.plan.slot_s
-        before_s = self.plan.start_wait_s(self.timeout_s)
-        backstop_s = 2 * self.timeout_s + self.plan.slot_s
+        idle_s = max(3 * self.timeout_s, 30.0) + self.plan.clock.slot_s
+        before_s = self.plan.schedule.start_wait_s(self.timeout_s)
+        backstop_s = 2 * self.timeout_s + self.plan.clock.slot_s
         since = time.monotonic()  # start of the present wait
         while True:
             # Before the first input of the run arrives, the others may still be joining.
-            first = self.plan.start_stepping
+            first = self.plan.checkpoints.start_stepping
             started = self.next_step > first or any(
                 m >= first for series in self.store.values() for m in series
             )

@@ -179,6 +179,6 @@ def log_asks(log, name: str, wanted: list[tuple[str, int]], waited_s: float) -> 
 
 def keep_steps(plan) -> int:
     """How many steps back a producer keeps its messages: as far as the slowest consumer,
-    the recorder, can be behind (:attr:`~pvcosim.plan.Plan.recorder_window`) plus the
+    the recorder, can be behind (:attr:`~pvcosim.schedule.Schedule.recorder_window`) plus the
     release ahead and a block."""
-    return plan.recorder_window + plan.ahead_steps + plan.block_steps
+    return plan.schedule.recorder_window + plan.schedule.ahead_steps + plan.schedule.block_steps

@@ -43,9 +43,9 @@ class MessageError(RuntimeError):
 #: The fields of every topic's messages, from the simulators' declaration
 #: (:data:`pvcosim.interfaces.TOPICS`): the weather of one release block on the bus
 #: (``step`` is the block's first step, ``steps`` its length, each field an array of that
-#: length: :meth:`pvcosim.plan.Plan.block_end`; a receiver checks the block whole, then takes
-#: it as one message of :data:`WEATHER` per step, :meth:`InboundCheck.messages`), then the
-#: houses of a pool, the PV, the grid, the controller's flexibility report and its commands.
+#: length: :meth:`pvcosim.schedule.Schedule.block_end`; a receiver checks the block whole, then
+#: takes it as one message of :data:`WEATHER` per step, :meth:`InboundCheck.messages`), then
+#: the houses of a pool, the PV, the grid, the controller's flexibility report and its commands.
 WEATHER_BLOCK = TOPICS["weather"].fields
 HOUSES = TOPICS["houses"].fields
 PV = TOPICS["pv"].fields
@@ -55,7 +55,7 @@ COMMANDS = TOPICS["commands"].fields
 
 #: The field of a batched message: the per-step payloads (without ``run``, ``step`` and
 #: ``sender``) of the steps ``step``, ``step + 1``, ... of one block, in order. The
-#: simulators of :attr:`pvcosim.plan.Plan.batched_kinds` send their outputs so (a message of
+#: simulators of :attr:`pvcosim.schedule.Schedule.batched_kinds` send their outputs so (a message of
 #: one step from them is taken too: an external one need not batch), the others never; a
 #: receiver checks every payload, then takes each as the message of its step.
 BATCH = "batch"
@@ -85,7 +85,7 @@ STATUS_STEP = {
     "timing_s": Field("counts"),
     "slowest": Field("str"),
     # the step's local time of day, "06:40" ("06:40:30" at sub-minute steps; "d2 06:40" from
-    # the second day on): Plan.clock_text
+    # the second day on): Clock.clock_text
     "clock": Field("str"),
 }
 STATUS_START = {
@@ -261,12 +261,12 @@ class InboundCheck:
         self.plan = plan
         self.run_id = plan.run_id
         self.ahead_steps = int(ahead_steps)
-        self.first = plan.first_step
-        self.last = plan.last_step
+        self.first = plan.clock.first_step
+        self.last = plan.clock.last_step
         self.producers: dict[str, set[str]] = {}
         for topic, producer_kind in interfaces.inputs_of(plan.scenario, kind):
             self.producers.setdefault(topic, set()).update(plan.names_of(producer_kind))
-        batched = plan.batched_kinds
+        batched = plan.schedule.batched_kinds
         self.batched = {p["name"] for p in plan.participants if p["kind"] in batched}
         feeder = feeder_of(plan.scenario)
         self.bus_ids = np.asarray(feeder.bus, dtype=np.int64)
@@ -300,7 +300,7 @@ class InboundCheck:
             if topic == "houses":
                 lengths["pool"] = len(self.pool_houses[sender][0])
             if BATCH in msg or topic == "weather":  # the rest of the plan's block
-                block = self.plan.block_end(msg["step"]) - msg["step"] + 1
+                block = self.plan.schedule.block_end(msg["step"]) - msg["step"] + 1
             if topic == "weather":
                 lengths["block"] = block
                 n = msg.get("steps")

@@ -165,8 +165,8 @@ def calibrate_loading(
         A run sets ``houses.house_peak_kw`` itself while the loading is calibrated.
     """
     from pvcosim.loading import calibrated_house_peak_kw
-    from pvcosim.plan import MIN_PER_DAY
     from pvcosim.scenario import ScenarioError, load
+    from pvcosim.timebase import MIN_PER_DAY
 
     if peak_share is None:
         return {}

@@ -41,7 +41,8 @@ from pvcosim.errors import StepError
 from pvcosim.grid import placement
 from pvcosim.houses.thermostat import HEATING
 from pvcosim.interfaces import strategy_of
-from pvcosim.plan import MIN_PER_DAY, Plan, feeder_of
+from pvcosim.plan import Plan, feeder_of
+from pvcosim.timebase import MIN_PER_DAY
 
 
 class StrategyFailure(StepError):  # noqa: N818 - reads as "the strategy's failure"
@@ -292,15 +293,15 @@ class StrategyRunner:
             house_scale=loading.house_scale,
             power_factor=self.pf,
             seed=int(s["run"]["seed"]),
-            first_minute=plan.t_s(plan.first_step) // 60,
-            last_minute=plan.t_s(plan.first_step + plan.steps) // 60,
-            record_from=plan.t_s(plan.record_from) // 60,
+            first_minute=plan.clock.t_s(plan.clock.first_step) // 60,
+            last_minute=plan.clock.t_s(plan.clock.first_step + plan.clock.steps) // 60,
+            record_from=plan.clock.t_s(plan.clock.record_from) // 60,
             start=self.weather().start(),
             options=options_of(self.name, dict(c["options"])) if strategy is None else {},
             scenario=s,
             forecast=self.forecast,
-            period_min=plan.controller_period_s // 60,
-            step_s=plan.step_s,
+            period_min=plan.schedule.controller_period_s // 60,
+            step_s=plan.clock.step_s,
         )
         try:
             self.strategy.setup(self.setup)
@@ -352,7 +353,7 @@ class StrategyRunner:
 
             s = self.plan.scenario
             self._weather = load_weather(
-                dict(s["weather"]), s["run"]["seed"], self.plan.data_span()[1]
+                dict(s["weather"]), s["run"]["seed"], self.plan.clock.data_span()[1]
             )
         return self._weather
 

@@ -26,7 +26,14 @@ from pvcosim.houses.thermostat import (
     initial_mode,
     thermostat_step,
 )
-from pvcosim.plan import MIN_PER_DAY, S_PER_DAY, data_minute, data_span, data_step, minute_bounds
+from pvcosim.timebase import (
+    MIN_PER_DAY,
+    S_PER_DAY,
+    data_minute,
+    data_span,
+    data_step,
+    minute_bounds,
+)
 
 # Weather fields the house FMU takes (the names of the weather message and of its inputs): the
 # sun position for the per-facade window and wall gains, the ground temperature for the slab.

@@ -77,7 +77,7 @@ def run_scenario(
     external += [p["name"] for p in plan.participants if p.get("device")]
     out.mkdir(parents=True, exist_ok=True)
     clear_earlier_run(out)
-    if plan.checkpoint_every:
+    if plan.checkpoints.checkpoint_every:
         plan.data["checkpoint_dir"] = str(out / "checkpoints")
     return _launch(plan, out, router, log_level, timeout_s, progress, external, web)
 
@@ -93,7 +93,7 @@ def _launch(plan, out: Path, router: str, log_level: str, timeout_s: float, prog
     try:
         try:
             plan.save(plan_path)
-            if plan.resume_step is None:  # a resumed run's manifest holds its history
+            if plan.checkpoints.resume_step is None:  # a resumed run's manifest holds its history
                 write_first_manifest(out, plan)
         except OSError as exc:
             raise LaunchError(

@@ -109,7 +109,9 @@ def _progress_start(plan) -> _dt.datetime | None:
     day = start_date(dict(plan.scenario["weather"]))
     if day is None:
         return None
-    return _dt.datetime.fromisoformat(day) + _dt.timedelta(seconds=plan.t_s(plan.first_step))
+    return _dt.datetime.fromisoformat(day) + _dt.timedelta(
+        seconds=plan.clock.t_s(plan.clock.first_step)
+    )
 
 
 class Watch:
@@ -168,7 +170,7 @@ class Watch:
         self.heard = time.monotonic()
         self.started = True
         if msg.get("event") == "step":
-            self.steps_done = int(msg["step"]) - self.plan.first_step + 1
+            self.steps_done = int(msg["step"]) - self.plan.clock.first_step + 1
             bar.update(self.steps_done, float(msg["wall_s"]))
 
     def _exited(self) -> str | None:
@@ -242,8 +244,10 @@ class Watch:
             # The orchestrator names a silent participant after timeout_s and stops the
             # run; silent itself for longer (and before the services' own backstop, 2x
             # the timeout), it is the cause. Before minute 0 it waits for the joins.
-            limit = 1.5 * self.timeout_s + (0.0 if self.started else self.plan.join_timeout_s)
-            limit += self.plan.slot_s  # a paced run's orchestrator waits a slot a step
+            limit = 1.5 * self.timeout_s + (
+                0.0 if self.started else self.plan.schedule.join_timeout_s
+            )
+            limit += self.plan.clock.slot_s  # a paced run's orchestrator waits a slot a step
             silent = time.monotonic() - self.heard
             # (a stopped router explains the silence: the services go on without it)
             if self.failure is None and silent > limit and self._router_stopped() is None:
@@ -313,7 +317,9 @@ def supervise(
     """
     children: list[Child] = []
     router_child: RouterChild | None = None
-    bar = Progress(plan.steps, enabled=progress, start=_progress_start(plan), step_s=plan.step_s)
+    bar = Progress(
+        plan.clock.steps, enabled=progress, start=_progress_start(plan), step_s=plan.clock.step_s
+    )
     watch: Watch | None = None
     failure: str | None = None
     interrupted: signal.Signals | None = None
@@ -452,4 +458,5 @@ def where(plan: Plan, steps_done: int) -> str:
     """Where the run was, as the launcher saw it (the orchestrator's step lines)."""
     if steps_done <= 0:
         return "before the first step was completed"
-    return f"after {plan.step_text(plan.first_step + steps_done - 1)} (the last one completed)"
+    last = plan.clock.first_step + steps_done - 1
+    return f"after {plan.clock.step_text(last)} (the last one completed)"

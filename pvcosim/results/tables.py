@@ -23,7 +23,7 @@ import pyarrow.compute  # noqa: F401 - used as pa.compute
 import pyarrow.ipc  # noqa: F401 - imported here, not lazily at the first minute
 import pyarrow.parquet as pq
 
-from pvcosim.plan import MIN_PER_DAY
+from pvcosim.timebase import MIN_PER_DAY
 
 TABLES = ("bus", "house", "system")
 

@@ -31,10 +31,10 @@ from typing import Any
 import numpy as np
 
 from pvcosim.monitor import drain
-from pvcosim.plan import steps_in
 
 # ANSI C84.1 range A at the service entrance [p.u.]: the recorder's, which its metrics use
 from pvcosim.results.metrics import ANSI_HIGH_PU, ANSI_LOW_PU
+from pvcosim.timebase import steps_in
 
 #: Rows kept per series (the oldest go beyond): two days of minutes.
 KEEP_ROWS = 2 * 1440

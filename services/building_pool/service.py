@@ -2,7 +2,7 @@
 
 Each step k: take the weather of k and the controller's commands of k-1 (none where the
 strategy is ``"none"``, or the controller did not act at k-1:
-:func:`pvcosim.interfaces.inputs_of`, :meth:`pvcosim.plan.Plan.acts_at`), step the pool's
+:func:`pvcosim.interfaces.inputs_of`, :meth:`pvcosim.schedule.Schedule.acts_at`), step the pool's
 houses (:class:`pvcosim.houses.pool.HousePool`) and publish their state. A pool may hold any
 subset of the houses; every random draw is keyed by (seed, house id), so a house behaves the
 same in whichever pool or host it runs.
@@ -25,7 +25,7 @@ class BuildingPool(Participant):
             self.plan.scenario,
             self.spec["houses"],
             self.plan.house_bus,
-            prewarm=self.plan.resume_step is None,
+            prewarm=self.plan.checkpoints.resume_step is None,
         )
 
     def step(self, k, inputs):

@@ -43,7 +43,7 @@ class ControllerService(Participant):
 
     def step(self, k, inputs):
         # the minute that ends with step k: the strategy's clock (at 60-s steps, k itself)
-        minute = self.plan.t_s(k + 1) // 60 - 1
+        minute = self.plan.clock.t_s(k + 1) // 60 - 1
         view, self.view = self.view, None
         if any(m is None for m in inputs["houses"].values()):
             # A lagged input (fully parallel schedule) at the first minute: nothing to sort.

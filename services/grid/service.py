@@ -84,7 +84,7 @@ class GridService(Participant):
             tol_kva=self.cfg["tolerance_kva"],
             max_iter=self.cfg["max_iterations"],
         )
-        res.raise_if_failed(f"grid power flow at {self.plan.step_text(k)}")
+        res.raise_if_failed(f"grid power flow at {self.plan.clock.step_text(k)}")
         return res
 
     def step(self, k, inputs):
@@ -114,7 +114,7 @@ class GridService(Participant):
                 self.tap,
                 self.out_of_band_s,
                 self.busy_s,
-                float(self.plan.step_s),
+                float(self.plan.clock.step_s),
                 setpoint_pu=self.svr["setpoint_pu"],
                 deadband_pu=self.svr["deadband_pu"],
                 max_steps=self.svr["max_steps_per_move"],

@@ -28,7 +28,7 @@ def _options(parser: argparse.ArgumentParser) -> None:
 def orchestrate(args: argparse.Namespace, plan: Plan, weather: Weather) -> int:
     """Run the plan on the bus and stop the run however it ends; the exit code."""
     with service_bus(args, plan) as bus:
-        join_s = plan.join_timeout_s if args.join_timeout is None else args.join_timeout
+        join_s = plan.schedule.join_timeout_s if args.join_timeout is None else args.join_timeout
         orch = Orchestrator(bus, plan, weather, args.timeout, join_s)
         try:
             wall = orch.run()
@@ -40,14 +40,14 @@ def orchestrate(args: argparse.Namespace, plan: Plan, weather: Weather) -> int:
             orch.stop(False, f"orchestrator stopped: {type(exc).__name__} {exc}", grace_s=1.0)
             raise
         orch.stop(True, "completed", wall)
-        log.info("run completed: %d steps in %.2f s", plan.steps, wall)
+        log.info("run completed: %d steps in %.2f s", plan.clock.steps, wall)
     return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     args, plan = start_service("pvcosim-orchestrator", argv, _options)
     s = plan.scenario
-    weather = load_weather(dict(s["weather"]), s["run"]["seed"], plan.data_span()[1])
+    weather = load_weather(dict(s["weather"]), s["run"]["seed"], plan.clock.data_span()[1])
     return exit_code(args, lambda: orchestrate(args, plan, weather))
 
 

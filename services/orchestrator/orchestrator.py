@@ -10,7 +10,7 @@ the pools' and PV's, and the pools' step of k+1 follows the controller's command
 reports at the end of each block. The orchestrator keeps the release at most
 ``schedule.lookahead_min`` steps and one block beyond the last step every simulator has
 reported (rounded up to a block's end; more blocks where simulators send theirs a block at a time,
-``Plan.release_ahead_steps``), and the recorder at most ``Plan.recorder_window``
+``Schedule.release_ahead_steps``), and the recorder at most ``Schedule.recorder_window``
 steps behind; it publishes ``ctl/status`` once a block.
 
 A participant that reports an error, whose token vanishes (process died, host lost) or that
@@ -36,7 +36,8 @@ from pvcosim.bus.security import ROUTER
 from pvcosim.bus.transport import Bus
 from pvcosim.errors import BusError
 from pvcosim.interfaces import WEATHER_FIELDS
-from pvcosim.plan import Plan, data_step
+from pvcosim.plan import Plan
+from pvcosim.timebase import data_step
 from pvcosim.weather.series import Weather
 from pvcosim.weather.steps import weather_at_steps
 
@@ -93,12 +94,12 @@ class Orchestrator:
         }
         self.gone: set[str] = set()
         # Simulators (everyone with a stage); the recorder is an observer.
-        stages = {n: plan.stage_of(self.kind_of[n]) for n in self.expected}
+        stages = {n: plan.schedule.stage_of(self.kind_of[n]) for n in self.expected}
         self.stage_of = {n: st for n, st in stages.items() if st is not None}
         self.simulators = list(self.stage_of)
         # ctl/tick only when a simulator has no same-step input to release it.
         self.send_ticks = any(needs_release(plan, self.kind_of[n]) for n in self.simulators)
-        start = plan.start_stepping  # first_step, or after the checkpoint resumed from
+        start = plan.checkpoints.start_stepping  # first_step, or after the checkpoint resumed from
         self.reported = {n: start - 1 for n in self.simulators}
         #: Each simulator's compute time per step over its last report's steps [s].
         self.timing_s: dict[str, float] = {}
@@ -115,7 +116,7 @@ class Orchestrator:
     def _where(self) -> str:
         if self.step is None:
             return "before the first step"
-        return f"at {self.plan.step_text(self.step)}"
+        return f"at {self.plan.clock.step_text(self.step)}"
 
     def _event(self, tag: str, key: str, msg: Any) -> None:
         if tag == "alive":
@@ -210,7 +211,7 @@ class Orchestrator:
         roster = [self.members[self.bus.name]] + [self.members[n] for n in self.expected]
         self.bus.publish(
             topics.status(self.plan.run_id),
-            self.plan.start_stepping,
+            self.plan.checkpoints.start_stepping,
             {"event": "start", "roster": roster, "weather_source": self.weather.source},
         )
 
@@ -218,13 +219,13 @@ class Orchestrator:
         """Publish the weather of every block up to the one that holds ``upto`` (one message
         a block), and their release when a simulator waits for ``ctl/tick``."""
         run = self.plan.run_id
-        upto = min(upto, self.plan.last_step)
+        upto = min(upto, self.plan.clock.last_step)
         if upto <= self.released:
             return
         while self.released < upto:
             k0 = self.released + 1
-            k1 = self.plan.block_end(k0)
-            step_s = self.plan.step_s
+            k1 = self.plan.schedule.block_end(k0)
+            step_s = self.plan.clock.step_s
             d = [data_step(k, step_s) for k in range(k0, k1 + 1)]
             # the weather at the run's step (pvcosim.weather.steps.weather_at_steps; at 60 s
             # the minute arrays themselves)
@@ -261,7 +262,7 @@ class Orchestrator:
         )
         # The recorder may lag, but only so far.
         self._wait(
-            lambda: self.recorded >= k - self.plan.recorder_window,
+            lambda: self.recorded >= k - self.plan.schedule.recorder_window,
             lambda: f"recorder fell behind (last recorded step {self.recorded}) and sent nothing",
             self.timeout_s,
         )
@@ -287,11 +288,11 @@ class Orchestrator:
         ``run.realtime_tolerance_s`` stops the run.
         """
         plan = self.plan
-        slot, tol = plan.slot_s, plan.realtime_tolerance_s
+        slot, tol = plan.clock.slot_s, plan.clock.realtime_tolerance_s
         t_start = self.t0 = time.monotonic()
-        paced_from = max(plan.record_from, plan.start_stepping)
+        paced_from = max(plan.clock.record_from, plan.checkpoints.start_stepping)
         t0 = t_start
-        for k in range(plan.start_stepping, plan.last_step + 1):
+        for k in range(plan.checkpoints.start_stepping, plan.clock.last_step + 1):
             if k == paced_from:
                 t0 = time.monotonic()
             begins = t0 + (k - paced_from) * slot if k >= paced_from else time.monotonic()
@@ -300,17 +301,17 @@ class Orchestrator:
             self.release(k)
             self.await_step(k)
             done = time.monotonic()
-            if plan.saves_checkpoint(k - 1):
+            if plan.checkpoints.saves_checkpoint(k - 1):
                 self.checkpoints_due.append(k - 1)
             self.mark_checkpoints()
-            if k < paced_from - 1 and (k - plan.start_stepping) % 60:
+            if k < paced_from - 1 and (k - plan.checkpoints.start_stepping) % 60:
                 continue  # the warm-up: a status every 60 steps
             timing = dict(self.timing_s)
             status = {
-                "event": "step", "last_step": plan.last_step, "wall_s": done - t_start,
+                "event": "step", "last_step": plan.clock.last_step, "wall_s": done - t_start,
                 "wall_s_per_step": done - released, "timing_s": timing,
                 "slowest": max(timing, key=timing.get, default=""),
-                "clock": plan.clock_text(k),
+                "clock": plan.clock.clock_text(k),
             }  # fmt: skip
             if k >= paced_from:
                 lag = done - (begins + slot)
@@ -318,8 +319,8 @@ class Orchestrator:
             self.bus.publish(topics.status(plan.run_id), k, status)
             if k >= paced_from and lag > tol:
                 raise RunAborted(
-                    f"the run fell behind the wall clock: {plan.step_text(k)} ended "
-                    f"{lag:.3f} s after its slot (run.realtime = {plan.realtime:g}, slots of "
+                    f"the run fell behind the wall clock: {plan.clock.step_text(k)} ended "
+                    f"{lag:.3f} s after its slot (run.realtime = {plan.clock.realtime:g}, slots of "
                     f"{slot:g} s; run.realtime_tolerance_s = {tol:g} s); compute per step: "
                     f"{self.slowest_text(timing)}"
                 )
@@ -337,19 +338,21 @@ class Orchestrator:
         [s]."""
         self.wire()
         self.join()
-        if self.plan.realtime > 0:
+        if self.plan.clock.realtime > 0:
             return self.run_paced()
         t0 = self.t0 = time.monotonic()
-        last = self.plan.last_step
-        start = self.plan.start_stepping
-        self.release(start - 1 + self.plan.release_ahead_steps)
+        last = self.plan.clock.last_step
+        start = self.plan.checkpoints.start_stepping
+        self.release(start - 1 + self.plan.schedule.release_ahead_steps)
         t_prev = t0
         k = start
         while k <= last:
-            end = self.plan.block_end(k)
+            end = self.plan.schedule.block_end(k)
             self.await_step(end)
-            self.release(end + self.plan.release_ahead_steps)
-            self.checkpoints_due += [c for c in range(k - 1, end) if self.plan.saves_checkpoint(c)]
+            self.release(end + self.plan.schedule.release_ahead_steps)
+            self.checkpoints_due += [
+                c for c in range(k - 1, end) if self.plan.checkpoints.saves_checkpoint(c)
+            ]
             self.mark_checkpoints()
             now = time.monotonic()
             timing = dict(self.timing_s)
@@ -364,7 +367,7 @@ class Orchestrator:
                     "wall_s_per_step": (now - t_prev) / (end - k + 1),
                     "timing_s": timing,
                     "slowest": slowest,
-                    "clock": self.plan.clock_text(end),
+                    "clock": self.plan.clock.clock_text(end),
                 },
             )
             t_prev = now
@@ -375,7 +378,7 @@ class Orchestrator:
     def finish(self) -> None:
         """After the last step: wait for the recorder to confirm it, mark what checkpoints
         are left complete."""
-        last = self.plan.last_step
+        last = self.plan.clock.last_step
         self._wait(
             lambda: self.recorded >= last,
             lambda: f"recorder did not confirm the last step {last} (at {self.recorded})",
@@ -400,14 +403,14 @@ class Orchestrator:
             if self.recorded < c + 1 or any(self.reported[n] < c + 1 for n in self.simulators):
                 continue
             self.checkpoints_due.remove(c)
-            d = checkpoint.step_dir(self.plan.checkpoint_dir, c)
+            d = checkpoint.step_dir(self.plan.checkpoints.checkpoint_dir, c)
             missing = [n for n in kinds if not (d / f"{n}.pkl").is_file()]
             if missing:
                 log.warning("checkpoint of step %d incomplete: no state of %s", c, missing)
                 continue
             pools = {p["name"]: p["houses"] for p in self.plan.participants if "houses" in p}
             try:
-                checkpoint.mark_complete(self.plan.checkpoint_dir, c, {
+                checkpoint.mark_complete(self.plan.checkpoints.checkpoint_dir, c, {
                     "run_id": self.plan.run_id, "kinds": kinds, "pools": pools,
                     "wall_s": self.wall_s(),
                 })  # fmt: skip
@@ -419,7 +422,7 @@ class Orchestrator:
     def wall_s(self) -> float:
         """The lockstep wall time so far [s], a resumed run's earlier parts up to its
         checkpoint included (what ``COMPLETE.json`` records as ``wall_s``)."""
-        before = self.plan.resume_wall_s or 0.0
+        before = self.plan.checkpoints.resume_wall_s or 0.0
         return before + (0.0 if self.t0 is None else time.monotonic() - self.t0)
 
     def stop(self, ok: bool, reason: str, wall_s: float | None = None, grace_s: float = 5.0):
@@ -429,7 +432,7 @@ class Orchestrator:
         message, so the orchestrator stays until the others have gone: none of them can take
         the end of a good run for the orchestrator dying.
         """
-        step = self.step if self.step is not None else self.plan.first_step
+        step = self.step if self.step is not None else self.plan.clock.first_step
         self.bus.publish(
             topics.stop(self.plan.run_id),
             step,

@@ -33,10 +33,12 @@ from pvcosim.bus.schema import gather_houses
 from pvcosim.bus.transport import Bus
 from pvcosim.errors import BusError
 from pvcosim.interfaces import FLEX_KW, INPUTS, TOPICS
-from pvcosim.plan import IDLE_REPORT_S, S_PER_DAY, Plan
+from pvcosim.plan import Plan
 from pvcosim.results.files import LagLog, read_manifest, write_json, write_manifest
 from pvcosim.results.metrics import DailyMetrics, Metrics
 from pvcosim.results.tables import TableWriter, cut_tables_after, finalize_tables
+from pvcosim.schedule import IDLE_REPORT_S
+from pvcosim.timebase import S_PER_DAY
 
 log = logging.getLogger("pvcosim.recorder")
 
@@ -178,20 +180,24 @@ class Recorder:
         #: record.every_s: a row every so many seconds (0: every step)
         self.every_s = int(plan.scenario.get("record", {}).get("every_s", 0))
         self.pending: dict[int, dict[tuple[str, str], dict]] = {}
-        self.next_step = plan.first_step
+        self.next_step = plan.clock.first_step
         self.stop_seen: dict[str, Any] | None = None  # a stop that came after an own error
         self.write_error: str | None = None
-        self.check = schema.InboundCheck(plan, "recorder", plan.recorder_window + plan.ahead_steps)
+        self.check = schema.InboundCheck(
+            plan, "recorder", plan.schedule.recorder_window + plan.schedule.ahead_steps
+        )
         self.reported_at = time.monotonic()
-        self.written = plan.first_step - 1  # the last step in the files (and reported)
+        self.written = plan.clock.first_step - 1  # the last step in the files (and reported)
         self.whole_step = DeferredExit()
         self.whole_step.install()
         self.status_sub = None
         self.record_names: list[str] | None = None
         self.writers = {t: TableWriter(self.out, t) for t in ("bus", "house", "system")}
-        self.daily = DailyMetrics(self.out / "days.csv", plan.step_s)
+        self.daily = DailyMetrics(self.out / "days.csv", plan.clock.step_s)
         #: a paced run's lag per step (realtime.csv; results.LagLog)
-        self.lags = LagLog(self.out / "realtime.csv", plan.step_s) if plan.realtime else None
+        self.lags = (
+            LagLog(self.out / "realtime.csv", plan.clock.step_s) if plan.clock.realtime else None
+        )
         self.day: int | None = None  # the day being recorded (t_s // 86400)
         #: A resumed recorder's cut, ``(t_s, day)``, not made yet (:meth:`_take_up_tables`).
         self.cut_after: tuple[int, int | None] | None = None
@@ -207,10 +213,12 @@ class Recorder:
                 if sc["houses"]["hvac_mode"] == "auto"
                 else None
             ),
-            step_s=plan.step_s,
+            step_s=plan.clock.step_s,
         )
-        if plan.resume_step is not None:
-            self._resume(plan.resume_step)  # may replace the writers, metrics and the day
+        if plan.checkpoints.resume_step is not None:
+            self._resume(
+                plan.checkpoints.resume_step
+            )  # may replace the writers, metrics and the day
             return
         (self.out / "realtime.csv").unlink(missing_ok=True)  # of an earlier run
         self.manifest: dict[str, Any] = {
@@ -236,7 +244,9 @@ class Recorder:
 
         state = {"metrics": self.metrics, "daily": self.daily, "day": self.day,
                  "record_names": self.record_names}  # fmt: skip
-        checkpoint.save_state(self.plan.checkpoint_dir, k, self.bus.name, "recorder", state)
+        checkpoint.save_state(
+            self.plan.checkpoints.checkpoint_dir, k, self.bus.name, "recorder", state
+        )
 
     def _resume(self, k: int) -> None:
         """Take up the checkpoint of step ``k``: the metrics of then, the manifest kept (with
@@ -248,8 +258,10 @@ class Recorder:
         from pvcosim import checkpoint
 
         try:
-            info = checkpoint.read_complete(self.plan.checkpoint_dir, k)
-            saved = checkpoint.load(self.plan.checkpoint_dir, k, self.bus.name, info)["state"]
+            info = checkpoint.read_complete(self.plan.checkpoints.checkpoint_dir, k)
+            saved = checkpoint.load(self.plan.checkpoints.checkpoint_dir, k, self.bus.name, info)[
+                "state"
+            ]
         except checkpoint.CheckpointError as exc:  # before the tables are touched
             raise BusError(f"{self.bus.name}: cannot resume: {exc}") from None
         self.metrics, self.daily, self.day = saved["metrics"], saved["daily"], saved["day"]
@@ -259,7 +271,7 @@ class Recorder:
             self.manifest = read_manifest(self.out)
         except (OSError, ValueError) as exc:
             raise BusError(f"{self.bus.name}: cannot resume in {self.out}: {exc}") from None
-        self.cut_after = (self.plan.t_s(k), self.day)
+        self.cut_after = (self.plan.clock.t_s(k), self.day)
         self.next_step = k + 1
         self.written = k
         self.manifest.setdefault("resumed", []).append(
@@ -294,7 +306,11 @@ class Recorder:
         # one's critical path: no Python wakes per message while the simulators step). Their
         # number is bounded: the orchestrator releases at most the window and the lookahead
         # beyond the recorder's last report, one message a step (or a block) per sender.
-        span = self.plan.recorder_window + self.plan.ahead_steps + self.plan.block_steps
+        span = (
+            self.plan.schedule.recorder_window
+            + self.plan.schedule.ahead_steps
+            + self.plan.schedule.block_steps
+        )
         for topic, kind in sorted(set(INPUTS["recorder"])):
             capacity = 2 * span * max(1, len(self.plan.names_of(kind)))
             self.bus.subscribe_fifo(topics.data_all(run, topic), "data", capacity)
@@ -320,10 +336,10 @@ class Recorder:
         flex = next(iter(by_topic.get("flex", {}).values()), None)
         weather = by_topic["weather"]["orchestrator"]
         houses = gather_houses(by_topic["houses"])
-        if k < self.plan.record_from:  # warm-up: not recorded, only the state carried on
+        if k < self.plan.clock.record_from:  # warm-up: not recorded, only the state carried on
             self.metrics.prime(houses)
             return
-        t_s = self.plan.t_s(k)
+        t_s = self.plan.clock.t_s(k)
         minute = t_s // 60  # the minute the step starts in
         day = t_s // S_PER_DAY
         if day != self.day:  # a new day: the last one's streams become its Parquet files
@@ -359,7 +375,7 @@ class Recorder:
         """What the recorder holds of step ``k`` before it writes it: every input, less the
         outputs of a simulator that does not act at ``k`` (the controller between its
         periods)."""
-        return {(t, s) for t, s in self.expected if self.plan.produces_at(s, k)}
+        return {(t, s) for t, s in self.expected if self.plan.schedule.produces_at(s, k)}
 
     def _drain(self, report: bool = True) -> None:
         """Record every complete step in order. A SIGTERM waits until the step in hand is
@@ -373,13 +389,13 @@ class Recorder:
             k = self.next_step
             with self.whole_step:
                 self._take_up_tables()
-                if self.plan.saves_checkpoint(k - 1):
+                if self.plan.checkpoints.saves_checkpoint(k - 1):
                     self._flush()  # the tables hold every step up to the checkpoint's
                     self._checkpoint(k - 1)
                 self._record(k, got)
                 del self.pending[k]
                 self.next_step += 1
-                if self.plan.reports_at(k, time.monotonic() - self.reported_at):
+                if self.plan.schedule.reports_at(k, time.monotonic() - self.reported_at):
                     self._write(report)
 
     def _write(self, report: bool = True) -> None:
@@ -402,7 +418,7 @@ class Recorder:
         run, k = self.plan.run_id, self.next_step
         have = self.pending.get(k, {})
         wanted = sorted((topics.data(run, t, s), k) for t, s in self._expected_at(k) - set(have))
-        if self.pending or k > self.plan.first_step:
+        if self.pending or k > self.plan.clock.first_step:
             resend.log_asks(log, self.bus.name, wanted, now - puller.wait_began)
         puller.pull(wanted, now)
 
@@ -413,14 +429,14 @@ class Recorder:
 
     def run(self, idle_s: float, before_s: float) -> dict[str, Any]:
         """Record until the stop; ``idle_s``: how long nothing may come once the run started,
-        ``before_s`` before (``Plan.start_wait_s``). Control messages wake the recorder at
+        ``before_s`` before (``Schedule.start_wait_s``). Control messages wake the recorder at
         once; the data are read every :data:`DRAIN_S` (and before a control message is
         handled, so a stop finds every step sent before it)."""
         self.wire()
         since = time.monotonic()
-        puller = resend.Puller(self.bus.pull, after_s=resend.PULL_AFTER_S + self.plan.slot_s)
+        puller = resend.Puller(self.bus.pull, after_s=resend.PULL_AFTER_S + self.plan.clock.slot_s)
         while True:
-            started = self.next_step > self.plan.first_step or self.pending
+            started = self.next_step > self.plan.clock.first_step or self.pending
             limit = idle_s if started else before_s
             left = max(0.0, since + limit - time.monotonic())
             try:
@@ -554,16 +570,16 @@ class Recorder:
         if self.lags is not None:
             self.lags.close()
             self.manifest["realtime"] = {
-                "factor": self.plan.realtime,
-                "slot_s": self.plan.slot_s,
-                "tolerance_s": self.plan.realtime_tolerance_s,
+                "factor": self.plan.clock.realtime,
+                "slot_s": self.plan.clock.slot_s,
+                "tolerance_s": self.plan.clock.realtime_tolerance_s,
                 **(paced or {"steps": 0}),
             }
         self.manifest["finished_utc"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         try:
             write_manifest(self.out, self.manifest)
             metrics = self.metrics.as_dict(stop.get("wall_s") if stop else None,
-                                           self.plan.resume_wall_s)  # fmt: skip
+                                           self.plan.checkpoints.resume_wall_s)  # fmt: skip
             if paced is not None:
                 metrics["realtime_lag_max_s"] = paced["lag_max_s"]
             if not untouched:
@@ -602,8 +618,8 @@ def record(args: argparse.Namespace, plan: Plan) -> int:
     with service_bus(args, plan) as bus:
         rec = Recorder(bus, plan, out)
         try:
-            stop = rec.run(idle_s=max(3 * args.timeout, 30.0) + plan.slot_s,
-                           before_s=plan.start_wait_s(args.timeout))  # fmt: skip
+            stop = rec.run(idle_s=max(3 * args.timeout, 30.0) + plan.clock.slot_s,
+                           before_s=plan.schedule.start_wait_s(args.timeout))  # fmt: skip
         except BusError as exc:
             log.error("%s", exc)  # before finish() writes the files (exit_code would after)
             error = str(exc)

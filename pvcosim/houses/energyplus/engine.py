@@ -31,7 +31,7 @@ import numpy as np
 
 from pvcosim.houses.energyplus import dwelling as D
 from pvcosim.houses.energyplus.runtime import EnergyPlusError, energyplus_api
-from pvcosim.plan import MIN_PER_DAY as D_MIN
+from pvcosim.timebase import MIN_PER_DAY as D_MIN
 
 #: One EnergyPlus state computes at a time in a process (see the module's docstring).
 _BATON = threading.Lock()

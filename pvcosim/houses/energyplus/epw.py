@@ -13,7 +13,7 @@ import pathlib
 import numpy as np
 
 from pvcosim.houses.params import pressure_pa
-from pvcosim.plan import MIN_PER_DAY, data_minute
+from pvcosim.timebase import MIN_PER_DAY, data_minute
 
 __all__ = ["WIND_M_S", "dew_point_c", "pressure_pa", "write_epw"]
 
@@ -40,7 +40,7 @@ def write_epw(
     location: str = "pvcosim",
 ) -> tuple[_dt.date, _dt.date]:
     """Write the days ``first_day .. first_day + days - 1`` of the run (day 0: the weather's
-    date; negative days repeat day 0 as :func:`pvcosim.plan.data_minute` does) as an EPW.
+    date; negative days repeat day 0 as :func:`pvcosim.timebase.data_minute` does) as an EPW.
 
     Parameters
     ----------
