@@ -192,7 +192,8 @@ def _range_problems(s: dict[str, Any]) -> list[str]:
 def _run_problems(s: dict[str, Any]) -> list[str]:
     """``run.step_s`` and the spans that must be whole steps of it, the periods against the
     step (:func:`_period_problems`) and ``run.name``."""
-    from pvcosim.plan import key_safe, step_problems
+    from pvcosim.plan import key_safe
+    from pvcosim.timebase import step_problems
 
     errors = [*step_problems(s["run"]), *_period_problems(s)]
     if not key_safe(s["run"]["name"]):
