@@ -30,6 +30,9 @@ class Field:
     feeder's) or ``"block"`` (the steps of a release block). ``nullable``: may be null.
     ``values``: the allowed values. ``unit`` and ``doc``: for people (docs/topics.md).
     ``recorded``: the recorder keeps it (a column of its table, in the order of the fields).
+    ``constant``: the same at every step of a run; a sender sends it in its first message
+    only (of the run, or after a resume), and its receivers keep it for the later ones
+    (:meth:`pvcosim.bus.schema.InboundCheck.complete`).
     """
 
     kind: str
@@ -39,6 +42,7 @@ class Field:
     unit: str = ""
     doc: str = ""
     recorded: bool = True
+    constant: bool = False
 
 
 def _fields(kind: str, length: str | None, unit: str, doc: str, *names: str) -> dict[str, Field]:
@@ -181,10 +185,15 @@ TOPICS: dict[str, Topic] = {
                 "float", "pool", recorded=False, unit="C", doc="water heater setpoint"
             ),
             "p_hvac_nom_kw": Field(
-                "float", "pool", recorded=False, unit="kW", doc="heat pump, nominal"
+                "float", "pool", recorded=False, constant=True, unit="kW", doc="heat pump, nominal"
             ),
             "p_dhw_nom_kw": Field(
-                "float", "pool", recorded=False, unit="kW", doc="water heater, nominal"
+                "float",
+                "pool",
+                recorded=False,
+                constant=True,
+                unit="kW",
+                doc="water heater, nominal",
             ),
             "hvac_mode": Field(
                 "int", "pool", values=(-1, 1), recorded=False, doc="+1 cooling, -1 heating"
@@ -361,6 +370,13 @@ SIMULATORS: dict[str, Simulator] = {
     ),
 }
 
+#: The constant fields of each topic (:attr:`Field.constant`): in a sender's first message only.
+CONSTANT_FIELDS: dict[str, tuple[str, ...]] = {
+    name: c
+    for name, t in TOPICS.items()
+    if (c := tuple(n for n, f in t.fields.items() if f.constant))
+}
+
 #: Python module that runs each kind as a process.
 MODULES: dict[str, str] = {k: s.module for k, s in SIMULATORS.items()}
 
@@ -404,7 +420,8 @@ def _type_text(f: Field) -> str:
     text = f.kind + (f" array ({_LENGTHS[f.length]})" if f.length else "")
     if f.values is not None:
         text += " of " + ", ".join(f"{v:+d}" if v else "0" for v in f.values)
-    return text + (", or null" if f.nullable else "")
+    text += ", or null" if f.nullable else ""
+    return text + (", in the sender's first message only" if f.constant else "")
 
 
 def _consumers(topic: str) -> list[str]:

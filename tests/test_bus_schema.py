@@ -308,3 +308,35 @@ def test_a_participant_keeps_one_message_per_step():
     other["p_kw"] = other["p_kw"] * 10
     with pytest.raises(schema.MessageError, match="a second, different message for step 100"):
         loop._handle("data", key, other)
+
+
+def test_constant_fields_come_once_and_are_kept_for_the_later_messages():
+    """A pool's nominal powers (interfaces.CONSTANT_FIELDS) come in its first message only:
+    a later message without them is taken and completed with the first's; one that holds
+    them again must hold the same; a sender that never sent them is refused when its message
+    is used."""
+    key = "pvcosim/r1/data/houses/pool-2"
+    names = interfaces.CONSTANT_FIELDS["houses"]
+    assert names == ("p_hvac_nom_kw", "p_dhw_nom_kw")
+    c = schema.InboundCheck(PLAN, "grid", ahead_steps=2)
+    first = valid("houses", NEXT)
+    first["p_hvac_nom_kw"] = np.full(len(first["house"]), 3.5)
+    later = {k: v for k, v in valid("houses", NEXT + 1).items() if k not in names}
+    ((_, m0),) = c.messages(key, first, NEXT)
+    ((_, m1),) = c.messages(key, later, NEXT)
+    assert set(names) <= set(c.complete("houses", "pool-2", m0))
+    done = c.complete("houses", "pool-2", m1)
+    assert (
+        done["p_hvac_nom_kw"].tolist() == [3.5] * len(first["house"]) and done["step"] == NEXT + 1
+    )
+    # again, unchanged: taken; changed: refused
+    assert c.data(key, valid("houses", NEXT + 1) | {"p_hvac_nom_kw": first["p_hvac_nom_kw"]}, NEXT)
+    with pytest.raises(schema.MessageError, match="p_hvac_nom_kw differs from pool-2's first"):
+        c.data(key, valid("houses", NEXT + 1), NEXT)
+    with pytest.raises(schema.MessageError, match="constant fields come all together"):
+        c.data(key, {k: v for k, v in valid("houses").items() if k != "p_dhw_nom_kw"}, NEXT)
+    # a receiver that never got them
+    fresh = schema.InboundCheck(PLAN, "grid", ahead_steps=2)
+    ((_, m),) = fresh.messages(key, later, NEXT)
+    with pytest.raises(schema.MessageError, match="no p_hvac_nom_kw, p_dhw_nom_kw, which a sender"):
+        fresh.complete("houses", "pool-2", m)

@@ -152,6 +152,10 @@ class LocalDroop:
 
 
 # ---------------------------------------------------------------------- the bus
+#: The houses' constant fields: a pool sends them in its first message only (docs/topics.md).
+CONSTANT = ("p_hvac_nom_kw", "p_dhw_nom_kw")
+
+
 def gather(msgs: dict) -> dict:
     """Every pool's houses in one set of arrays, ordered by house id."""
     fields = [k for k, v in next(iter(msgs.values())).items() if isinstance(v, np.ndarray)]
@@ -225,6 +229,7 @@ def main(argv=None) -> int:
                                             congestion_control=zenoh.CongestionControl.BLOCK)
                for k in ("data/flex", "data/commands", "ctl/report")}  # fmt: skip
         held: dict[str, dict[int, dict]] = {"houses": {}, "grid": {}}
+        constants: dict[str, dict] = {}  # each pool's, from its first message
         k = first
         while True:
             try:
@@ -239,9 +244,11 @@ def main(argv=None) -> int:
             if msg.get("run") != run or not isinstance(msg.get("step"), int):
                 continue  # not a message of this run: never used
             held[parts[3]].setdefault(msg["step"], {})[parts[4]] = msg
+            if parts[3] == "houses" and CONSTANT[0] in msg:
+                constants[parts[4]] = {f: msg[f] for f in CONSTANT}
             while k < last and len(held["houses"].get(k, {})) == len(pools) and held["grid"].get(k):
                 t0 = time.perf_counter()
-                h = gather(held["houses"].pop(k))
+                h = gather({p: {**m, **constants[p]} for p, m in held["houses"].pop(k).items()})
                 strategy = strategy or LocalDroop(s, len(h["house"]))
                 flex, commands = strategy.step(h, next(iter(held["grid"].pop(k).values())))
                 stamp = {"run": run, "step": k, "sender": name}

@@ -165,6 +165,8 @@ class ParticipantLoop:
         # Only a model with a prepare() of its own is handed its early inputs.
         self.prepares = type(model).prepare is not Participant.prepare
         self.held: tuple[int, dict[str, list[dict[str, Any]]]] | None = None
+        #: the topics whose constant fields this participant has sent (_constants_once)
+        self.constants_sent: set[str] = set()
         self.compute_s = 0.0  # since the last report
         self.reported_at = time.monotonic()
         self.reported = plan.checkpoints.start_stepping - 1  # the last step reported
@@ -275,7 +277,7 @@ class ParticipantLoop:
                 if m is None or not self.plan.schedule.produces_at(s, m):
                     inputs.setdefault(t, {})[s] = None  # before the run, or not sent at m
                 elif (msg := self.store.get((t, s), {}).get(m)) is not None:
-                    inputs.setdefault(t, {})[s] = msg
+                    inputs.setdefault(t, {})[s] = self.check.complete(t, s, msg)
                 else:
                     complete = False  # an input of k is still missing
             if not complete:
@@ -354,6 +356,7 @@ class ParticipantLoop:
         self.compute_s += time.perf_counter() - t0
         if TRACE is not None:
             TRACE.append((time.monotonic_ns(), "stepped", step))
+        outputs = self._constants_once(outputs)
         if self.batched:
             if self.held is None:
                 self.held = (step, {topic: [] for topic in outputs})
@@ -371,6 +374,19 @@ class ParticipantLoop:
                 TRACE.append((time.monotonic_ns(), "published", step))
         if self.plan.schedule.reports_at(step, time.monotonic() - self.reported_at):
             self.report(step)
+
+    def _constants_once(self, outputs: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        """The outputs less the constant fields already sent: each topic's
+        (:data:`pvcosim.interfaces.CONSTANT_FIELDS`) go out in this run's first message only."""
+        for topic, names in interfaces.CONSTANT_FIELDS.items():
+            if topic not in outputs:
+                continue
+            if topic in self.constants_sent:
+                outputs = {**outputs, topic: {k: v for k, v in outputs[topic].items()
+                                              if k not in names}}  # fmt: skip
+            else:
+                self.constants_sent.add(topic)
+        return outputs
 
     def send_held(self) -> None:
         """Publish the outputs held since the last batch, one message a topic

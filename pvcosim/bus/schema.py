@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from pvcosim import interfaces
-from pvcosim.interfaces import TOPICS, WEATHER_FIELDS, Field
+from pvcosim.interfaces import CONSTANT_FIELDS, TOPICS, WEATHER_FIELDS, Field
 
 
 def gather_houses(messages: dict) -> dict[str, np.ndarray]:
@@ -276,6 +276,8 @@ class InboundCheck:
                 ids = np.asarray(p["houses"], dtype=np.int64)
                 self.pool_houses[p["name"]] = (ids, plan.house_bus[ids - 1])
         self._command_houses = np.zeros(0, dtype=np.int64)
+        #: the constant fields of each (topic, sender), from its first message
+        self.constants: dict[tuple[str, str], dict[str, Any]] = {}
 
     def data(self, key: str, msg: Any, next_step: int) -> int:
         """Check a ``data/<topic>/<sender>`` message; returns its step or raises
@@ -314,7 +316,9 @@ class InboundCheck:
                 problems.append(f"a batch from {sender}, which feeds back to itself in this plan: "
                                 "its messages go a step at a time")  # fmt: skip
             else:
-                problems += field_problems(msg, DATA[topic], lengths)
+                problems += field_problems(
+                    msg, DATA[topic], lengths, CONSTANT_FIELDS.get(topic, ())
+                )
             if not problems and BATCH not in msg:
                 problems += self._values(topic, sender, msg)
         if problems:
@@ -347,7 +351,7 @@ class InboundCheck:
             if envelope := [f for f in ("run", "step", "sender") if f in payload]:
                 problems.append(where + f"{', '.join(envelope)} belong to the batch, not a step")
                 continue
-            p = field_problems(payload, DATA[topic], lengths)
+            p = field_problems(payload, DATA[topic], lengths, CONSTANT_FIELDS.get(topic, ()))
             problems += [where + x for x in p or self._values(topic, sender, payload)]
         return problems
 
@@ -415,7 +419,41 @@ class InboundCheck:
                     self._command_houses = np.array(house)
         elif topic in ("pv", "grid") and not np.array_equal(msg["bus"], self.bus_ids):
             problems.append("bus numbers are not the feeder's")
+        names = CONSTANT_FIELDS.get(topic, ())
+        if not problems and any(n in msg for n in names):
+            problems += self._keep_constants(topic, sender, msg, names)
         return problems
+
+    def _keep_constants(self, topic: str, sender: str, msg: dict, names: tuple) -> list[str]:
+        """Keep a sender's constant fields from its first message; a later message may hold
+        them again only unchanged."""
+        if missing := [n for n in names if n not in msg]:
+            return [f"missing {', '.join(missing)} (constant fields come all together)"]
+        held = self.constants.get((topic, sender))
+        if held is None:
+            self.constants[(topic, sender)] = {n: msg[n] for n in names}
+            return []
+        changed = [n for n in names if not np.array_equal(msg[n], held[n])]
+        return [f"{n} differs from {sender}'s first message (a constant field)" for n in changed]
+
+    def complete(self, topic: str, sender: str, msg: dict[str, Any]) -> dict[str, Any]:
+        """A checked message with its sender's constant fields (:data:`CONSTANT_FIELDS`):
+        itself where it holds them, else with those of the sender's first message.
+
+        Called when the message is used, so a first message that arrived late (asked for
+        again) still gives its constants to the later ones. A sender that never sent them
+        stops the run (:class:`MessageError`).
+        """
+        names = CONSTANT_FIELDS.get(topic)
+        if not names or names[0] in msg:
+            return msg
+        held = self.constants.get((topic, sender))
+        if held is None:
+            raise MessageError(
+                f"refused data/{topic}/{sender} (sender {sender}) at step {msg.get('step')!r}: "
+                f"no {', '.join(names)}, which a sender sends in its first message, came before"
+            )
+        return {**msg, **held}
 
     def control(self, key: str, msg: Any, schema: dict[str, Field], optional=()) -> None:
         """Check a ``ctl/...`` message from the orchestrator (or a report from a participant)."""

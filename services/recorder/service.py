@@ -331,7 +331,7 @@ class Recorder:
         whose rows are written, into the tables."""
         by_topic: dict[str, dict[str, dict]] = {}
         for (t, s), msg in got.items():
-            by_topic.setdefault(t, {})[s] = msg
+            by_topic.setdefault(t, {})[s] = self.check.complete(t, s, msg)
         grid = next(iter(by_topic["grid"].values()))
         # the controller's of this step; None between its periods (it acts once a period)
         flex = next(iter(by_topic.get("flex", {}).values()), None)
