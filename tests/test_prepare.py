@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from pvcosim.bus.lockstep import Participant, ParticipantLoop, input_lags
+from pvcosim.interfaces import CONSTANT_FIELDS
 from pvcosim.plan import make_plan
 from pvcosim.scenario import load
 
@@ -49,7 +50,10 @@ def test_the_loop_hands_early_inputs_to_prepare_then_steps_with_all():
     assert {t for t, _, _ in needed} == {"houses", "grid", "weather"}
 
     def arrive(topic, sender):
-        loop.store.setdefault((topic, sender), {})[k] = {"step": k, "sender": sender}
+        msg = {"step": k, "sender": sender}
+        if topic == "houses":  # a pool's first message: with its constant fields
+            msg.update(dict.fromkeys(CONSTANT_FIELDS["houses"], 1.0))
+        loop.store.setdefault((topic, sender), {})[k] = msg
         return loop._advance()
 
     assert not arrive("weather", "orchestrator")

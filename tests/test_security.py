@@ -184,8 +184,10 @@ def test_a_faulty_owner_stops_the_run_naming_key_sender_and_problem(
             ids = np.asarray(pool["houses"])
             msg = {"run": "case1", "step": m + 1, "sender": "pool-1", "house": ids,
                    "bus": np.asarray(plan["house_bus"])[ids - 1]}  # fmt: skip
+            # a message of a later step, as the real pool-1 sends it: without the constant
+            # fields of its first (interfaces.CONSTANT_FIELDS)
             for name, f in schema.HOUSES.items():
-                if name not in msg:
+                if name not in msg and not f.constant:
                     dtype = {"float": float, "int": np.int64, "bool": bool}[f.kind]
                     msg[name] = np.ones(len(ids), dtype)
             if fault == "garbage":

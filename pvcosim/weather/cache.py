@@ -49,7 +49,7 @@ def folder() -> Path | None:
 
 #: The modules outside this package that the weather code imports (tests/test_weather_cache.py
 #: checks that none is missing).
-OTHER_MODULES = ("rand.py", "timebase.py", "userfiles.py")
+OTHER_MODULES = ("rand.py", "resources.py", "scenario_keys.py", "timebase.py", "userfiles.py")
 
 
 def code_files() -> list[Path]:
