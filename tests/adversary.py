@@ -1,7 +1,7 @@
 """An adversary on a run's router, as its own process (tests/test_security.py, test_netns.py).
 
-``python adversary.py ROUTER RUN_ID [CREDENTIALS] [--plain ENDPOINT] [--peer]`` tries, and
-prints as one JSON object what happened (``--peer``: as a Zenoh peer under CREDENTIALS'
+``python adversary.py ROUTER RUN_ID [CREDENTIALS] [--plain ENDPOINT] [--peer] [--stay-until M]``
+tries, and prints as one JSON object what happened (``--peer``: as a Zenoh peer under CREDENTIALS'
 certificate, without access control of its own, so that its forgeries go over direct links
 to the run's services, as a participant's own process gone bad would send them;
 ``peer_links`` counts those links):
@@ -99,6 +99,8 @@ def main(argv: list[str]) -> dict:
     router, run = argv[0], argv[1]
     cred = argv[2] if len(argv) > 2 and not argv[2].startswith("--") else None
     plain = argv[argv.index("--plain") + 1] if "--plain" in argv else None
+    # the minute until which forged answers stay declared (past the messages a test loses)
+    stay = int(argv[argv.index("--stay-until") + 1]) if "--stay-until" in argv else 400
     out: dict = {}
     if cred is None:
         attempts(out, router, run, None, plain)
@@ -227,10 +229,10 @@ def main(argv: list[str]) -> dict:
                        "data/commands/controller", "data/grid/grid"]  # fmt: skip
         queryables = [s.declare_queryable(f"{b}/{k}", forged_answer) for k in forged_keys]
         out["answering_from"] = minute[0]
-        # Stay until the run is well past the messages the test loses (its minutes 200-250),
-        # so that the consumers ask while the forged answers above are declared.
+        # Stay until the run is well past the messages the test loses (--stay-until), so
+        # that the consumers ask while the forged answers above are declared.
         deadline = time.monotonic() + 60
-        while (minute[0] or 0) < 400 and time.monotonic() < deadline:
+        while (minute[0] or 0) < stay and time.monotonic() < deadline:
             time.sleep(0.05)
         out["asked"] = dict(asked)
         refusals.join()

@@ -43,13 +43,15 @@ def credentials_of(launcher_pid: int, name: str) -> Path:
 
 def adversary(router: str, run: str, cred: Path | None = None, *extra: str) -> subprocess.Popen:
     args = [sys.executable, str(ADVERSARY), router, run] + ([str(cred)] if cred else [])
-    args += list(extra)
+    args += [*extra, "--stay-until", "800"]  # past the minutes LOST loses
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 #: Messages the attacked run loses (tests/test_resend.py), so that its consumers ask for them
-#: while the adversaries' forged answers are there.
-LOST = "houses/pool-1@200,grid/grid@230,weather/orchestrator@250"
+#: while the adversaries' forged answers are there: late enough in the day that four
+#: adversaries started after the run have declared theirs on a loaded machine (at 200 one
+#: came at minute 230 once).
+LOST = "houses/pool-1@600,grid/grid@630,weather/orchestrator@650"
 
 
 def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkeypatch):
@@ -112,7 +114,7 @@ def test_strangers_cannot_read_or_change_a_run(tmp_path, router_endpoint, monkey
     # got the weather it consumes when it asked (the asking works; it is the rights that
     # stop the rest).
     for who in ("monitor", "pv", "pv-peer"):
-        assert seen[who]["answering_from"] < 200, "declared after the losses: proves nothing"
+        assert seen[who]["answering_from"] < 600, "declared after the losses: proves nothing"
         assert seen[who]["asked"] == {}, (who, seen[who])
         assert seen[who]["pulled"]["data/houses/pool-1"] == 0, (who, seen[who])
         assert seen[who]["pulled"]["data/grid/grid"] == 0, (who, seen[who])
