@@ -32,8 +32,15 @@ def test_every_topic_has_one_producer_and_every_input_a_declared_topic():
 
 
 def test_the_checks_use_the_declared_fields():
-    assert schema.DATA == {name: t.fields for name, t in interfaces.TOPICS.items()}
-    assert schema.HOUSES is interfaces.TOPICS["houses"].fields
+    """An empty message of each topic is refused naming exactly the declared fields it lacks
+    (all but the constant ones), and a field the declaration does not have is refused."""
+    for name, topic in interfaces.TOPICS.items():
+        once = interfaces.CONSTANT_FIELDS.get(name, ())
+        problems = schema.field_problems({}, schema.DATA[name], {}, once)
+        wanted = [f for f in topic.fields if f not in once]
+        assert problems == [f"missing {', '.join(wanted)}"], (name, problems)
+        extra = schema.field_problems({"not_declared": 1}, schema.DATA[name], {}, once)
+        assert "unknown field(s) not_declared" in extra, (name, extra)
 
 
 def test_every_declared_module_is_there():
