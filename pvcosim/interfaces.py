@@ -32,7 +32,8 @@ class Field:
     ``recorded``: the recorder keeps it (a column of its table, in the order of the fields).
     ``constant``: the same at every step of a run; a sender sends it in its first message
     only (of the run, or after a resume), and its receivers keep it for the later ones
-    (:meth:`pvcosim.bus.schema.InboundCheck.complete`).
+    (:meth:`pvcosim.bus.schema.InboundCheck.complete`). ``missing``: a float array may hold
+    NaN for a value that does not exist (a phase a bus does not have); never infinity.
     """
 
     kind: str
@@ -43,6 +44,7 @@ class Field:
     doc: str = ""
     recorded: bool = True
     constant: bool = False
+    missing: bool = False
 
 
 def _fields(kind: str, length: str | None, unit: str, doc: str, *names: str) -> dict[str, Field]:
@@ -215,7 +217,30 @@ TOPICS: dict[str, Topic] = {
         "grid",
         {
             "bus": Field("int", "buses", doc="feeder bus"),
-            "v_pu": Field("float", "buses", unit="p.u.", doc="voltage magnitude"),
+            "v_pu": Field(
+                "float",
+                "buses",
+                unit="p.u.",
+                doc="voltage magnitude (three-phase feeders: the mean of the bus's phases)",
+            ),
+            **{
+                f"v_{ph}_pu": Field(
+                    "float",
+                    "buses",
+                    unit="p.u.",
+                    missing=True,
+                    doc=f"phase {ph} to neutral (NaN: no phase {ph}; balanced: v_pu)",
+                )
+                for ph in "abc"
+            },  # fmt: skip
+            "unbalance_pct": Field(
+                "float",
+                "buses",
+                unit="%",
+                missing=True,
+                doc="voltage unbalance of a three-phase bus, NEMA (ANSI C84.1 Annex D); NaN "
+                "where a bus has fewer phases, 0 on the balanced engine",
+            ),  # fmt: skip
             "p_load_kw": Field("float", "buses", unit="kW", doc="scaled house load per bus"),
             "q_load_kvar": Field("float", "buses", unit="kvar", doc="scaled reactive load"),
             "p_pv_kw": Field("float", "buses", unit="kW", doc="PV as the power flow used it"),
@@ -227,15 +252,30 @@ TOPICS: dict[str, Topic] = {
                 "operating point",
             ),
             "dv_dq_pu_per_kvar": Field("float", "buses", unit="p.u./kvar", doc="the same per kvar"),
-            "tap": Field("int", nullable=True, doc="SVR position -16..16, null without SVR"),
-            "tap_moves": Field("int", doc="tap steps this step"),
+            "tap": Field(
+                "int",
+                nullable=True,
+                doc="SVR position -16..16, null without SVR (OpenDSS "
+                "feeders: the first regulator's)",
+            ),
+            "taps": Field(
+                "values",
+                doc="an OpenDSS feeder's regulators: name to position (system "
+                "table `tap_<name>`); empty on the pvcosim engine",
+            ),
+            "capacitors": Field(
+                "values",
+                doc="an OpenDSS feeder's capacitor banks: name to 1 (on) or 0 "
+                "(system table `cap_<name>`); empty on the pvcosim engine",
+            ),
+            "tap_moves": Field("int", doc="tap steps this step (all regulators)"),
             "tap_backstop": Field(
                 "int",
                 doc="1: the tap moved although the controller still reported flexibility "
                 "toward the voltage's side (`grid.svr.wait_max_s`)",
             ),
             "monitored_bus": Field("int", doc="the scenario's monitored bus"),
-            "iterations": Field("int", doc="Newton-Raphson iterations"),
+            "iterations": Field("int", doc="power flow iterations"),
             "lin_err_worst_bus": Field(
                 "int", doc="LinDistFlow shadow mode: the bus of the largest error"
             ),

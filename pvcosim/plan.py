@@ -95,9 +95,9 @@ def split_houses(n_houses: int, pools: int) -> list[list[int]]:
 
 def feeder_of(scenario: dict[str, Any]):
     """The scenario's feeder (built-in or from its file)."""
-    from pvcosim.grid.feeders import get_feeder
+    from pvcosim.grid.network import feeder
 
-    return get_feeder(scenario["grid"]["feeder"], scenario["grid"].get("base_dir", "."))
+    return feeder(scenario["grid"]["feeder"], scenario["grid"].get("base_dir", "."))
 
 
 def house_bus_of(scenario: dict[str, Any]) -> np.ndarray:

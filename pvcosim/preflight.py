@@ -90,6 +90,7 @@ def power_flow_problems(s: dict[str, Any], plan: Plan) -> list[str]:
     import numpy as np
 
     from pvcosim.grid import placement
+    from pvcosim.grid.network import engine_of
     from pvcosim.grid.powerflow import PowerFlowError, PowerFlowModel
     from pvcosim.plan import feeder_of
 
@@ -104,6 +105,8 @@ def power_flow_problems(s: dict[str, Any], plan: Plan) -> list[str]:
         ("no house load and the PV at its nameplate (pv.penetration)",
          p_fixed - s["pv"]["penetration"] * feeder.s_kva, q_fixed),
     )  # fmt: skip
+    if engine_of(g) == "opendss":
+        return _opendss_problems(s, plan, loading, cases)
     model = PowerFlowModel(feeder)
     for what, p, q in cases:
         res = model.solve(p, q, tol_kva=g["tolerance_kva"], max_iter=g["max_iterations"])
@@ -111,6 +114,37 @@ def power_flow_problems(s: dict[str, Any], plan: Plan) -> list[str]:
             res.raise_if_failed(f"feeder {feeder.name!r} with {what}")
         except PowerFlowError as exc:
             return [f"grid.feeder: {exc}; the grid service would stop at the first step"]
+    return []
+
+
+def _opendss_problems(s, plan: Plan, loading, cases) -> list[str]:
+    """:func:`power_flow_problems` on the OpenDSS engine: the same two loadings on the
+    phases the grid service puts them on (its regulators at neutral)."""
+    import numpy as np
+
+    from pvcosim.grid.opendss import OpenDssError
+    from pvcosim.grid.three_phase import three_phase_setup
+    from pvcosim.plan import feeder_of
+
+    feeder = feeder_of(s)
+    setup = three_phase_setup(s, feeder, plan.house_bus, loading)
+    peak = np.full(plan.n_houses, float(s["houses"]["house_peak_kw"]))
+    q_peak = peak * np.tan(np.arccos(float(s["grid"]["power_factor"])))
+    p_bus, q_bus = loading.bus_loads(peak, q_peak)
+    p_house, q_house = setup.nodes.node_loads(peak, q_peak, p_bus, q_bus)
+    for n, (what, p, q) in enumerate(cases):
+        # the loads beside the houses' (the standard loads, the PV) on the houses' phases
+        p_node, q_node = (
+            setup.nodes.node_pv(p - p_bus * (n == 0)),
+            setup.nodes.node_pv(q - q_bus * (n == 0)),
+        )
+        if n == 0:
+            p_node, q_node = p_node + p_house, q_node + q_house
+        try:
+            setup.engine.solve(p_node, q_node)
+        except OpenDssError as exc:
+            return [f"grid.feeder: {exc} (feeder {feeder.name!r} with {what}); the grid "
+                    "service would stop at the first step"]  # fmt: skip
     return []
 
 

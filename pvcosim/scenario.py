@@ -319,13 +319,21 @@ def _grid_problems(s: dict[str, Any]) -> list[str]:
     """The feeder (built in or a file) and every bus number against it, the SVR's branch and
     coordination, the generation buses and ``houses.extra_house_buses``."""
     from pvcosim.grid.feeders import BUILT_IN, FeederFileError, get_feeder, ieee33
+    from pvcosim.grid.network import dss_network
+    from pvcosim.grid.opendss import OpenDssError
     from pvcosim.grid.svr import COORDINATIONS
 
     errors: list[str] = []
+    network = None
     try:
-        feeder = get_feeder(s["grid"]["feeder"], s["grid"]["base_dir"])
+        network = dss_network(s["grid"]["feeder"], s["grid"]["base_dir"])
+        feeder = get_feeder(s["grid"]["feeder"], s["grid"]["base_dir"]) if network is None \
+            else network.feeder  # fmt: skip
     except FeederFileError as exc:  # a line a problem, each naming the file
         errors += [f"grid.feeder: {exc.source}: {p}" for p in exc.problems]
+        feeder = ieee33()
+    except OpenDssError as exc:
+        errors.append(f"grid.feeder: {exc}")
         feeder = ieee33()
     except (OSError, ValueError) as exc:
         errors.append(
@@ -335,8 +343,9 @@ def _grid_problems(s: dict[str, Any]) -> list[str]:
         feeder = ieee33()  # check the bus numbers against something
     buses = set(feeder.bus.tolist())
     load_buses = set(feeder.load_buses.tolist())
+    errors += _engine_problems(s["grid"], feeder, network)
     svr = s["grid"]["svr"]
-    if svr["enabled"]:
+    if svr["enabled"] and network is None:  # an OpenDSS feeder's regulators are its own
         try:
             feeder.branch_index(svr["from_bus"], svr["to_bus"])
         except KeyError as exc:
@@ -356,12 +365,8 @@ def _grid_problems(s: dict[str, Any]) -> list[str]:
             "controller's flexibility, which needs controller.mode = 'voltage_support' "
             "(mode 'none' procures none; use 'independent')"
         )
-    for key in (
-        "grid.monitored_bus",
-        "controller.control_bus",
-        "grid.svr.from_bus",
-        "grid.svr.to_bus",
-    ):
+    keys = ("grid.monitored_bus", "controller.control_bus")
+    for key in keys + (("grid.svr.from_bus", "grid.svr.to_bus") if network is None else ()):
         bus = _get(s, key)
         if bus not in buses:
             errors.append(f"{key}: bus {bus} is not on feeder {feeder.name!r}")
@@ -370,6 +375,52 @@ def _grid_problems(s: dict[str, Any]) -> list[str]:
         if bus not in load_buses:
             errors.append(
                 f"houses.extra_house_buses[{i}]: {bus!r} is not a load bus of {feeder.name!r}"
+            )
+    return errors
+
+
+def _engine_problems(grid: dict[str, Any], feeder: Any, network: Any) -> list[str]:
+    """``grid.engine``, ``grid.house_phases`` and ``grid.monitored_phase`` against the
+    feeder: an OpenDSS feeder needs the OpenDSS engine, the monitored bus that phase."""
+    from pvcosim.grid.capacitors import CAPACITOR_CONTROLS
+    from pvcosim.grid.opendss import PHASES
+    from pvcosim.grid.phases import HOUSE_PHASES
+
+    errors: list[str] = []
+    caps = grid["capacitors"]
+    for key, value, choices in (
+        ("engine", grid["engine"], ("auto", "pvcosim", "opendss")),
+        ("house_phases", grid["house_phases"], HOUSE_PHASES),
+        ("monitored_phase", grid["monitored_phase"], PHASES),
+        ("capacitors.control", caps["control"], CAPACITOR_CONTROLS),
+    ):
+        if value not in choices:
+            errors.append(f"grid.{key}: must be one of {', '.join(choices)}, got {value!r}")
+    lo, hi = caps["on_below_pu"], caps["off_above_pu"]
+    numbers = all(isinstance(x, int | float) and not isinstance(x, bool) for x in (lo, hi))
+    if numbers and not lo < hi:
+        errors.append(
+            f"grid.capacitors: on_below_pu ({caps['on_below_pu']}) must be below "
+            f"off_above_pu ({caps['off_above_pu']}), or a bank would switch every step"
+        )
+    if network is not None and grid["engine"] == "pvcosim":
+        errors.append(
+            f"grid.engine: 'pvcosim' solves balanced feeders only; {grid['feeder']!r} is an "
+            "OpenDSS feeder (use 'opendss' or 'auto')"
+        )
+    opendss = grid["engine"] == "opendss" or (grid["engine"] == "auto" and network is not None)
+    if opendss and network is None and grid["svr"]["enabled"]:
+        errors.append(
+            "grid.svr: the regulator of a pvcosim feeder is stepped on the 'pvcosim' engine "
+            "only; on 'opendss' a feeder's regulators come from its OpenDSS script"
+        )
+    if network is not None and grid["monitored_phase"] in PHASES:
+        ph = PHASES.index(grid["monitored_phase"])
+        hit = [i for i, b in enumerate(feeder.bus.tolist()) if b == grid["monitored_bus"]]
+        if hit and not network.phases[hit[0], ph]:
+            errors.append(
+                f"grid.monitored_phase: bus {grid['monitored_bus']} of {feeder.name!r} has no "
+                f"phase {grid['monitored_phase']!r}"
             )
     return errors
 

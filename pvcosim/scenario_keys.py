@@ -176,7 +176,33 @@ DEFAULTS: dict[str, Any] = {
         "cell_temperature": "noct",
     },
     "grid": {
-        "feeder": "ieee33",  # built-in "ieee33" or "ieee69", or a feeder file (docs/grid.md)
+        # built-in "ieee33" or "ieee69", a feeder file (docs/grid.md), a shipped OpenDSS
+        # feeder ("ieee13", "ieee34", "ieee123") or an OpenDSS script ("path/Master.dss")
+        "feeder": "ieee33",
+        # The power flow: "pvcosim" (balanced Newton-Raphson, the paper's), "opendss" (three
+        # phases, unbalanced, through OpenDSS), "auto": "opendss" for an OpenDSS feeder,
+        # "pvcosim" otherwise.
+        "engine": "auto",
+        # On the OpenDSS engine: "single" puts each house on one phase of its bus (drawn by
+        # seed, in proportion to the feeder's own loads on the bus's phases), "balanced"
+        # spreads each bus's load over its phases in those proportions; "auto": "single" on
+        # an OpenDSS feeder, "balanced" on a pvcosim one (docs/grid.md).
+        "house_phases": "auto",
+        # Share of an OpenDSS feeder's own spot loads kept beside the houses (0: the houses
+        # replace them; 1: both).
+        "spot_load_share": 0.0,
+        # The phase of grid.monitored_bus whose voltage is the control voltage (on a
+        # balanced feeder every phase has the bus voltage).
+        "monitored_phase": "a",
+        # An OpenDSS feeder's capacitor banks (pvcosim.grid.capacitors): "fixed" as its
+        # script sets them, or "voltage": each switched on below on_below_pu and off above
+        # off_above_pu once the voltage of its bus has stayed there more than delay_s.
+        "capacitors": {
+            "control": "fixed",
+            "on_below_pu": 0.98,
+            "off_above_pu": 1.04,
+            "delay_s": 300.0,
+        },
         # Buses of the feeder whose standard load is negative (p_kw < 0) and is a generator's
         # output: it is added to every step's power flow, and the bus gets no houses and no
         # PV. A negative standard load on a bus not listed here is an error (a standard load
@@ -319,6 +345,10 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "pv.t_ref_c": (-40.0, 80.0, False),
     "pv.t_noct_c": (20.0, 80.0, False),
     "grid.power_factor": (0.0, 1.0, True),
+    "grid.spot_load_share": (0.0, 10.0, False),
+    "grid.capacitors.on_below_pu": (0.8, 1.2, False),
+    "grid.capacitors.off_above_pu": (0.8, 1.2, False),
+    "grid.capacitors.delay_s": (0.0, 86_400.0, False),
     "grid.tolerance_kva": (0.0, 100.0, True),
     "grid.max_iterations": (1, 1000, False),
     "grid.svr.setpoint_pu": (0.9, 1.1, False),

@@ -105,12 +105,17 @@ def test_every_field_mutation_is_refused_naming_the_field(topic):
             m[name] = np.stack([m[name], m[name]])
             refused(topic, m, name)
             if f.kind == "float":
-                for bad in (np.nan, np.inf, -np.inf):
+                # a field that may miss values (an absent phase) takes NaN, never infinity
+                for bad in (np.inf, -np.inf) if f.missing else (np.nan, np.inf, -np.inf):
                     m = valid(topic)
                     arr = m[name].copy()
                     arr[-1] = bad
                     m[name] = arr
                     refused(topic, m, name, "not finite")
+                if f.missing:
+                    m = valid(topic)
+                    m[name] = np.full_like(m[name], np.nan)
+                    assert check(topic, m) == NEXT, name
         elif f.kind == "float":
             for bad in (np.nan, np.inf):
                 m = valid(topic)

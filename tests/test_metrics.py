@@ -210,3 +210,38 @@ def test_the_cases_table_adds_the_voltages_at_the_bus_asked_for():
     assert "| ANSI excursion at bus 33 [p.u.-min] | 0.5 |" in text
     assert "| ANSI excursion at bus 18 [p.u.-min] | 0.25 |" in text
     assert "| V min at bus 18 [p.u.] | 0.94 |" in text
+
+
+def test_the_phases_metrics_by_hand():
+    """Three buses (1 the substation), monitored bus 3, 1-minute steps; NaN: no such phase.
+
+    step 0: a = 1, 0.94, 1.06 | b = 1, 1.00, - | c = 1, -, 0.96; unbalance 0.2 % at bus 1
+    step 1: a = 1, 0.96, 1.04 | b = 1, 0.93, - | c = 1, -, 1.08; unbalance 3.5 % at bus 1
+    Excursion outside 0.95-1.05 [p.u.-min], the substation left out: phase a 0.01 + 0.01 (step
+    0) = 0.02, b 0.02 (bus 2, step 1), c 0.03 (bus 3, step 1); at bus 3: a 0.01, b none (no
+    phase), c 0.03. Extremes: a 0.94-1.06, b 0.93-1.00, c 0.96-1.08. Unbalance: 3.5 % at bus
+    1, one bus-minute above ANSI C84.1's 3 %. Taps r1 0 -> -1, r2 2 -> 4: 1 and 2 operations.
+    """
+    from pvcosim.results.phases import PhaseMetrics
+
+    nan = np.nan
+    m = PhaseMetrics(3, 60, 0.95, 1.05)
+    steps = [
+        ([1, 0.94, 1.06], [1, 1.00, nan], [1, nan, 0.96], [0.2, nan, nan], {"r1": 0, "r2": 2}),
+        ([1, 0.96, 1.04], [1, 0.93, nan], [1, nan, 1.08], [3.5, nan, nan], {"r1": -1, "r2": 4}),
+    ]
+    for a, b, c, u, taps in steps:
+        m.add({"bus": np.array([1, 2, 3]), "v_a_pu": np.array(a, float),
+               "v_b_pu": np.array(b, float), "v_c_pu": np.array(c, float),
+               "unbalance_pct": np.array(u, float), "taps": taps})  # fmt: skip
+    got = m.as_dict()
+    want = {"ansi_excursion_a_pu_min": 0.02, "ansi_excursion_b_pu_min": 0.02,
+            "ansi_excursion_c_pu_min": 0.03, "ansi_excursion_bus3_a_pu_min": 0.01,
+            "ansi_excursion_bus3_c_pu_min": 0.03, "v_min_a_pu": 0.94, "v_max_a_pu": 1.06,
+            "v_min_b_pu": 0.93, "v_max_b_pu": 1.00, "v_min_c_pu": 0.96, "v_max_c_pu": 1.08,
+            "unbalance_max_pct": 3.5, "unbalance_over_limit_bus_min": 1.0}  # fmt: skip
+    for key, value in want.items():
+        assert got[key] == pytest.approx(value, abs=TOL), key
+    assert got["ansi_excursion_bus3_b_pu_min"] is None
+    assert got["unbalance_max_bus"] == 1
+    assert got["tap_operations_by_regulator"] == {"r1": 1, "r2": 2}

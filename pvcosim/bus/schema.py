@@ -149,7 +149,9 @@ def _array_problems(name: str, v: Any, spec: Field, n: int, house: Any = None) -
     if v.dtype.kind not in _ARRAY_KINDS[spec.kind]:
         return [f"{name} must be {spec.kind} values, got dtype {v.dtype.str}"]
     if spec.kind == "float" and not _all_finite(v):
-        bad = ~np.isfinite(v)
+        bad = np.isinf(v) if spec.missing else ~np.isfinite(v)
+        if not bad.any():  # NaN: a value that does not exist (an absent phase)
+            return []
         text = f"{name} holds {int(bad.sum())} value(s) that are not finite (NaN or inf)"
         return [text + _of_houses(house, bad)]
     if spec.values is not None:

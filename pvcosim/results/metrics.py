@@ -17,6 +17,7 @@ import pyarrow.ipc  # noqa: F401 - imported here, not lazily at the first minute
 
 from pvcosim.houses.thermostat import HEATING, against_band
 from pvcosim.results.comfort import Comfort
+from pvcosim.results.phases import PhaseMetrics
 from pvcosim.results.shifting import Shifting
 
 # ANSI C84.1 range A service voltage limits (paper sec 1 and 4.3) [p.u.]
@@ -88,6 +89,7 @@ class Metrics:
         self.lin_err_max = 0.0
         self.comfort = Comfort(n_houses, deadband_c, base_band_c, auto_range_c, step_s)
         self.shifting = Shifting(n_houses, deadband_c, dhw_deadband_c, step_s)
+        self.phases = PhaseMetrics(monitored_bus, self.step_s, ANSI_LOW_PU, ANSI_HIGH_PU)
         # every bus's ANSI excursion [p.u.-min] and extremes [p.u.] (buses of the first step)
         self.buses: np.ndarray | None = None
         self.bus_excursion = self.bus_v_min = self.bus_v_max = np.zeros(0)
@@ -174,6 +176,7 @@ class Metrics:
         dist = max(0.0, ANSI_LOW_PU - vc) + max(0.0, vc - ANSI_HIGH_PU)
         self.excursion += dist if self.step_s == 60 else dist * (self.step_s / 60.0)
         self.tap_ops += int(grid.get("tap_moves", 0) or 0)
+        self.phases.add(grid)
         self.lin_err_max = max(self.lin_err_max, float(grid.get("lin_err_max_pu", 0.0)))
         on = np.asarray(houses["hvac_on"], dtype=bool)
         idx = np.asarray(houses["house"]) - 1
@@ -221,6 +224,7 @@ class Metrics:
             "wall_s": wall_s,
             **resumed,
             **self.bus_metrics(),
+            **self.phases.as_dict(),
             **self.comfort.as_dict(),
             **self.shifting.as_dict(),
         }

@@ -14,6 +14,14 @@ controller's report of the step before and lets the regulator move only once the
 flexibility in the needed direction is exhausted (or the backstop ``grid.svr.wait_max_s`` runs
 out).
 A power flow that does not converge stops the run with the step and the worst mismatch.
+
+With ``grid.engine = "opendss"`` (an OpenDSS feeder, or a pvcosim feeder solved by OpenDSS)
+the houses' and the PV's power go onto the phases of their buses (:mod:`pvcosim.grid.phases`),
+OpenDSS solves the unbalanced network and the feeder's own regulators are stepped by the same
+rule, each on its phase (:mod:`pvcosim.grid.three_phase`); the message adds the voltage of
+every phase, the unbalance of the three-phase buses and every regulator's tap. The surrogate
+and the sensitivities are those of the feeder's positive-sequence model on the bus voltages
+(the mean of each bus's phases).
 """
 
 from __future__ import annotations
@@ -24,8 +32,16 @@ from pvcosim.bus.entry import service_main
 from pvcosim.bus.lockstep import Participant
 from pvcosim.grid import placement
 from pvcosim.grid.lindistflow import LinDistFlow, surrogate_error
-from pvcosim.grid.powerflow import PowerFlowModel
+from pvcosim.grid.network import engine_of
+from pvcosim.grid.opendss import PHASES, OpenDssError
+from pvcosim.grid.powerflow import PowerFlowError, PowerFlowModel
 from pvcosim.grid.svr import svr_ratio, svr_step_s
+from pvcosim.grid.three_phase import (
+    CapacitorRule,
+    RegulatorRule,
+    ThreePhaseGrid,
+    three_phase_setup,
+)
 from pvcosim.interfaces import inputs_of
 from pvcosim.plan import feeder_of
 
@@ -66,6 +82,21 @@ class GridService(Participant):
         # Newton-Raphson model and LinDistFlow surrogate of each tap position met so far
         # (the network is fixed but for the SVR's ratio; 33 positions at most).
         self.models: dict[int | None, tuple[PowerFlowModel, LinDistFlow]] = {}
+        self.surrogates: dict[tuple[int, ...], LinDistFlow] = {}
+        self.q_cap_kvar = 0.0
+        self.three = self._three_phase(s) if engine_of(self.cfg) == "opendss" else None
+
+    def _three_phase(self, s) -> ThreePhaseGrid:
+        """The OpenDSS engine of the run, its houses on phases; the regulators of an OpenDSS
+        feeder replace ``grid.svr``'s one (stepped by the same rule)."""
+        setup = three_phase_setup(s, self.feeder, self.plan.house_bus, self.loading)
+        if setup.network is not None:
+            self.svr, self.tap, self.branch = None, None, None
+            self.q_cap_kvar = setup.network.capacitor_kvar()
+        self.nodes = setup.nodes
+        self.monitored_phase = PHASES.index(self.cfg["monitored_phase"])
+        caps = CapacitorRule.of(self.cfg["capacitors"])
+        return ThreePhaseGrid(setup.engine, RegulatorRule.of(self.cfg["svr"]), caps)
 
     def _models(self) -> tuple[PowerFlowModel, LinDistFlow]:
         got = self.models.get(self.tap)
@@ -73,6 +104,18 @@ class GridService(Participant):
             ratio = {self.branch: svr_ratio(self.tap)} if self.svr else None
             got = (PowerFlowModel(self.feeder, ratio), LinDistFlow(self.feeder, ratio=ratio))
             self.models[self.tap] = got
+        return got
+
+    def _surrogate(self) -> LinDistFlow:
+        """The LinDistFlow surrogate at the present taps (on OpenDSS: of the feeder's
+        positive-sequence model, each regulator's branch at its bank's mean ratio)."""
+        if self.three is None:
+            return self._models()[1]
+        key = tuple(self.three.tap.tolist())
+        got = self.surrogates.get(key)
+        if got is None:
+            ratio = self.three.branch_ratios(self.feeder.bus)
+            got = self.surrogates[key] = LinDistFlow(self.feeder, ratio=ratio or None)
         return got
 
     def _solve(self, p_net, q_net, k):
@@ -102,13 +145,15 @@ class GridService(Participant):
         pv = next(iter(inputs["pv"].values()))
         p_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["p_pv_kw"], float)
         p_net = p_load - p_pv
-        res = self._solve(p_net, q_load, k)
-        taps_moved = backstop = 0
         if self.flexibility_first:
             # the controller's report of k-1 (None between its periods: the last one holds)
             flex = next(iter(inputs.get("flex", {}).values()), None)
             if flex is not None:
                 self.exhausted = flex["exhausted"]
+        if self.three is not None:
+            return self._step_three_phase(k, (p_house, q_house), (p_load, q_load), p_pv)
+        res = self._solve(p_net, q_load, k)
+        taps_moved = backstop = 0
         if self.svr:
             v_reg = res.v_pu[self.index[int(self.svr["to_bus"])]]
             exhausted = self.exhausted if self.flexibility_first else None
@@ -134,42 +179,78 @@ class GridService(Participant):
                 self.tap = new_tap
                 res = self._solve(p_net, q_load, k)
         self.v0, self.theta0 = res.v_pu, res.theta_rad
-        lin = self._models()[1]
-        err = surrogate_error(res.v_pu, lin.voltages(p_net, q_load), bus=self.feeder.bus)
-        dv_dp, dv_dq = lin.sensitivities(v_pu=res.v_pu, rows=[self.control])
+        v = res.v_pu
+        balanced = {"v_phase_pu": np.repeat(v[:, None], 3, axis=1), "taps": {},
+                    "unbalance_pct": np.zeros(self.feeder.n_bus), "capacitors": {}}  # fmt: skip
+        msg = self._message(v, (p_load, q_load, p_pv), balanced, float(v[self.monitored]))
+        msg.update(tap=self.tap, tap_moves=taps_moved, tap_backstop=backstop,
+                   iterations=int(res.iterations), p_loss_kw=float(res.p_loss_kw))  # fmt: skip
+        return {"grid": msg}
+
+    def _step_three_phase(self, k, houses, bus_loads, p_pv):
+        """A step on OpenDSS: the loads and the PV on their phases, the regulators by rule."""
+        p_node, q_node = self.nodes.node_loads(*houses, *bus_loads)
+        p_net_node = p_node - self.nodes.node_pv(p_pv)
+        try:
+            res = self.three.step(p_net_node, q_node, float(self.plan.clock.step_s),
+                                  self.exhausted if self.flexibility_first else None)  # fmt: skip
+        except OpenDssError as exc:
+            raise PowerFlowError(f"grid power flow at {self.plan.clock.step_text(k)}",
+                                 0, -1, float("nan"), float("nan"), str(exc)) from None  # fmt: skip
+        p_load, q_load = p_node.sum(axis=1), q_node.sum(axis=1)
+        three = {"v_phase_pu": res.v_phase_pu, "taps": res.taps, "unbalance_pct": res.unbalance_pct,
+                 "capacitors": res.capacitors}  # fmt: skip
+        v_control = float(res.v_phase_pu[self.monitored, self.monitored_phase])
+        msg = self._message(res.v_pu, (p_load, q_load, p_pv), three, v_control)
+        first = next(iter(res.taps.values()), None)
+        msg.update(tap=first, tap_moves=int(sum(res.moves.values())),
+                   tap_backstop=res.backstop, iterations=res.iterations,
+                   p_loss_kw=res.p_loss_kw)  # fmt: skip
+        return {"grid": msg}
+
+    def _message(self, v_pu, powers, phases, v_control_pu) -> dict:
+        """The fields of the grid's message every engine fills alike: the voltages, the
+        powers the solve used, the surrogate's error and the control bus's sensitivities."""
+        p_load, q_load, p_pv = powers
+        lin = self._surrogate()
+        q_lin = q_load - self.q_cap_kvar  # an OpenDSS feeder's capacitors, at nominal voltage
+        err = surrogate_error(v_pu, lin.voltages(p_load - p_pv, q_lin), bus=self.feeder.bus)
+        dv_dp, dv_dq = lin.sensitivities(v_pu=v_pu, rows=[self.control])
+        v_phase = phases["v_phase_pu"]
         return {
-            "grid": {
-                "bus": self.feeder.bus,
-                "v_pu": res.v_pu,
-                "p_load_kw": p_load,
-                "q_load_kvar": q_load,
-                "p_pv_kw": p_pv,
-                "tap": self.tap,
-                "tap_moves": taps_moved,
-                "tap_backstop": backstop,
-                "v_control_pu": float(res.v_pu[self.monitored]),
-                "monitored_bus": int(self.cfg["monitored_bus"]),
-                "iterations": int(res.iterations),
-                "p_loss_kw": float(res.p_loss_kw),
-                "lin_err_max_pu": float(err["max_abs_pu"]),
-                "lin_err_mean_pu": float(err["mean_abs_pu"]),
-                "lin_err_worst_bus": int(err["worst_bus"]),
-                "sens_bus": self.control_bus,
-                "dv_dp_pu_per_kw": np.ascontiguousarray(dv_dp[0]),
-                "dv_dq_pu_per_kvar": np.ascontiguousarray(dv_dq[0]),
-            }
+            "bus": self.feeder.bus,
+            "v_pu": v_pu,
+            **{f"v_{ph}_pu": np.ascontiguousarray(v_phase[:, i]) for i, ph in enumerate(PHASES)},
+            "unbalance_pct": phases["unbalance_pct"],
+            "taps": phases["taps"],
+            "capacitors": phases["capacitors"],
+            "p_load_kw": p_load,
+            "q_load_kvar": q_load,
+            "p_pv_kw": p_pv,
+            "v_control_pu": v_control_pu,
+            "monitored_bus": int(self.cfg["monitored_bus"]),
+            "lin_err_max_pu": float(err["max_abs_pu"]),
+            "lin_err_mean_pu": float(err["mean_abs_pu"]),
+            "lin_err_worst_bus": int(err["worst_bus"]),
+            "sens_bus": self.control_bus,
+            "dv_dp_pu_per_kw": np.ascontiguousarray(dv_dp[0]),
+            "dv_dq_pu_per_kvar": np.ascontiguousarray(dv_dq[0]),
         }
 
     def checkpoint_state(self):
-        # the regulator, and the last solution (the next solve starts from it)
+        # the regulator(s), and the last solution (the next solve starts from it)
+        three = None if self.three is None else self.three.state()
         return {"tap": self.tap, "out_of_band_s": self.out_of_band_s, "busy_s": self.busy_s,
-                "exhausted": self.exhausted, "v0": self.v0, "theta0": self.theta0}  # fmt: skip
+                "exhausted": self.exhausted, "v0": self.v0, "theta0": self.theta0,
+                "three_phase": three}  # fmt: skip
 
     def restore_state(self, states) -> None:
         (st,) = states
         self.tap, self.out_of_band_s, self.busy_s = st["tap"], st["out_of_band_s"], st["busy_s"]
         self.exhausted = st["exhausted"]
         self.v0, self.theta0 = st["v0"], st["theta0"]
+        if self.three is not None:
+            self.three.restore(st["three_phase"])
 
 
 def main(argv=None) -> int:

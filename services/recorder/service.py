@@ -50,6 +50,8 @@ DRAIN_S = 0.02
 #: The house table's columns: the houses' fields the simulators' declaration records.
 HOUSE_COLUMNS = tuple(n for n, f in TOPICS["houses"].fields.items() if f.recorded)
 FLEX_COLUMNS = FLEX_KW
+#: The bus table's columns of the phases: their voltages and the unbalance.
+PHASE_COLUMNS = ("v_a_pu", "v_b_pu", "v_c_pu", "unbalance_pct")
 PACKAGES = (
     "pvcosim",
     "eclipse-zenoh",
@@ -81,6 +83,7 @@ def bus_rows(minute: int, t_s: int, grid: dict[str, Any]) -> dict[str, np.ndarra
         "t_s": np.full(nb, t_s, dtype=np.int64),
         "bus": np.asarray(grid["bus"], dtype=np.int64),
         "v_pu": np.asarray(grid["v_pu"], dtype=float),
+        **{c: np.asarray(grid[c], dtype=float) for c in PHASE_COLUMNS},
         "p_load_kw": np.asarray(grid["p_load_kw"], dtype=float),
         "q_load_kvar": np.asarray(grid["q_load_kvar"], dtype=float),
         "p_pv_kw": np.asarray(grid["p_pv_kw"], dtype=float),
@@ -118,6 +121,12 @@ def system_row(
         "tap": np.array([tap if tap is not None else np.nan], dtype=float),
         "tap_moves": np.array([int(grid.get("tap_moves") or 0)], dtype=np.int64),
         "tap_backstop": np.array([int(grid.get("tap_backstop") or 0)], dtype=np.int64),
+        # an OpenDSS feeder's regulators, one column each (the same names every step)
+        **{f"tap_{n}": np.array([t], dtype=float) for n, t in (grid.get("taps") or {}).items()},
+        **{
+            f"cap_{n}": np.array([x], dtype=float)
+            for n, x in (grid.get("capacitors") or {}).items()
+        },
         "v_control_pu": np.array([grid["v_control_pu"]], dtype=float),
         "lin_err_max_pu": np.array([grid["lin_err_max_pu"]], dtype=float),
         "lin_err_mean_pu": np.array([grid["lin_err_mean_pu"]], dtype=float),
