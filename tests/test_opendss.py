@@ -117,17 +117,28 @@ def test_the_line_drop_compensator_is_what_opendss_regulates(name):
     """After OpenDSS's own regulator controls settle, every regulator's compensated voltage
     as pvcosim computes it (:meth:`OpenDssEngine.regulator_voltage_pu`, Kersting 2017 sec
     7.4) is inside that control's band: pvcosim's rule sees the voltage OpenDSS's control
-    does. (With the drop's sign reversed, 14 of the 16 regulators fall outside: checked by
-    hand when this was written.)"""
+    does; with the drop's sign reversed all but at most one of each feeder's fall outside
+    (15 of the 16)."""
     net, taps, _ = _standalone(name)
     engine = OpenDssEngine(net, spot_load_scale=1.0)
     for r in net.regulators:
         engine.set_tap(r, taps[r.name])
     zero = np.zeros((net.n_bus, 3))
     engine.solve(zero, zero)
+    outside_reversed = 0
     for r in net.regulators:
         v = engine.regulator_voltage_pu(r) * 120.0
         assert abs(v - r.vreg_v) <= r.band_v / 2 + 1e-6, (r.name, v, r.vreg_v, r.band_v)
+        # the same with the compensator's drop added instead of taken off
+        c = engine.circuit
+        c.SetActiveElement(f"Transformer.{r.transformer}")
+        el = c.ActiveCktElement
+        k = (r.winding - 1) * el.NumConductors + (r.phase - 1 if el.NumPhases > 1 else 0)
+        v_w = complex(*np.reshape(el.Voltages, (-1, 2))[k])
+        i_w = -complex(*np.reshape(el.Currents, (-1, 2))[k])
+        wrong = abs(v_w / r.ptratio + complex(r.r_v, r.x_v) * i_w / r.ctprim)
+        outside_reversed += abs(wrong - r.vreg_v) > r.band_v / 2
+    assert outside_reversed >= len(net.regulators) - 1, (name, outside_reversed)
 
 
 def test_every_shipped_feeder_gives_a_radial_positive_sequence_feeder():
