@@ -110,6 +110,13 @@ def _flexibility_first(scenario: dict[str, Any]) -> bool:
     return bool(svr["enabled"] and svr.get("coordination") == "flexibility_first")
 
 
+def _pv_reads_voltage(scenario: dict[str, Any]) -> bool:
+    # the inverter's mode acts on the local voltage: the modes named volt_* do
+    # (pvcosim.weather.inverter.VOLTAGE_MODES), on the grid's voltages of the step before
+    mode = scenario["pv"].get("inverter", {}).get("mode", "unity")
+    return str(mode).startswith("volt_")
+
+
 WEATHER_FIELDS = (
     "ghi_w_m2", "dni_w_m2", "dhi_w_m2", "t_out_c", "rh_pct", "t_mains_c",
     "sun_zenith_deg", "sun_azimuth_deg", "t_ground_c",
@@ -208,6 +215,13 @@ TOPICS: dict[str, Topic] = {
             "p_pv_kw": Field(
                 "float", "buses", unit="kW", doc="PV output (AC), generation positive"
             ),
+            "q_pv_kvar": Field(
+                "float",
+                "buses",
+                unit="kvar",
+                doc="reactive power the PV inverters inject (negative: absorb; 0 at unity "
+                "power factor, `pv.inverter.mode`)",
+            ),
         },
         published="every step, stage 1",
     ),
@@ -219,6 +233,9 @@ TOPICS: dict[str, Topic] = {
             "p_load_kw": Field("float", "buses", unit="kW", doc="scaled house load per bus"),
             "q_load_kvar": Field("float", "buses", unit="kvar", doc="scaled reactive load"),
             "p_pv_kw": Field("float", "buses", unit="kW", doc="PV as the power flow used it"),
+            "q_pv_kvar": Field(
+                "float", "buses", unit="kvar", doc="PV reactive power (injected) as it used it"
+            ),
             "dv_dp_pu_per_kw": Field(
                 "float",
                 "buses",
@@ -329,7 +346,19 @@ SIMULATORS: dict[str, Simulator] = {
         doc="a set of houses",
     ),
     "pv": Simulator(
-        "pv", "pvcosim.services.pv", consumes=(Input("weather", "orchestrator"),), produces=("pv",)
+        "pv",
+        "pvcosim.services.pv",
+        consumes=(
+            Input("weather", "orchestrator"),
+            Input(
+                "grid",
+                "grid",
+                _pv_reads_voltage,
+                "where `pv.inverter.mode` is a volt-var or volt-watt mode: the voltages of "
+                "step k-1 at step k",
+            ),
+        ),
+        produces=("pv",),
     ),
     "grid": Simulator(
         "grid",
@@ -400,7 +429,8 @@ def inputs_of(scenario: dict[str, Any], kind: str) -> tuple[tuple[str, str], ...
     controller of the step before, and the chain pools -> grid -> controller becomes a
     pipeline with the same results), the controller's ``flex`` report for the grid only
     where the regulator lets the load flexibility go first
-    (``grid.svr.coordination = "flexibility_first"``, Case 3).
+    (``grid.svr.coordination = "flexibility_first"``, Case 3), the grid's voltages for the PV
+    only where its inverters act on them (``pv.inverter.mode`` volt-var or volt-watt).
     """
     sim = SIMULATORS.get(kind)
     if sim is None:

@@ -166,6 +166,7 @@ def validate(s: dict[str, Any]) -> list[str]:
         *_setpoint_problems(s),
         *_schedule_problems(s),
         *_choice_problems(s),
+        *_inverter_problems(s),
         *_house_model_problems(s),
         *_controller_problems(s),
         *_grid_problems(s),
@@ -296,6 +297,32 @@ def _choice_problems(s: dict[str, Any]) -> list[str]:
     ):
         if _get(s, key) not in choices:
             errors.append(f"{key}: must be one of {', '.join(choices)}, got {_get(s, key)!r}")
+    return errors
+
+
+def _inverter_problems(s: dict[str, Any]) -> list[str]:
+    """``pv.inverter``: its choices and its curves' points (both lists of a curve given or
+    neither, :func:`pvcosim.weather.inverter.curve_problems`)."""
+    from pvcosim.weather import inverter as inv
+
+    c = s["pv"]["inverter"]
+    errors = []
+    for key, choices in (
+        ("mode", inv.INVERTER_MODES),
+        ("category", inv.CATEGORIES),
+        ("priority", inv.PRIORITIES),
+        ("power_factor_sense", inv.POWER_FACTOR_SENSES),
+    ):
+        if c[key] not in choices:
+            errors.append(f"pv.inverter.{key}: must be one of {', '.join(choices)}, got {c[key]!r}")
+    for curve, ordinate, y_range in (
+        ("volt_var", "q", (-1.0, 1.0)),
+        ("volt_watt", "p", (0.0, 1.0)),
+    ):
+        v_key, y_key = f"{curve}_v_pu", f"{curve}_{ordinate}"
+        name = f"pv.inverter.{v_key} / {y_key}"
+        if c[v_key] or c[y_key]:
+            errors += inv.curve_problems(name, c[v_key], c[y_key], y_range)
     return errors
 
 

@@ -174,6 +174,39 @@ DEFAULTS: dict[str, Any] = {
         "t_noct_c": 45.0,  # typical crystalline-silicon NOCT, see pvcosim.weather.pv
         # eq (5): "noct" (the NOCT method) or "printed" (as the paper prints it; docs/weather_pv.md)
         "cell_temperature": "noct",
+        # The PV inverters' functions of IEEE 1547-2018 (pvcosim.weather.inverter,
+        # docs/weather_pv.md "Smart inverters"), acting on the grid's voltage of the step before.
+        "inverter": {
+            # "unity" (the paper's PV: unity power factor, no limit at the kVA rating),
+            # "constant_pf", "volt_var", "volt_watt" or "volt_var_volt_watt"
+            "mode": "unity",
+            # IEEE 1547-2018 normal operating performance category, "A" or "B": the default
+            # volt-var curve and response time (Table 8)
+            "category": "B",
+            # The volt-var curve's points: voltages [p.u.] and reactive powers [fraction of
+            # the kVA rating, injection positive]; empty: the category's curve
+            "volt_var_v_pu": [],
+            "volt_var_q": [],
+            # The volt-watt curve's points: voltages [p.u.] and caps on the active power
+            # [fraction of the rated power]; empty: Table 10's (1.06 -> 1.0, 1.10 -> 0.0)
+            "volt_watt_v_pu": [],
+            "volt_watt_p": [],
+            # Open-loop response times [s] (90 % of a step change; 0: none); negative: the
+            # defaults (volt-var 10 s Category A, 5 s Category B; volt-watt 10 s)
+            "volt_var_response_s": -1.0,
+            "volt_watt_response_s": -1.0,
+            # The inverter's kVA rating over the PV's rated power (1.1: an inverter oversized
+            # for Category B's 44 % of reactive power at full output)
+            "kva_ratio": 1.0,
+            # At the kVA rating: "reactive" keeps Q and cuts P, "active" keeps P and cuts Q
+            "priority": "reactive",
+            # mode "constant_pf": the power factor and its side, "absorbing" or "injecting"
+            "power_factor": 0.95,
+            "power_factor_sense": "absorbing",
+            # A cap on the active power, a fraction of the rated power, in every mode
+            # (1.0: none)
+            "curtailment": 1.0,
+        },
     },
     "grid": {
         "feeder": "ieee33",  # built-in "ieee33" or "ieee69", or a feeder file (docs/grid.md)
@@ -318,6 +351,11 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "pv.beta_ref_per_c": (0.0, 0.02, False),
     "pv.t_ref_c": (-40.0, 80.0, False),
     "pv.t_noct_c": (20.0, 80.0, False),
+    "pv.inverter.volt_var_response_s": (-1.0, 3600.0, False),  # negative: the default
+    "pv.inverter.volt_watt_response_s": (-1.0, 3600.0, False),
+    "pv.inverter.kva_ratio": (0.5, 2.0, False),
+    "pv.inverter.power_factor": (0.5, 1.0, False),
+    "pv.inverter.curtailment": (0.0, 1.0, False),
     "grid.power_factor": (0.0, 1.0, True),
     "grid.tolerance_kva": (0.0, 100.0, True),
     "grid.max_iterations": (1, 1000, False),

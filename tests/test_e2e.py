@@ -232,7 +232,8 @@ def test_short_case1_run_over_zenoh(tmp_path, router_endpoint, cleanup):
     system = pd.read_parquet(out / "system.parquet")
     assert len(bus) == 20 * 33 and len(house) == 20 * 100 and len(system) == 20
     assert list(bus.columns) == ["minute", "t_s", "bus", "v_pu", "p_load_kw", "q_load_kvar",
-                                 "p_pv_kw"]  # fmt: skip
+                                 "p_pv_kw", "q_pv_kvar"]  # fmt: skip
+    assert (bus.q_pv_kvar == 0.0).all()  # pv.inverter.mode "unity" (the default): no vars
     assert (bus["t_s"] == 60 * bus["minute"]).all()  # 60-s steps: a step is its minute
     for col in (
         "minute",
@@ -722,6 +723,48 @@ def test_a_generation_bus_injects_its_output_every_step(tmp_path, router_endpoin
         rows = rows.set_index("bus").loc[feeder.bus]
         res = model.solve((rows.p_load_kw - rows.p_pv_kw).to_numpy(), rows.q_load_kvar.to_numpy())
         np.testing.assert_allclose(res.v_pu, rows.v_pu.to_numpy(), atol=1e-6)
+
+
+def test_volt_var_inverters_follow_their_curve_on_the_voltage_of_the_step_before(
+    tmp_path, router_endpoint
+):
+    """pv.inverter.mode = "volt_var" (Category A, no dead band; a 90-s open-loop response at
+    60-s steps) on a sunny morning of Case 1: each bus's q_pv_kvar of minute k is one step of
+    the lag from its q of k-1 toward the curve at its v_pu of k-1 (the grid's voltage of the
+    step before); P is the PV model's (the kVA limit does not bind at 25 % of the rating);
+    the recorded voltages are the power flow's of the net loads with q_pv subtracted."""
+    from pvcosim.grid.feeders import ieee33
+    from pvcosim.grid.powerflow import PowerFlowModel
+    from pvcosim.weather.inverter import VOLT_VAR_POINTS, volt_var_q_frac
+    from pvcosim.weather.pv import pv_power_kw
+
+    scenario = variant(
+        tmp_path / "vv.toml", CASE1, ("minutes = 1440", "minutes = 10\nstart_minute = 600")
+    )
+    out = run_ok(scenario, tmp_path / "o", router_endpoint, "--houses", "20", "--warmup", "10",
+                 "--set", 'pv.inverter.mode="volt_var"', "--set", 'pv.inverter.category="A"',
+                 "--set", "pv.inverter.volt_var_response_s=90.0", timeout=180)  # fmt: skip
+    bus = pd.read_parquet(out / "bus.parquet")
+    system = pd.read_parquet(out / "system.parquet").set_index("minute")
+    feeder = ieee33()
+    rated_kw = 0.7 * feeder.s_kva  # pv.penetration x each bus's apparent power; kVA ratio 1
+    wide = {c: bus.pivot(index="minute", columns="bus", values=c).loc[:, feeder.bus]
+            for c in ("v_pu", "q_pv_kvar", "p_pv_kw", "p_load_kw", "q_load_kvar")}  # fmt: skip
+    v, q = wide["v_pu"].to_numpy(), wide["q_pv_kvar"].to_numpy()
+    assert len(v) == 10 and np.abs(q).max() > 1.0  # the inverters acted (Cat A: ~2 kvar)
+    alpha = 1.0 - 10.0 ** (-60.0 / 90.0)  # 90 % of a step in 90 s: tau = 90 s / ln 10
+    target = volt_var_q_frac(v[:-1], *VOLT_VAR_POINTS["A"]) * rated_kw
+    # (the first recorded minute's step before is the warm-up's, not recorded)
+    np.testing.assert_allclose(q[1:], q[:-1] + alpha * (target - q[:-1]), rtol=0, atol=1e-9)
+    ghi, t_out = system.ghi_w_m2.to_numpy(), system.t_out_c.to_numpy()
+    p_model = pv_power_kw(ghi[:, None], t_out[:, None], rated_kw[None, :])
+    np.testing.assert_allclose(wide["p_pv_kw"].to_numpy(), p_model, rtol=1e-12, atol=1e-12)
+    model = PowerFlowModel(feeder)
+    p_net = (wide["p_load_kw"] - wide["p_pv_kw"]).to_numpy()
+    q_net = (wide["q_load_kvar"] - wide["q_pv_kvar"]).to_numpy()
+    for i in range(len(v)):
+        res = model.solve(p_net[i], q_net[i])
+        np.testing.assert_allclose(res.v_pu, v[i], atol=1e-6)
 
 
 def test_a_power_flow_that_does_not_converge_stops_the_run(tmp_path, router_endpoint):

@@ -101,8 +101,9 @@ class GridService(Participant):
             p_load, q_load = p_load + self.p_fixed, q_load + self.q_fixed
         pv = next(iter(inputs["pv"].values()))
         p_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["p_pv_kw"], float)
-        p_net = p_load - p_pv
-        res = self._solve(p_net, q_load, k)
+        q_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["q_pv_kvar"], float)
+        p_net, q_net = p_load - p_pv, q_load - q_pv  # q_pv: what the PV inverters inject
+        res = self._solve(p_net, q_net, k)
         taps_moved = backstop = 0
         if self.flexibility_first:
             # the controller's report of k-1 (None between its periods: the last one holds)
@@ -132,10 +133,10 @@ class GridService(Participant):
                 side = 1 if v_reg > self.svr["setpoint_pu"] else -1
                 backstop = int(exhausted is not None and exhausted != side)
                 self.tap = new_tap
-                res = self._solve(p_net, q_load, k)
+                res = self._solve(p_net, q_net, k)
         self.v0, self.theta0 = res.v_pu, res.theta_rad
         lin = self._models()[1]
-        err = surrogate_error(res.v_pu, lin.voltages(p_net, q_load), bus=self.feeder.bus)
+        err = surrogate_error(res.v_pu, lin.voltages(p_net, q_net), bus=self.feeder.bus)
         dv_dp, dv_dq = lin.sensitivities(v_pu=res.v_pu, rows=[self.control])
         return {
             "grid": {
@@ -144,6 +145,7 @@ class GridService(Participant):
                 "p_load_kw": p_load,
                 "q_load_kvar": q_load,
                 "p_pv_kw": p_pv,
+                "q_pv_kvar": q_pv,
                 "tap": self.tap,
                 "tap_moves": taps_moved,
                 "tap_backstop": backstop,

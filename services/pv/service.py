@@ -1,4 +1,11 @@
-"""PV service: per-bus PV output from the weather of the step (paper sec 2.3, eqs 3-5)."""
+"""PV service: per-bus PV output from the weather of the step (paper sec 2.3, eqs 3-5), through
+the inverters' functions (``pv.inverter``: IEEE 1547-2018 volt-var, volt-watt, constant power
+factor, curtailment, the kVA rating; :mod:`pvcosim.weather.inverter`).
+
+Where the inverters act on the voltage, the service takes the grid's voltages of the step
+before (the grid publishes in a later stage; 1.0 p.u. at the first step, before any) and
+carries the state of their open-loop response from step to step (in a checkpoint too).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +13,9 @@ import numpy as np
 
 from pvcosim.bus.entry import service_main
 from pvcosim.bus.lockstep import Participant
+from pvcosim.interfaces import inputs_of
 from pvcosim.plan import feeder_of
+from pvcosim.weather.inverter import InverterSettings, InverterState, inverter_step
 from pvcosim.weather.pv import pv_power_kw
 
 
@@ -26,11 +35,35 @@ class PvService(Participant):
             "t_noct_c": cfg["t_noct_c"],
             "cell_temperature": cfg["cell_temperature"],
         }
+        self.inverter = InverterSettings.from_scenario(cfg["inverter"])
+        self.reads_voltage = ("grid", "grid") in inputs_of(self.plan.scenario, "pv")
+        self.dt_s = float(self.plan.clock.step_s)
+        self.state: InverterState | None = None  # the open-loop response after the last step
 
     def step(self, k, inputs):
         w = inputs["weather"]["orchestrator"]
-        p = pv_power_kw(w["ghi_w_m2"], w["t_out_c"], self.nameplate_kw, **self.params)
-        return {"pv": {"bus": self.bus, "p_pv_kw": np.asarray(p, dtype=float)}}
+        p_avail = pv_power_kw(w["ghi_w_m2"], w["t_out_c"], self.nameplate_kw, **self.params)
+        v_pu = np.ones(len(self.bus))
+        if self.reads_voltage:
+            grid = next(iter(inputs["grid"].values()))  # of step k-1; None at the first step
+            if grid is not None:
+                v_pu = np.asarray(grid["v_pu"], dtype=float)
+        p, q, self.state = inverter_step(
+            p_avail, v_pu, self.nameplate_kw, self.inverter, self.dt_s, self.state
+        )
+        return {
+            "pv": {
+                "bus": self.bus,
+                "p_pv_kw": np.asarray(p, dtype=float),
+                "q_pv_kvar": np.asarray(q, dtype=float),
+            }
+        }
+
+    def checkpoint_state(self):
+        return self.state
+
+    def restore_state(self, states) -> None:
+        (self.state,) = states
 
 
 def main(argv=None) -> int:

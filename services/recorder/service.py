@@ -84,6 +84,7 @@ def bus_rows(minute: int, t_s: int, grid: dict[str, Any]) -> dict[str, np.ndarra
         "p_load_kw": np.asarray(grid["p_load_kw"], dtype=float),
         "q_load_kvar": np.asarray(grid["q_load_kvar"], dtype=float),
         "p_pv_kw": np.asarray(grid["p_pv_kw"], dtype=float),
+        "q_pv_kvar": np.asarray(grid["q_pv_kvar"], dtype=float),
     }
 
 
