@@ -144,15 +144,16 @@ class GridService(Participant):
             p_load, q_load = p_load + self.p_fixed, q_load + self.q_fixed
         pv = next(iter(inputs["pv"].values()))
         p_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["p_pv_kw"], float)
-        p_net = p_load - p_pv
+        q_pv = np.zeros(self.feeder.n_bus) if pv is None else np.asarray(pv["q_pv_kvar"], float)
+        p_net, q_net = p_load - p_pv, q_load - q_pv  # q_pv: what the PV inverters inject
         if self.flexibility_first:
             # the controller's report of k-1 (None between its periods: the last one holds)
             flex = next(iter(inputs.get("flex", {}).values()), None)
             if flex is not None:
                 self.exhausted = flex["exhausted"]
         if self.three is not None:
-            return self._step_three_phase(k, (p_house, q_house), (p_load, q_load), p_pv)
-        res = self._solve(p_net, q_load, k)
+            return self._step_three_phase(k, (p_house, q_house), (p_load, q_load), (p_pv, q_pv))
+        res = self._solve(p_net, q_net, k)
         taps_moved = backstop = 0
         if self.svr:
             v_reg = res.v_pu[self.index[int(self.svr["to_bus"])]]
@@ -177,22 +178,24 @@ class GridService(Participant):
                 side = 1 if v_reg > self.svr["setpoint_pu"] else -1
                 backstop = int(exhausted is not None and exhausted != side)
                 self.tap = new_tap
-                res = self._solve(p_net, q_load, k)
+                res = self._solve(p_net, q_net, k)
         self.v0, self.theta0 = res.v_pu, res.theta_rad
         v = res.v_pu
         balanced = {"v_phase_pu": np.repeat(v[:, None], 3, axis=1), "taps": {},
                     "unbalance_pct": np.zeros(self.feeder.n_bus), "capacitors": {}}  # fmt: skip
-        msg = self._message(v, (p_load, q_load, p_pv), balanced, float(v[self.monitored]))
+        msg = self._message(v, (p_load, q_load, p_pv, q_pv), balanced, float(v[self.monitored]))
         msg.update(tap=self.tap, tap_moves=taps_moved, tap_backstop=backstop,
                    iterations=int(res.iterations), p_loss_kw=float(res.p_loss_kw))  # fmt: skip
         return {"grid": msg}
 
-    def _step_three_phase(self, k, houses, bus_loads, p_pv):
+    def _step_three_phase(self, k, houses, bus_loads, pv):
         """A step on OpenDSS: the loads and the PV on their phases, the regulators by rule."""
+        p_pv, q_pv = pv
         p_node, q_node = self.nodes.node_loads(*houses, *bus_loads)
         p_net_node = p_node - self.nodes.node_pv(p_pv)
+        q_net_node = q_node - self.nodes.node_pv(q_pv)
         try:
-            res = self.three.step(p_net_node, q_node, float(self.plan.clock.step_s),
+            res = self.three.step(p_net_node, q_net_node, float(self.plan.clock.step_s),
                                   self.exhausted if self.flexibility_first else None)  # fmt: skip
         except OpenDssError as exc:
             raise PowerFlowError(f"grid power flow at {self.plan.clock.step_text(k)}",
@@ -201,7 +204,7 @@ class GridService(Participant):
         three = {"v_phase_pu": res.v_phase_pu, "taps": res.taps, "unbalance_pct": res.unbalance_pct,
                  "capacitors": res.capacitors}  # fmt: skip
         v_control = float(res.v_phase_pu[self.monitored, self.monitored_phase])
-        msg = self._message(res.v_pu, (p_load, q_load, p_pv), three, v_control)
+        msg = self._message(res.v_pu, (p_load, q_load, p_pv, q_pv), three, v_control)
         first = next(iter(res.taps.values()), None)
         msg.update(tap=first, tap_moves=int(sum(res.moves.values())),
                    tap_backstop=res.backstop, iterations=res.iterations,
@@ -211,9 +214,10 @@ class GridService(Participant):
     def _message(self, v_pu, powers, phases, v_control_pu) -> dict:
         """The fields of the grid's message every engine fills alike: the voltages, the
         powers the solve used, the surrogate's error and the control bus's sensitivities."""
-        p_load, q_load, p_pv = powers
+        p_load, q_load, p_pv, q_pv = powers
         lin = self._surrogate()
-        q_lin = q_load - self.q_cap_kvar  # an OpenDSS feeder's capacitors, at nominal voltage
+        # the PV's reactive power, and an OpenDSS feeder's capacitors at nominal voltage
+        q_lin = q_load - q_pv - self.q_cap_kvar
         err = surrogate_error(v_pu, lin.voltages(p_load - p_pv, q_lin), bus=self.feeder.bus)
         dv_dp, dv_dq = lin.sensitivities(v_pu=v_pu, rows=[self.control])
         v_phase = phases["v_phase_pu"]
@@ -227,6 +231,7 @@ class GridService(Participant):
             "p_load_kw": p_load,
             "q_load_kvar": q_load,
             "p_pv_kw": p_pv,
+            "q_pv_kvar": q_pv,
             "v_control_pu": v_control_pu,
             "monitored_bus": int(self.cfg["monitored_bus"]),
             "lin_err_max_pu": float(err["max_abs_pu"]),
