@@ -231,9 +231,13 @@ def test_short_case1_run_over_zenoh(tmp_path, router_endpoint, cleanup):
     house = pd.read_parquet(out / "house.parquet")
     system = pd.read_parquet(out / "system.parquet")
     assert len(bus) == 20 * 33 and len(house) == 20 * 100 and len(system) == 20
-    assert list(bus.columns) == ["minute", "t_s", "bus", "v_pu", "p_load_kw", "q_load_kvar",
-                                 "p_pv_kw", "q_pv_kvar"]  # fmt: skip
+    assert list(bus.columns) == ["minute", "t_s", "bus", "v_pu", "v_a_pu", "v_b_pu", "v_c_pu",
+                                 "unbalance_pct", "p_load_kw", "q_load_kvar", "p_pv_kw",
+                                 "q_pv_kvar"]  # fmt: skip
     assert (bus.q_pv_kvar == 0.0).all()  # pv.inverter.mode "unity" (the default): no vars
+    # the balanced engine: every phase at the bus voltage, no unbalance
+    assert (bus.v_a_pu == bus.v_pu).all() and (bus.v_c_pu == bus.v_pu).all()
+    assert (bus.unbalance_pct == 0.0).all()
     assert (bus["t_s"] == 60 * bus["minute"]).all()  # 60-s steps: a step is its minute
     for col in (
         "minute",
