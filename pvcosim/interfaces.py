@@ -105,6 +105,11 @@ def _commands(scenario: dict[str, Any]) -> bool:
     return strategy_of(scenario) != "none"
 
 
+def _inverter_commands(scenario: dict[str, Any]) -> bool:
+    # the strategy commands the PV inverters (controller.inverter_commands)
+    return bool(scenario["controller"].get("inverter_commands")) and _commands(scenario)
+
+
 def _flexibility_first(scenario: dict[str, Any]) -> bool:
     # the controller's report of the step before: whether its flexibility is exhausted (the
     # regulator lets it go first)
@@ -366,6 +371,33 @@ TOPICS: dict[str, Topic] = {
         "lock-out and strictly inside its band, and clips setpoints to "
         "`houses.hvac_setpoint_min_c .. max_c`, whoever sent them",
     ),
+    "inverters": Topic(
+        "inverters",
+        {
+            "bus": Field("int", "buses", doc="feeder bus"),
+            "p_cap_pu": Field(
+                "float",
+                "buses",
+                unit="of rated P",
+                missing=True,
+                doc="cap on each bus's PV active power, a share of its rating (NaN: unchanged)",
+            ),
+            "volt_var_v_pu": Field(
+                "list",
+                nullable=True,
+                unit="p.u.",
+                doc="a new volt-var curve for every inverter: its voltages (null: unchanged)",
+            ),
+            "volt_var_q": Field(
+                "list",
+                nullable=True,
+                unit="of the kVA rating",
+                doc="its reactive powers, injection positive (null: unchanged)",
+            ),
+        },  # fmt: skip
+        published="stage 3, with `commands`, where `controller.inverter_commands` is true",
+        note="applied at step k+1 and kept until the next command that changes it",
+    ),
 }
 
 SIMULATORS: dict[str, Simulator] = {
@@ -397,6 +429,13 @@ SIMULATORS: dict[str, Simulator] = {
                 "where `pv.inverter.mode` is a volt-var or volt-watt mode: the voltages of "
                 "step k-1 at step k",
             ),
+            Input(
+                "inverters",
+                "controller",
+                _inverter_commands,
+                "where `controller.inverter_commands` is true: the settings the strategy "
+                "sent at step k-1",
+            ),
         ),
         produces=("pv",),
     ),
@@ -424,7 +463,7 @@ SIMULATORS: dict[str, Simulator] = {
             Input("grid", "grid"),
             Input("weather", "orchestrator"),
         ),
-        produces=("flex", "commands"),
+        produces=("flex", "commands", "inverters"),
     ),
     "recorder": Simulator(
         "recorder",

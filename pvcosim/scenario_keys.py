@@ -291,6 +291,10 @@ DEFAULTS: dict[str, Any] = {
         "pythonpath": [],
         # The strategy's own options (each strategy declares its names and defaults).
         "options": {},
+        # The strategy commands the PV inverters too (Commands.pv_curtailment, .volt_var;
+        # docs/controllers.md): the PV then takes the controller's settings of the step
+        # before, as the pools take its commands.
+        "inverter_commands": False,
         "control_bus": 33,
         "setpoint_pu": 1.0,
         "deadband_pu": 0.05,

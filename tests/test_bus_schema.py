@@ -27,10 +27,16 @@ PLAN = make_plan(
     ),
     "r1",
 )
+# The strategy commands the inverters too: the PV takes the controller's data/inverters.
+PLAN_INVERTERS = make_plan(
+    from_dict({"houses": {"count": 20}, "deploy": {"pools": 2},
+               "controller": {"mode": "voltage_support", "inverter_commands": True}}),
+    "r1",
+)  # fmt: skip
 CONSUMER = {"weather": "building_pool", "houses": "grid", "pv": "grid", "grid": "controller",
-            "flex": "recorder", "commands": "building_pool"}  # fmt: skip
+            "flex": "recorder", "commands": "building_pool", "inverters": "pv"}  # fmt: skip
 SENDER = {"weather": "orchestrator", "houses": "pool-2", "pv": "pv", "grid": "grid",
-          "flex": "controller", "commands": "controller"}  # fmt: skip
+          "flex": "controller", "commands": "controller", "inverters": "controller"}  # fmt: skip
 NEXT = 100  # the consumer's next step in these tests
 
 
@@ -46,7 +52,8 @@ def valid(topic: str, step: int = NEXT) -> dict:
             msg[name] = f.values[0]
         elif f.length is None:
             msg[name] = {"float": 1.0, "int": 3, "bool": True, "str": "x",
-                         "counts": {"a": 1}, "values": {"a": 0.5}}[f.kind]  # fmt: skip
+                         "counts": {"a": 1}, "values": {"a": 0.5},
+                         "list": [1.0]}[f.kind]  # fmt: skip
         else:
             k = n[f.length]
             msg[name] = {"float": np.ones(k), "int": np.ones(k, np.int64),
@@ -56,7 +63,7 @@ def valid(topic: str, step: int = NEXT) -> dict:
         msg["bus"] = PLAN.house_bus[pool - 1]
     if topic == "commands":
         msg["house"] = np.arange(1, 21)
-    if topic in ("pv", "grid"):
+    if topic in ("pv", "grid", "inverters"):
         msg["bus"] = np.arange(1, 34)
     if topic == "weather":
         msg["steps"] = n["block"]
@@ -64,7 +71,8 @@ def valid(topic: str, step: int = NEXT) -> dict:
 
 
 def check(topic: str, msg, sender: str | None = None):
-    c = schema.InboundCheck(PLAN, CONSUMER[topic], ahead_steps=2)
+    plan = PLAN_INVERTERS if topic == "inverters" else PLAN
+    c = schema.InboundCheck(plan, CONSUMER[topic], ahead_steps=2)
     return c.data(f"pvcosim/r1/data/{topic}/{sender or SENDER[topic]}", msg, NEXT)
 
 

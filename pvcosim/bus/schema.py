@@ -437,7 +437,7 @@ class InboundCheck:
                     problems.append(f"house ids are not every house 1..{self.plan.n_houses} once")
                 else:
                     self._command_houses = np.array(house)
-        elif topic in ("pv", "grid") and not np.array_equal(msg["bus"], self.bus_ids):
+        elif topic in ("pv", "grid", "inverters") and not np.array_equal(msg["bus"], self.bus_ids):
             problems.append("bus numbers are not the feeder's")
         names = CONSTANT_FIELDS.get(topic, ())
         if not problems and any(n in msg for n in names):

@@ -44,9 +44,10 @@ from pvcosim.control.strategy_api import Commands, ControlSetup, GridState, Hous
 from pvcosim.errors import StepError, houses_text
 from pvcosim.grid import placement
 from pvcosim.houses.thermostat import HEATING
-from pvcosim.interfaces import strategy_of
+from pvcosim.interfaces import inputs_of, strategy_of
 from pvcosim.plan import Plan, feeder_of
 from pvcosim.timebase import MIN_PER_DAY
+from pvcosim.weather.inverter import curve_problems
 
 #: Where the controller service's log, and a failing strategy's traceback, is in a run's
 #: results folder (the launcher's ``logs/<service name>.log``).
@@ -118,6 +119,56 @@ def check_commands(
         else:
             out["exhausted"] = int(ex)
     _check_record(cmd.record, records, out["record"], problems)
+    return out, problems
+
+
+def inverter_commands(cmd: Commands, n_bus: int, allowed: bool) -> tuple[dict | None, list[str]]:
+    """A strategy's commands to the PV inverters (``pv_curtailment``, ``volt_var``) as the
+    ``data/inverters`` payload's fields, None where it sent neither; and every problem.
+
+    Parameters
+    ----------
+    cmd : Commands
+    n_bus : int
+        The feeder's buses (``ControlSetup.bus``).
+    allowed : bool
+        ``controller.inverter_commands``: without it the PV does not listen, and a command is
+        a problem that says so.
+    """
+    cap, vv = cmd.pv_curtailment, cmd.volt_var
+    if cap is None and vv is None:
+        return None, []
+    if not allowed:
+        return None, [
+            "pv_curtailment / volt_var: the PV inverters take commands only with "
+            "controller.inverter_commands = true in the scenario"
+        ]
+    problems: list[str] = []
+    out: dict[str, Any] = {"p_cap_pu": np.full(n_bus, np.nan), "volt_var_v_pu": None,
+                           "volt_var_q": None}  # fmt: skip
+    if cap is not None:
+        try:
+            a = np.broadcast_to(np.asarray(cap, dtype=float), (n_bus,)).copy()
+        except (TypeError, ValueError):
+            problems.append(f"pv_curtailment: one share or one per bus ({n_bus}), got {cap!r}")
+        else:
+            given = ~np.isnan(a)
+            if np.any(~((a[given] >= 0.0) & (a[given] <= 1.0))):
+                problems.append("pv_curtailment: every share must be in [0, 1] (NaN: unchanged)")
+            else:
+                out["p_cap_pu"] = a
+    if vv is not None:
+        try:
+            v_pts, q_pts = (list(x) for x in vv)
+        except (TypeError, ValueError):
+            problems.append(f"volt_var: a pair (voltages, reactive powers), got {vv!r}")
+        else:
+            v_pts = [float(x) if isinstance(x, np.floating | np.integer) else x for x in v_pts]
+            q_pts = [float(x) if isinstance(x, np.floating | np.integer) else x for x in q_pts]
+            found = curve_problems("volt_var", v_pts, q_pts, (-1.0, 1.0))
+            problems += found
+            if not found:
+                out["volt_var_v_pu"], out["volt_var_q"] = v_pts, q_pts
     return out, problems
 
 
@@ -302,6 +353,7 @@ class StrategyRunner:
         cls = type(strategy) if strategy is not None else resolve(self.name, pythonpath=path)
         self.strategy = strategy if strategy is not None else cls()
         self.records = declared_records(cls)
+        self.commands_inverters = ("inverters", "controller") in inputs_of(s, "pv")
         feeder = feeder_of(s)
         hb = np.asarray(plan.house_bus, dtype=np.int64)
         loading = placement.house_loading(s, feeder, hb)
@@ -507,6 +559,8 @@ class StrategyRunner:
             ) from exc
         n = len(obs.houses.house)
         clean, problems = check_commands(cmd, n, self.records, obs.houses.house)
+        inverters, more = inverter_commands(cmd, len(self.setup.bus), self.commands_inverters)
+        problems += more
         if problems:
             raise StrategyFailure(f"{where}: malformed commands: " + "; ".join(problems))
         kept = enforce(
@@ -529,6 +583,11 @@ class StrategyRunner:
             "dhw_cmd": kept["dhw"],
             "hvac_setpoint_c": sp,
         }
+        if self.commands_inverters:  # what the strategy sent now, NaN / null: unchanged
+            none = {"p_cap_pu": np.full(len(self.setup.bus), np.nan), "volt_var_v_pu": None,
+                    "volt_var_q": None}  # fmt: skip
+            return {"flex": flex, "commands": commands,
+                    "inverters": {"bus": self.setup.bus, **(inverters or none)}}  # fmt: skip
         return {"flex": flex, "commands": commands}
 
     def idle(self) -> dict[str, dict]:
@@ -545,6 +604,10 @@ class StrategyRunner:
         none = np.zeros(n, dtype=np.int8)
         commands = {"house": self.setup.house, "hvac_cmd": none, "dhw_cmd": none,
                     "hvac_setpoint_c": None}  # fmt: skip
+        if self.commands_inverters:
+            unchanged = {"bus": self.setup.bus, "p_cap_pu": np.full(len(self.setup.bus), np.nan),
+                         "volt_var_v_pu": None, "volt_var_q": None}  # fmt: skip
+            return {"flex": flex, "commands": commands, "inverters": unchanged}
         return {"flex": flex, "commands": commands}
 
 

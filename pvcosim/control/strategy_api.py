@@ -406,6 +406,17 @@ class Commands:
         paper's Case 3) moves its tap only after such a report in the direction the voltage
         needs. None (default): the strategy does not say, and that regulator runs on its own
         timer.
+    pv_curtailment : float, array_like of shape (n_bus,), or None
+        A cap on the PV's active power as a share of its rating (0-1), one for every bus or
+        one per bus of ``ControlSetup.bus`` (NaN: that bus unchanged); kept from step k+1
+        until a later command changes it. None: no change. Needs
+        ``controller.inverter_commands = true``.
+    volt_var : (sequence of float, sequence of float) or None
+        A new volt-var curve for every inverter, ``(v_pu, q)``: voltages [p.u.] and reactive
+        powers [fraction of the kVA rating, injection positive], the rules of
+        ``pv.inverter.volt_var_v_pu`` / ``volt_var_q``; it acts where ``pv.inverter.mode``
+        has volt-var, from step k+1 until a later curve. None: no change. Needs
+        ``controller.inverter_commands = true``.
     """
 
     hvac: Any = None
@@ -414,6 +425,8 @@ class Commands:
     v_pred_pu: float | None = None
     record: Mapping[str, float] = field(default_factory=dict)
     exhausted: int | None = None
+    pv_curtailment: Any = None
+    volt_var: Any = None
 
 
 @runtime_checkable

@@ -17,6 +17,7 @@ rated active power ``rated_kw`` (its nameplate).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -38,6 +39,7 @@ __all__ = [
     "InverterSettings",
     "InverterState",
     "apparent_power_limit",
+    "commanded_settings",
     "constant_pf_q_kvar",
     "curtail_p_kw",
     "curve_problems",
@@ -477,7 +479,8 @@ class InverterSettings:
     [fraction of the rated power]) and ``volt_watt_response_s`` [s]; the kVA rating as a ratio
     to the PV's rated power ``kva_ratio``; ``priority`` of :data:`PRIORITIES`;
     ``power_factor`` and whether it is ``absorbing`` (mode ``"constant_pf"``); ``curtailment``,
-    the cap on P as a fraction of the rated power (1.0: none).
+    the cap on P as a fraction of the rated power (1.0: none), one for all or one per bus
+    (after a strategy's command, :func:`commanded_settings`).
     """
 
     mode: str = "unity"
@@ -491,7 +494,7 @@ class InverterSettings:
     priority: str = "reactive"
     power_factor: float = 0.95
     absorbing: bool = True
-    curtailment: float = 1.0
+    curtailment: float | np.ndarray = 1.0  # one share, or one per bus (a strategy's)
 
     @classmethod
     def from_scenario(cls, cfg: Mapping[str, Any]) -> InverterSettings:
@@ -519,6 +522,20 @@ class InverterSettings:
             absorbing=cfg["power_factor_sense"] == "absorbing",
             curtailment=float(cfg["curtailment"]),
         )
+
+
+def commanded_settings(settings: InverterSettings, msg: Mapping[str, Any]) -> InverterSettings:
+    """The settings after a strategy's command (a ``data/inverters`` message): each bus's
+    cap where ``p_cap_pu`` is not NaN (the others keep theirs), the volt-var curve where one
+    is given. The curtailment becomes one share per bus."""
+    cap = np.asarray(msg["p_cap_pu"], dtype=np.float64)
+    old = np.broadcast_to(np.asarray(settings.curtailment, dtype=np.float64), cap.shape)
+    new = np.where(np.isnan(cap), old, cap)
+    changes: dict[str, Any] = {"curtailment": new}
+    if msg.get("volt_var_v_pu") is not None:
+        changes["volt_var_v_pu"] = tuple(map(float, msg["volt_var_v_pu"]))
+        changes["volt_var_q"] = tuple(map(float, msg["volt_var_q"]))
+    return dataclasses.replace(settings, **changes)
 
 
 @dataclass(frozen=True)
@@ -607,7 +624,7 @@ def inverter_step(
     mode = settings.mode
     if mode not in INVERTER_MODES:
         raise ValueError(f"mode must be one of {INVERTER_MODES}, got {mode!r}")
-    if settings.curtailment < 1.0:
+    if np.any(np.asarray(settings.curtailment) < 1.0):
         p = curtail_p_kw(p, rated, settings.curtailment)
     if mode == "unity":
         return p, np.zeros(np.shape(p)), None

@@ -4,7 +4,9 @@ factor, curtailment, the kVA rating; :mod:`pvcosim.weather.inverter`).
 
 Where the inverters act on the voltage, the service takes the grid's voltages of the step
 before (the grid publishes in a later stage; 1.0 p.u. at the first step, before any) and
-carries the state of their open-loop response from step to step (in a checkpoint too).
+carries the state of their open-loop response from step to step (in a checkpoint too). With
+``controller.inverter_commands`` it takes the strategy's settings of the step before (a cap on
+each bus's active power, a volt-var curve for all) and keeps them until changed.
 """
 
 from __future__ import annotations
@@ -15,7 +17,12 @@ from pvcosim.bus.entry import service_main
 from pvcosim.bus.lockstep import Participant
 from pvcosim.interfaces import inputs_of
 from pvcosim.plan import feeder_of
-from pvcosim.weather.inverter import InverterSettings, InverterState, inverter_step
+from pvcosim.weather.inverter import (
+    InverterSettings,
+    InverterState,
+    commanded_settings,
+    inverter_step,
+)
 from pvcosim.weather.pv import pv_power_kw
 
 
@@ -39,6 +46,7 @@ class PvService(Participant):
         self.reads_voltage = ("grid", "grid") in inputs_of(self.plan.scenario, "pv")
         self.dt_s = float(self.plan.clock.step_s)
         self.state: InverterState | None = None  # the open-loop response after the last step
+        self.commanded = ("inverters", "controller") in inputs_of(self.plan.scenario, "pv")
 
     def step(self, k, inputs):
         w = inputs["weather"]["orchestrator"]
@@ -48,6 +56,10 @@ class PvService(Participant):
             grid = next(iter(inputs["grid"].values()))  # of step k-1; None at the first step
             if grid is not None:
                 v_pu = np.asarray(grid["v_pu"], dtype=float)
+        if self.commanded:  # the strategy's settings of step k-1 (None: none sent then)
+            msg = next(iter(inputs["inverters"].values()))
+            if msg is not None:
+                self.inverter = commanded_settings(self.inverter, msg)
         p, q, self.state = inverter_step(
             p_avail, v_pu, self.nameplate_kw, self.inverter, self.dt_s, self.state
         )
@@ -60,10 +72,17 @@ class PvService(Participant):
         }
 
     def checkpoint_state(self):
-        return self.state
+        # the response, and the settings a strategy's commands made (None: nothing to keep)
+        if not self.commanded:
+            return self.state
+        return {"response": self.state, "settings": self.inverter}
 
     def restore_state(self, states) -> None:
-        (self.state,) = states
+        (st,) = states
+        if self.commanded:
+            self.state, self.inverter = st["response"], st["settings"]
+        else:
+            self.state = st
 
 
 def main(argv=None) -> int:
