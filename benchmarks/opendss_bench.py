@@ -11,7 +11,9 @@ Per simulated minute, with per-bus loads following the seeded random walk of
 - ``ieee123``: :meth:`OpenDssEngine.solve` with every loaded node's load changed each minute,
   the whole :meth:`ThreePhaseGrid.step` (the solve, the seven regulators' compensated
   voltages and pvcosim's rule, the phasors, the unbalance) and the LinDistFlow surrogate and
-  sensitivities of its positive-sequence feeder (the rest of the grid service's step).
+  sensitivities of its positive-sequence feeder (the rest of the grid service's step);
+- ``sensitivity_123``: how well those sensitivities (what the controller predicts with)
+  match OpenDSS's own at the monitored bus and phase (:func:`sensitivity_123`).
 
 Written to ``benchmarks/results/opendss.json`` and printed as a markdown table. A benchmark,
 not a test::
@@ -96,6 +98,36 @@ def bench_123(minutes: int, seed: int) -> dict:
             "tap_moves": moves}  # fmt: skip
 
 
+def sensitivity_123(monitored: str = "85", phase: int = 2, step_kw: float = 10.0) -> dict:
+    """The controller's sensitivities on the 123-node feeder against the engine's: the
+    positive-sequence LinDistFlow's change of the monitored bus's voltage per kW at each
+    loaded node's bus, beside OpenDSS's own (a ``step_kw`` rise of that node's load, solved
+    again) at the monitored phase, at the script's loads. Their correlation over the nodes,
+    the median ratio, and the ratio of their sums (every node at once)."""
+    net = read_network(dss_script_of("ieee123"))
+    p, q = net.node_loads()
+    nodes = (p != 0) | (q != 0)
+    engine = OpenDssEngine(net, load_nodes=nodes)
+    v0 = engine.solve(p, q)
+    row = net.bus_names.index(monitored)
+    dv_dp, _ = LinDistFlow(net.feeder).sensitivities(v_pu=np.nanmean(v0, axis=1), rows=[row])
+    fd, lin = [], []
+    for b, ph in zip(*np.nonzero(nodes), strict=True):
+        dp = p.copy()
+        dp[b, ph] += step_kw
+        fd.append((engine.solve(dp, q)[row, phase] - v0[row, phase]) / step_kw)
+        lin.append(dv_dp[0][b])
+    fd, lin = np.array(fd), np.array(lin)
+    return {
+        "bus": monitored,
+        "phase": "abc"[phase],
+        "nodes": len(fd),
+        "correlation": float(np.corrcoef(fd, lin)[0, 1]),
+        "median_ratio": float(np.median(lin / fd)),
+        "sum_ratio": float(lin.sum() / fd.sum()),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="OpenDSS step cost beside Newton-Raphson")
     ap.add_argument("--minutes", type=int, default=500)
@@ -107,6 +139,7 @@ def main(argv=None) -> int:
         "minutes": a.minutes,
         "ieee33": bench_33(a.minutes, a.seed),
         "ieee123": bench_123(a.minutes, a.seed),
+        "sensitivity_123": sensitivity_123(),
     }
     path = ROOT / "benchmarks" / "results" / "opendss.json"
     path.write_text(json.dumps(out, indent=2) + "\n")
@@ -118,6 +151,10 @@ def main(argv=None) -> int:
           f"{b33['max_dv_pu']:.1e} |")  # fmt: skip
     print(f"| ieee123 ({b123['loads_set']} node loads) | - | {b123['opendss_solve_ms']:.3f} | "
           f"{b123['three_phase_step_ms']:.3f} | {b123['lindistflow_ms']:.3f} | - |")  # fmt: skip
+    sens = out["sensitivity_123"]
+    print(f"\nsurrogate dV/dP at bus {sens['bus']} (phase {sens['phase']}) against OpenDSS's, "
+          f"{sens['nodes']} nodes: correlation {sens['correlation']:.2f}, median ratio "
+          f"{sens['median_ratio']:.2f}, ratio of sums {sens['sum_ratio']:.2f}")  # fmt: skip
     return 0
 
 

@@ -46,6 +46,9 @@ def main() -> int:
             ("energyplus", [exe, "run", str(CASE1.with_name("case3.toml")), "--set",
                             "houses.model=energyplus", "--out", str(work / "out" / "ep"),
                             *short]),
+            # the OpenDSS engine and the shipped IEEE 123-node feeder, from the installed package
+            ("opendss", [exe, "run", str(CASE1.with_name("ieee123.toml")), "--out",
+                         str(work / "out" / "ieee123"), *short]),
             ("cases", [exe, "cases", "--cases", "case1,case2", "--out", str(work / "cases"),
                        "--jobs", "1", *short]),
             # the README's Python example, in a Python started in the checkout
