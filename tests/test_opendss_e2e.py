@@ -44,14 +44,14 @@ def test_case1_on_opendss_gives_the_tables_of_newton_raphson(tmp_path, router_en
 
 
 def test_the_123_node_feeder_runs_with_phases_taps_banks_and_the_controller(
-    tmp_path, router_endpoint
+    tmp_path, router_endpoint, monkeypatch
 ):
     """The shipped IEEE 123-node scenario, 200 houses for an hour, with Case 3's controller
     (flexibility first) and the capacitor rule: every bus's phase columns are NaN exactly
     where OpenDSS has no such phase, the unbalance is given on the three-phase buses only, the
     control voltage is the monitored phase (c) of the monitored bus (85), every regulator has
-    its tap column and their moves sum to tap_moves, and metrics.json has the phases'
-    metrics."""
+    its tap column and their moves sum to tap_moves, metrics.json has the phases' metrics,
+    and the report's Fig. 8 draws the monitored bus's phase and every regulator."""
     import json
 
     from pvcosim.grid.opendss import dss_script_of, read_network
@@ -80,3 +80,19 @@ def test_the_123_node_feeder_runs_with_phases_taps_banks_and_the_controller(
     assert metrics["ansi_excursion_bus85_c_pu_min"] is not None
     assert metrics["ansi_excursion_bus85_a_pu_min"] is None  # bus 85 has phase c only
     assert metrics["unbalance_max_pct"] == pytest.approx(bus.unbalance_pct.max())
+    # the report draws the feeder's phases and its regulators, not the paper's buses 6 and 33
+    import pvcosim.report.day as day
+
+    labels: dict[str, list[str]] = {}
+    real = day.save_figure
+
+    def spy(fig, path, formats=("png",), note=None):
+        legends = list(fig.legends) + [a.get_legend() for a in fig.axes if a.get_legend()]
+        labels[Path(path).stem] = [t.get_text() for lg in legends for t in lg.get_texts()]
+        return real(fig, path, formats, note)
+
+    monkeypatch.setattr(day, "save_figure", spy)
+    day.make_report(out)
+    drawn = labels["fig08_voltage"]
+    assert "bus 85, phase c" in drawn and "bus 85, phase a" not in drawn
+    assert {r.name for r in net.regulators} <= set(drawn) and "bus 33" not in drawn

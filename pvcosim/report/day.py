@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pvcosim.grid.network import engine_of
 from pvcosim.houses.cycling import fit_nmax, hourly_cycles_and_runtime
 from pvcosim.local_time import run_start, times
 from pvcosim.report.axes import ansi_lines, band_span, day_span, legend_below, svr_band, time_axis
@@ -216,7 +217,11 @@ def _fig07(plt, bus, start, span, save) -> list[Path]:
 
 def _fig08(plt, bus, system, scenario, start, span, save) -> list[Path]:
     """Fig. 8 / 16: voltages of buses 6 and 33; with an SVR its band and, in a panel below,
-    its tap position."""
+    its tap position. On an OpenDSS feeder (its regulators' ``tap_<name>`` columns):
+    :func:`_fig08_phases`."""
+    regulators = [c for c in system.columns if c.startswith("tap_") and c not in _TAP_SUMS]
+    if engine_of(scenario["grid"]) == "opendss" and "v_a_pu" in bus.columns:
+        return _fig08_phases(plt, bus, system, scenario, regulators, start, span, save)
     band = svr_band(scenario)
     has_tap = band is not None and "tap" in system.columns and system["tap"].notna().any()
     if has_tap:
@@ -248,6 +253,46 @@ def _fig08(plt, bus, system, scenario, start, span, save) -> list[Path]:
     time_axis(axes[-1], *span)
     legend_below(fig, axes)
     ax.set_title(title)
+    return save(fig, "fig08_voltage")
+
+
+#: The system table's tap columns that are not a regulator's.
+_TAP_SUMS = ("tap_moves", "tap_backstop")
+
+
+def _fig08_phases(plt, bus, system, scenario, regulators, start, span, save) -> list[Path]:
+    """Fig. 8 on a three-phase feeder: each phase of the monitored bus, the lowest and the
+    highest phase voltage of the feeder at every step, and every regulator's tap below."""
+    b = int(scenario["grid"]["monitored_bus"])
+    rows = 2 if regulators else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(7.0, 4.8), sharex=True, squeeze=False,
+                             gridspec_kw={"height_ratios": [3, 1.3][:rows]})  # fmt: skip
+    ax = axes[0][0]
+    phases = bus[["minute", "v_a_pu", "v_b_pu", "v_c_pu"]]
+    env = phases.set_index("minute").stack().groupby(level=0).agg(["min", "max"])
+    t = times(start, env.index)
+    ax.fill_between(t, env["min"], env["max"], color="#bbbbbb", alpha=0.6, lw=0,
+                    label="lowest to highest phase voltage, any bus")  # fmt: skip
+    mine = bus[bus.bus == b].set_index("minute")
+    for ph, color in zip("abc", ("#0072B2", "#D55E00", "#000000"), strict=True):
+        v = mine[f"v_{ph}_pu"]
+        if v.notna().any():
+            ax.plot(times(start, v.index), v, color=color, lw=0.9, label=f"bus {b}, phase {ph}")
+    ansi_lines(ax)
+    ax.set_ylabel("voltage (p.u.)")
+    ax.set_title(f"Feeder voltage by phase{' and regulator taps' if regulators else ''}")
+    used = [ax]
+    if regulators:
+        tax = axes[1][0]
+        for col in regulators:
+            tap = system[col]
+            tax.step(times(start, tap.index), tap.to_numpy(), where="post", lw=0.9,
+                     label=col[4:])  # fmt: skip
+        tax.set_ylabel("taps")
+        time_axis(ax, *span, label=False)
+        used.append(tax)
+    time_axis(used[-1], *span)
+    legend_below(fig, used)
     return save(fig, "fig08_voltage")
 
 
