@@ -356,6 +356,9 @@ def _grid_problems(s: dict[str, Any]) -> list[str]:
         network = dss_network(s["grid"]["feeder"], s["grid"]["base_dir"])
         feeder = get_feeder(s["grid"]["feeder"], s["grid"]["base_dir"]) if network is None \
             else network.feeder  # fmt: skip
+        if network is not None and (problems := feeder.validate()):
+            # its positive-sequence model must be a radial feeder pvcosim can place houses on
+            errors += [f"grid.feeder: {network.script}: {p}" for p in problems]
     except FeederFileError as exc:  # a line a problem, each naming the file
         errors += [f"grid.feeder: {exc.source}: {p}" for p in exc.problems]
         feeder = ieee33()

@@ -286,3 +286,44 @@ def test_a_capacitor_switches_only_after_its_delay_and_the_timer_restarts():
     for _ in range(3):
         on, timer = capacitor_step(np.array([1.05]), on, timer, 60.0, **kw)
     assert not on[0] and timer[0] == 0.0
+
+
+def test_bad_opendss_feeders_are_refused_before_minute_0_every_problem_named(tmp_path):
+    """A script that does not compile, one that is missing, a meshed one, an OpenDSS feeder on
+    the balanced engine, an absent phase and a capacitor rule whose voltages cross: each named
+    with its key (and the script's line where OpenDSS gives it), all at once, no traceback."""
+    from pvcosim.scenario import ScenarioError, from_dict
+
+    (tmp_path / "broken.dss").write_text(
+        "Clear\nNew Circuit.x basekv=4.16 bus1=a\n"
+        "New Line.l1 bus1=a bus2=b linecode=nonexist length=1\n"
+    )
+    (tmp_path / "mesh.dss").write_text(
+        "Clear\nNew Circuit.m basekv=4.16 bus1=1\n"
+        + "".join(
+            f"New Line.l{i} bus1={a} bus2={b} r1=0.1 x1=0.1 length=1\n"
+            for i, (a, b) in enumerate([(1, 2), (2, 3), (3, 1)])
+        )  # fmt: skip
+        + "New Load.a bus1=3.1 phases=1 kv=2.4 kw=10 kvar=2\nSet voltagebases=[4.16]\n"
+        "CalcVoltageBases\n"
+    )
+
+    def problems(grid, **more):
+        base = {"houses": {"count": 3, "extra_house_buses": []}, "grid": grid, **more}
+        with pytest.raises(ScenarioError) as exc:
+            from_dict(base, base_dir=tmp_path)
+        return exc.value.errors
+
+    got = problems({"feeder": "broken.dss"})
+    assert any('LineCode object "nonexist" not found' in e and "line: 3" in e for e in got), got
+    assert any("not found" in e for e in problems({"feeder": "missing/Master.dss"}))
+    got = problems({"feeder": "mesh.dss", "monitored_bus": 3}, controller={"control_bus": 3})
+    assert got == [f"grid.feeder: {tmp_path / 'mesh.dss'}: not radial: 3 branches for 3 buses "
+                   "(a tree has 2); open the tie switches"]  # fmt: skip
+    got = problems({"feeder": "ieee123", "engine": "pvcosim", "monitored_bus": 85,
+                    "monitored_phase": "a", "capacitors": {"on_below_pu": 1.05}},
+                   controller={"control_bus": 85})  # fmt: skip
+    assert len(got) == 3, got
+    assert any(e.startswith("grid.engine: 'pvcosim' solves balanced feeders only") for e in got)
+    assert "grid.monitored_phase: bus 85 of 'ieee123' has no phase 'a'" in got
+    assert any(e.startswith("grid.capacitors: on_below_pu (1.05) must be below") for e in got)
