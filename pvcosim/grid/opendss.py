@@ -155,12 +155,14 @@ class DssRegulator:
 
 @dataclass(frozen=True)
 class DssCapacitor:
-    """A capacitor bank of the script: name, bus index, nodes and rating [kvar]."""
+    """A capacitor bank of the script: name, bus index, nodes, rating [kvar] and whether the
+    script leaves it on."""
 
     name: str
     bus_index: int
     nodes: tuple[int, ...]
     kvar: float
+    on: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -288,11 +290,13 @@ def read_network(script: str | Path) -> DssNetwork:
     OpenDssError
         The script is missing, does not compile, or has no circuit.
     """
-    return _read_network(Path(script).resolve())
+    path = Path(script).resolve()
+    # compiled once a process, again when the script changes (a notebook's edit)
+    return _read_network(path, path.stat().st_mtime_ns if path.is_file() else 0)
 
 
 @functools.cache
-def _read_network(script: Path) -> DssNetwork:
+def _read_network(script: Path, mtime_ns: int) -> DssNetwork:
     ctx = _context()
     _compile(ctx, script)
     c = ctx.ActiveCircuit
@@ -333,7 +337,8 @@ def _read_network(script: Path) -> DssNetwork:
     for _ in _each(c.Capacitors):
         el = c.ActiveCktElement
         bus, nodes = _nodes_of(el.BusNames[0], el.NumPhases)
-        caps.append(DssCapacitor(c.Capacitors.Name, index[bus], nodes, c.Capacitors.kvar))
+        on = any(int(x) for x in c.Capacitors.States)
+        caps.append(DssCapacitor(c.Capacitors.Name, index[bus], nodes, c.Capacitors.kvar, on))
     ids = _bus_ids(names)
     feeder = _positive_sequence(ctx, c.Name, names, ids, kv_ln, loads)
     return DssNetwork(c.Name, script, tuple(names), ids, phases, kv_ln, tuple(loads),

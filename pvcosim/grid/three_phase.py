@@ -134,7 +134,7 @@ class ThreePhaseGrid:
         self.engine = engine
         self.rule = rule
         self.cap_rule = caps
-        self.cap_on = np.ones(len(engine.capacitors), dtype=bool)  # as the scripts have them
+        self.cap_on = np.array([c.on for c in engine.capacitors], dtype=bool)  # as the script
         self.cap_timer_s = np.zeros(len(engine.capacitors))
         self.regulators: tuple[DssRegulator, ...] = engine.regulators if rule.enabled else ()
         n = len(self.regulators)
@@ -210,9 +210,8 @@ class ThreePhaseGrid:
             off_above_pu=rule.off_above_pu, delay_s=rule.delay_s,
         )  # fmt: skip
         changed = on != self.cap_on
-        for cap, now in zip(caps, on, strict=True):
-            if changed[caps.index(cap)]:
-                self.engine.set_capacitor(cap, bool(now))
+        for i in np.flatnonzero(changed):
+            self.engine.set_capacitor(caps[i], bool(on[i]))
         self.cap_on = on
         return bool(changed.any())
 
