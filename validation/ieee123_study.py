@@ -28,6 +28,7 @@ import pandas as pd
 
 from pvcosim.cases.run import RunSpec, execute, parse_day, parse_seeds
 from pvcosim.grid.opendss import dss_script_of, read_network
+from pvcosim.report.axes import legend_below
 from pvcosim.report.feeder_map import bus_coordinates, phase_map
 from pvcosim.report.style import pyplot, save_figure
 from pvcosim.scenario import ScenarioError, load
@@ -50,11 +51,14 @@ def _rows():
     def m(key):
         return lambda met, _b: met.get(key)
 
-    def pv_kwh(_m, b):
-        return float(b.p_pv_kw.sum()) / 60.0
+    def pv_kwh(_m, t):
+        return float(t["bus"].p_pv_kw.sum()) / 60.0
 
-    def pv_kvarh(_m, b):
-        return float(b.q_pv_kvar.sum()) / 60.0
+    def pv_kvarh(_m, t):
+        return float(t["bus"].q_pv_kvar.sum()) / 60.0
+
+    def mean_tap(name):
+        return lambda _m, t: float(t["system"][f"tap_{name}"].mean())
 
     return [
         ("ANSI excursion, phase a, all buses", "p.u.-min", m("ansi_excursion_a_pu_min")),
@@ -75,6 +79,8 @@ def _rows():
         ),  # fmt: skip
         ("largest voltage unbalance", "%", m("unbalance_max_pct")),
         ("regulator tap operations (7 phases)", "count", m("svr_tap_operations")),
+        ("mean tap, head regulator (creg1a)", "steps", mean_tap("creg1a")),
+        ("mean tap, regulator 4 phase a (creg4a)", "steps", mean_tap("creg4a")),
         ("HVAC starts per unit", "count", m("hvac_starts_per_unit")),
         ("discomfort, base band", "°C·h per house", m("discomfort_base_band_c_h")),
         ("worst zone excess, base band", "°C", m("zone_excess_max_base_band_c")),
@@ -118,7 +124,8 @@ def tabulate(runs: list[RunSpec]) -> tuple[str, dict]:
     for spec in runs:
         met = json.loads((spec.out / "metrics.json").read_text())
         bus = pd.read_parquet(spec.out / "bus.parquet", columns=["p_pv_kw", "q_pv_kvar"])
-        got = {t: f(met, bus) for t, _, f in rows}
+        tables = {"bus": bus, "system": pd.read_parquet(spec.out / "system.parquet")}
+        got = {t: f(met, tables) for t, _, f in rows}
         for t, v in got.items():
             values[spec.case][t].append(v)
         by_pair.setdefault((spec.seed, spec.day.label), {})[spec.case] = got
@@ -146,7 +153,7 @@ def _effects(by_pair) -> str:
            "| --- |" + " --- |" * len(checks)]  # fmt: skip
     for setup, label in list(SETUPS.items())[1:]:
         cells = []
-        for key, _ in checks:
+        for key, name in checks:
             ratios, cut = [], 0
             for pair in by_pair.values():
                 base, this = pair["ieee123_none"][key], pair[setup][key]
@@ -154,8 +161,55 @@ def _effects(by_pair) -> str:
                     ratios.append(this / base)
                 cut += this < base
             cells.append(f"x{_spread(ratios)}, lower in {cut} of {len(by_pair)}")
+            EFFECTS[(setup, name)] = (statistics.median(ratios), cut, len(by_pair))
         out.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(out)
+
+
+#: (set-up, effect) -> (median ratio to no control, pairs where lower, pairs): filled by
+#: :func:`_effects`, read by :func:`_findings`.
+EFFECTS: dict[tuple[str, str], tuple[float, int, int]] = {}
+
+
+def _findings() -> str:
+    """What the effects table says, in words, its numbers from this study's runs."""
+
+    def e(setup, name):
+        r, cut, n = EFFECTS[(setup, name)]
+        return f"x{r:.2f} (lower in {cut} of {n})"
+
+    b85 = f"excursion at bus {BUS} (c)"
+    return (
+        "## Findings\n\n"
+        "Each set-up against no control on the same (seed, day): the same feeder, houses, "
+        "weather and PV, the regulators by the same rule; only the control differs. Building "
+        "control comes, as in the paper's Case 3, with the regulators waiting for the "
+        'controller\'s flexibility (`grid.svr.coordination = "flexibility_first"`): the '
+        "two change together in `buildings` and `both`.\n\n"
+        f"- **Volt-var** (Category B) cuts the regulators' tap operations "
+        f"{e('ieee123', 'tap operations')} and the excursion at bus {BUS} "
+        f"{e('ieee123', b85)}, on the feeder's phase c {e('ieee123', 'excursion c')} and b "
+        f"{e('ieee123', 'excursion b')}, on phase a {e('ieee123', 'excursion a')}: the "
+        "reactive current the inverters absorb reaches the regulators' line drop "
+        "compensators as load, and the head regulator and regulator 4 raise their taps (their "
+        'mean taps in the table; docs/grid.md, "Regulators").\n'
+        f"- **Building control** holds bus {BUS}'s phase c, the one bus and phase it watches: "
+        f"the excursion there {e('ieee123_buildings', b85)}, on phase c "
+        f"{e('ieee123_buildings', 'excursion c')}; with the regulators waiting for it, their "
+        f"tap operations {e('ieee123_buildings', 'tap operations')}, but the phases it does "
+        f"not watch drift: phase a {e('ieee123_buildings', 'excursion a')}, phase b "
+        f"{e('ieee123_buildings', 'excursion b')}. On an unbalanced feeder one control point "
+        "does not stand for the others.\n"
+        f"- **Both** keep the tap operations down ({e('ieee123_both', 'tap operations')}) and "
+        f"cut phases a and c ({e('ieee123_both', 'excursion a')}, "
+        f"{e('ieee123_both', 'excursion c')}); phase b {e('ieee123_both', 'excursion b')}.\n"
+        "- The comfort and the HVAC starts barely move (the table).\n\n"
+        "The controller predicts with the feeder's positive-sequence LinDistFlow "
+        "(docs/grid.md): against OpenDSS's own sensitivities of bus 85's phase c to each "
+        "node's load its per-node values correlate at 0.30 and sum to 0.69 of OpenDSS's "
+        "(`benchmarks/opendss_bench.py`, docs/performance.md): it sees the feeder's loading but "
+        "not which phase a house is on.\n"
+    )
 
 
 def figures(runs: list[RunSpec], folder: Path) -> list[str]:
@@ -191,7 +245,7 @@ def figures(runs: list[RunSpec], folder: Path) -> list[str]:
     ax1.set_ylabel(f"bus {BUS}, phase c [p.u.]")
     ax2.set_ylabel("regulator 4's taps, sum of 3 phases")
     ax2.set_xlabel("hour of the day")
-    ax1.legend(loc="upper center", bbox_to_anchor=(0.5, -1.45), ncol=4)
+    legend_below(fig, [ax1])
     names.append("ieee123_bus85_taps.png")
     save_figure(fig, folder / names[1])
     return names
@@ -242,7 +296,20 @@ def _doc(text, names, folder, command, seeds, days) -> str:
         f"Made by `.venv/bin/python {command}`.\n"
         f"{len(seeds) * len(days)} (seed, day) pairs: seeds {', '.join(map(str, seeds))} x "
         f"weather days {', '.join(d.label for d in days)}; each cell median [min-max] over "
-        "them.\n\n" + text + "\n\n" + "\n\n".join(rel) + "\n"
+        "them.\n\n"
+        "The set-ups (deploy/scenarios): `ieee123_none.toml` (no control), `ieee123.toml` "
+        "(IEEE 1547-2018 Category B volt-var on every PV inverter, kVA rating 1.1 x the PV), "
+        "`ieee123_buildings.toml` (the paper's priority strategy on bus 85's phase c, the "
+        "regulators after the load flexibility) and `ieee123_both.toml`; 1,000 houses, each "
+        "on one phase of a load bus, PV at each bus's capacity, the feeder's four regulators "
+        "(seven phases) by pvcosim's rule after a 60-s delay. Excursions are ANSI C84.1 range "
+        "A (0.95-1.05 p.u.), summed over every bus of a phase or at bus 85's phase c.\n\n"
+        + text
+        + "\n\n"
+        + _findings()
+        + "\n"
+        + "\n\n".join(rel)
+        + "\n"
     )
 
 
