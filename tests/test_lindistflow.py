@@ -283,3 +283,27 @@ def test_sensitivity_rows_equal_the_full_matrices():
         part_p, part_q = lin.sensitivities(v_pu=v, rows=rows)
         np.testing.assert_allclose(part_p, full_p[rows], rtol=1e-12, atol=1e-18)
         np.testing.assert_allclose(part_q, full_q[rows], rtol=1e-12, atol=1e-18)
+
+
+def test_a_new_tap_position_from_the_same_tree_equals_a_new_surrogate():
+    """``with_ratio`` (what the grid service uses for every tap position of an OpenDSS
+    feeder's regulators) gives exactly the surrogate built anew: voltages, gains and
+    sensitivities, over random ratios of random branches."""
+    from pvcosim.grid.feeders import ieee33, ieee69
+
+    rng = np.random.default_rng(5)
+    for feeder in (ieee33(), ieee69()):
+        tree = LinDistFlow(feeder)
+        for _ in range(5):
+            k = rng.choice(feeder.n_branch, size=2, replace=False)
+            ratio = {(int(feeder.from_bus[i]), int(feeder.to_bus[i])): float(rng.uniform(0.9, 1.1))
+                     for i in k}  # fmt: skip
+            new, reused = LinDistFlow(feeder, ratio=ratio), tree.with_ratio(ratio)
+            p, q = feeder.p_kw * rng.uniform(0, 2), feeder.q_kvar * rng.uniform(0, 2)
+            assert np.array_equal(new.voltages(p, q), reused.voltages(p, q))
+            assert np.array_equal(new.gain, reused.gain)
+            for a, b in zip(new.sensitivities(rows=[10]), reused.sensitivities(rows=[10]),
+                            strict=True):  # fmt: skip
+                assert np.array_equal(a, b)
+        assert np.array_equal(tree.with_ratio(None).voltages(feeder.p_kw, feeder.q_kvar),
+                              tree.voltages(feeder.p_kw, feeder.q_kvar))  # fmt: skip

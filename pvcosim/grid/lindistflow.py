@@ -147,6 +147,7 @@ class LinDistFlow:
     _w: np.ndarray = field(init=False, repr=False)  # e_k / g_d(k)
     _kappa: float = field(init=False, repr=False)  # 2 / (1000 base_kv^2) [p.u.^2 / (ohm kW)]
     _dense: tuple | None = field(init=False, repr=False)  # (kappa R, kappa X) for small feeders
+    _tree: tuple = field(init=False, repr=False)  # (down, forward, branch of each non-slack bus)
 
     DENSE_MAX_BUS = 400
     """Feeders up to this size evaluate with dense ``R``, ``X`` (``16 n^2`` bytes, 2.6 MB at
@@ -159,7 +160,6 @@ class LinDistFlow:
             raise ValueError(
                 f"LinDistFlow needs a valid radial feeder; {f.name!r} has: " + "; ".join(problems)
             )
-        a = branch_ratio_array(f, self.ratio)
         n, nb = f.n_bus, f.n_branch
         fi = np.asarray(f.index_of(f.from_bus), dtype=np.int64).reshape(-1)
         ti = np.asarray(f.index_of(f.to_bus), dtype=np.int64).reshape(-1)
@@ -177,11 +177,6 @@ class LinDistFlow:
         down = np.empty(nb, dtype=np.int64)
         down[br_of[nonslack]] = nonslack
         forward = fi[br_of[nonslack]] == parent[nonslack]  # from-bus upstream?
-        c = np.empty(nb)
-        e = np.empty(nb)
-        kb = br_of[nonslack]
-        c[kb] = np.where(forward, a[kb] ** 2, 1.0 / a[kb] ** 2)
-        e[kb] = np.where(forward, 1.0, 1.0 / a[kb] ** 2)
         # path incidence by walking every bus up one level per step (vectorised per level)
         rows, cols = [], []
         act, node = nonslack.copy(), nonslack.copy()
@@ -196,27 +191,49 @@ class LinDistFlow:
         rows = np.concatenate(rows) if rows else np.zeros(0, np.int64)
         cols = np.concatenate(cols) if cols else np.zeros(0, np.int64)
         path = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, nb))
-        gain = np.exp(path @ np.log(c)) if nb else np.ones(n)
-        w = e / gain[down]
         for name, val in (
             ("path", path),
-            ("gain", gain),
             ("parent", parent),
             ("depth", depth),
-            ("_ratio", a),
-            ("_w", w),
             ("_kappa", 2.0 / (1000.0 * f.base_kv**2)),
+            ("_tree", (down, forward, br_of[nonslack])),
         ):
             if isinstance(val, np.ndarray):
                 val.setflags(write=False)
             object.__setattr__(self, name, val)
+        self._set_ratio(branch_ratio_array(f, self.ratio))
+
+    def _set_ratio(self, a: np.ndarray) -> None:
+        """The parts that depend on the branch ratios: the gains, the weights and, on a small
+        feeder, the dense matrices."""
+        down, forward, kb = self._tree
+        nb = self.feeder.n_branch
+        c = np.empty(nb)
+        e = np.empty(nb)
+        c[kb] = np.where(forward, a[kb] ** 2, 1.0 / a[kb] ** 2)
+        e[kb] = np.where(forward, 1.0, 1.0 / a[kb] ** 2)
+        gain = np.exp(self.path @ np.log(c)) if nb else np.ones(self.feeder.n_bus)
+        w = e / gain[down]
+        for name, val in (("gain", gain), ("_ratio", a), ("_w", w)):
+            val.setflags(write=False)
+            object.__setattr__(self, name, val)
         dense = None
-        if n <= self.DENSE_MAX_BUS:
+        if self.feeder.n_bus <= self.DENSE_MAX_BUS:
             r, x = self.common_path_matrices()
             dense = (self._kappa * r, self._kappa * x)
             for m in dense:
                 m.setflags(write=False)
         object.__setattr__(self, "_dense", dense)
+
+    def with_ratio(self, ratio) -> LinDistFlow:
+        """The same feeder at other branch ratios (a new tap position), reusing the tree: the
+        result equals ``LinDistFlow(self.feeder, ratio)`` at a few times less cost."""
+        new = object.__new__(LinDistFlow)
+        for name in ("feeder", "path", "parent", "depth", "_kappa", "_tree"):
+            object.__setattr__(new, name, getattr(self, name))
+        object.__setattr__(new, "ratio", ratio)
+        new._set_ratio(branch_ratio_array(self.feeder, ratio))
+        return new
 
     # ------------------------------------------------------------------ evaluation
     def _loads(self, p_kw, q_kvar):

@@ -182,7 +182,7 @@ def voltage_unbalance_pct(v_phasor_pu: np.ndarray) -> np.ndarray:
        Annex D (voltage unbalance); NEMA MG 1, Part 14.36.
     """
     v = np.asarray(v_phasor_pu, dtype=complex)
-    ll = np.abs(v - np.roll(v, -1, axis=1))  # |Va-Vb|, |Vb-Vc|, |Vc-Va|
+    ll = np.abs(v - v[:, [1, 2, 0]])  # |Va-Vb|, |Vb-Vc|, |Vc-Va|
     mean = ll.mean(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return 100.0 * np.max(np.abs(ll - mean[:, None]), axis=1) / mean

@@ -45,6 +45,10 @@ from pvcosim.grid.three_phase import (
 from pvcosim.interfaces import inputs_of
 from pvcosim.plan import feeder_of
 
+#: The LinDistFlow surrogates of tap positions kept at once on an OpenDSS feeder (built from
+#: one tree in 2 ms each, :meth:`LinDistFlow.with_ratio`).
+SURROGATES_KEPT = 64
+
 
 class GridService(Participant):
     kind = "grid"
@@ -83,6 +87,7 @@ class GridService(Participant):
         # (the network is fixed but for the SVR's ratio; 33 positions at most).
         self.models: dict[int | None, tuple[PowerFlowModel, LinDistFlow]] = {}
         self.surrogates: dict[tuple[int, ...], LinDistFlow] = {}
+        self._lin_tree = LinDistFlow(self.feeder)  # its tree, for every tap position's model
         self.q_cap_kvar = 0.0
         self.three = self._three_phase(s) if engine_of(self.cfg) == "opendss" else None
 
@@ -114,8 +119,10 @@ class GridService(Participant):
         key = tuple(self.three.tap.tolist())
         got = self.surrogates.get(key)
         if got is None:
+            if len(self.surrogates) >= SURROGATES_KEPT:  # seven regulators meet many positions
+                self.surrogates.clear()
             ratio = self.three.branch_ratios(self.feeder.bus)
-            got = self.surrogates[key] = LinDistFlow(self.feeder, ratio=ratio or None)
+            got = self.surrogates[key] = self._lin_tree.with_ratio(ratio or None)
         return got
 
     def _solve(self, p_net, q_net, k):
