@@ -5,8 +5,9 @@ the bridge to each of the others, a private subnet, loopback up everywhere; Zeno
 memory is off (pvcosim's default), so nothing crosses outside the network. The router and the
 orchestrator and recorder run on ``main``, one building pool each on ``a`` and ``b``, the grid,
 PV and controller on ``c``, every host's share started by ``pvcosim up COMPOSE --host NAME``.
-The results must equal a single-host run of the same scenario with another pool split. The
-namespaces and processes are removed whatever happens.
+The results must equal a single-host run of the same scenario with another pool split (one
+run for both tests: the second test's scenario differs only in its pacing, which changes no
+result, tests/test_realtime.py). The namespaces and processes are removed whatever happens.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from pandas.testing import assert_frame_equal
-from procs import make_keys, variant
+from procs import free_port, make_keys, variant
 from test_readers import HANDSHAKE_TIMEOUT_S
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,15 +111,24 @@ def up_on_hosts(tmp_path: Path, hosts, compose: Path, *extra: str) -> dict[str, 
     return procs
 
 
-def assert_equals_a_single_host_run(tmp_path: Path, scenario: Path, out: Path, router: str):
-    """The tables of ``out`` equal those of a one-pool run of ``scenario`` on loopback."""
-    single = tmp_path / "single"
+@pytest.fixture(scope="module")
+def single(tmp_path_factory) -> Path:
+    """A one-pool, unpaced run of :func:`short_scenario` on loopback (both tests' reference:
+    their scenarios differ only in ``run.realtime``, and ``--realtime 0`` unpaces it)."""
+    folder = tmp_path_factory.mktemp("single")
+    single = folder / "single"
     res = subprocess.run(
-        [sys.executable, "-m", "pvcosim", "run", str(scenario), "--out", str(single), "--pools",
-         "1", "--router", router, "--quiet", "--realtime", "0"],
+        [sys.executable, "-m", "pvcosim", "run", str(short_scenario(folder)), "--out",
+         str(single), "--pools", "1", "--router", f"tcp/127.0.0.1:{free_port()}", "--quiet",
+         "--realtime", "0"],
         capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
+    return single
+
+
+def assert_equals_a_single_host_run(out: Path, single: Path):
+    """The tables of ``out`` equal those of the one-pool run ``single`` (:func:`single`)."""
     for table, keys in (("bus", ["minute", "bus"]), ("house", ["minute", "house"]),
                         ("system", ["minute"])):  # fmt: skip
         a = pd.read_parquet(out / f"{table}.parquet").sort_values(keys).reset_index(drop=True)
@@ -136,9 +146,7 @@ def short_scenario(tmp_path: Path, *edits: tuple[str, str]) -> Path:
     )
 
 
-def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
-    tmp_path, hosts, router_endpoint
-):
+def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(tmp_path, hosts, single):
     scenario = short_scenario(tmp_path)
     out = tmp_path / "multi"
     compose, router = compose_on_hosts(tmp_path, hosts, scenario, out)
@@ -177,7 +185,7 @@ def test_compose_file_on_four_emulated_hosts_equals_a_single_host_run(
     planned = {p["name"]: p["host"] for p in manifest["participants"]}
     assert planned == {name: host for name, _, host, _ in SERVICES}
     assert len({s["pid"] for s in manifest["services"]}) == len(SERVICES)
-    assert_equals_a_single_host_run(tmp_path, scenario, out, router_endpoint)
+    assert_equals_a_single_host_run(out, single)
 
 
 def netns_python(ns: str, *args: str) -> subprocess.Popen:
@@ -191,16 +199,17 @@ def first_line(proc: subprocess.Popen, timeout: float) -> str:
 
 
 def test_across_hosts_a_stopped_reader_and_a_handshake_flood_change_nothing(
-    tmp_path, hosts, router_endpoint
+    tmp_path, hosts, single
 ):
     """The reader-stall and handshake-flood tests of tests/test_readers.py across hosts: a
     reader on host a under the monitor keys, stopped (SIGSTOP) for longer than the timeout;
     1,000 half-open connections and garbage from host b on the router; then, past Zenoh's
     handshake timeout, a monitor on host c attaches at once. The run completes and equals a
     single-host run."""
-    # Paced (400 minutes in 40 s) so that the flood and the late monitor fall inside the run.
+    # Paced (400 minutes in 20 s, after the unpaced warm-up day of some 15 s) so that the
+    # flood and the late monitor (some 20 s after the services joined) fall inside the run.
     scenario = short_scenario(
-        tmp_path, ("[run]", "[run]\nrealtime = 600\nrealtime_tolerance_s = 60")
+        tmp_path, ("[run]", "[run]\nrealtime = 1200\nrealtime_tolerance_s = 60")
     )
     out = tmp_path / "multi"
     compose, router = compose_on_hosts(tmp_path, hosts, scenario, out)
@@ -238,4 +247,4 @@ def test_across_hosts_a_stopped_reader_and_a_handshake_flood_change_nothing(
     assert manifest["status"] == "completed"
     assert "did not keep up" in manifest["bus_readers"]["note"], manifest["bus_readers"]
     assert any(r.startswith("connection attempt") for r in manifest["bus_refused"])
-    assert_equals_a_single_host_run(tmp_path, scenario, out, router_endpoint)
+    assert_equals_a_single_host_run(out, single)
