@@ -144,8 +144,9 @@ def test_a_handshake_flood_does_not_shut_a_monitor_out(
     router and on a service's peer port, during a paced run: a monitor attaches at once, the
     run completes with the tables of a quiet run and says what was refused, where."""
     procs = started
-    # A day in 36 s; a busy machine may lag its slots (not what this test is about).
-    paced = (*SHORT, "--realtime", "2400", "--set", "run.realtime_tolerance_s=60")
+    # A day in 24 s, from about when the flood starts: the monitor attaches 11-14 s into it;
+    # a busy machine may lag its slots (not what this test is about).
+    paced = (*SHORT, "--realtime", "3600", "--set", "run.realtime_tolerance_s=60")
     out = tmp_path / "flooded"
     run = launch(out, router_endpoint, *paced, timeout=5.0)
     procs.append(run)
