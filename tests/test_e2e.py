@@ -371,6 +371,15 @@ def test_a_stopped_router_lets_the_run_complete_and_is_named(tmp_path, router_en
     proc, roster = start_and_reach(cleanup, out, router_endpoint, 10, 30, args=args)
     router = roster["router"]
     os.kill(router, signal.SIGSTOP)
+    # The unstopped run meanwhile, on a router of its own: the stopped run spends some 20 s
+    # after its last minute waiting out its services' timeouts (Zenoh's close among them).
+    plain = tmp_path / "plain"
+    unstopped = subprocess.Popen(
+        [sys.executable, "-m", "pvcosim", "run", str(CASE1), "--out", str(plain), "--router",
+         f"tcp/127.0.0.1:{free_port()}", "--quiet", "--houses", "10", *args],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    cleanup[0].append(unstopped)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     assert f"the router (pid {router}) is stopped (SIGSTOP?)" in err, err
@@ -379,9 +388,8 @@ def test_a_stopped_router_lets_the_run_complete_and_is_named(tmp_path, router_en
     assert manifest["status"] == "completed"
     assert 30 < len(pd.read_parquet(out / "system.parquet")) == 400
     assert not pid_alive(router)
-    plain = run_ok(
-        CASE1, tmp_path / "plain", f"tcp/127.0.0.1:{free_port()}", "--houses", "10", *args
-    )
+    _, plain_err = unstopped.communicate(timeout=300)
+    assert unstopped.returncode == 0, plain_err
     for t in ("bus", "house", "system"):
         a, b = (pd.read_parquet(d / f"{t}.parquet") for d in (out, plain))
         assert_frame_equal(a, b, check_exact=True, obj=t)
