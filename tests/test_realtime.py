@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ast
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -18,7 +19,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from pandas.testing import assert_frame_equal
-from procs import run_with_external
+from procs import free_port, run_with_external
 from test_e2e import ROOT, cli, run_ok
 
 from pvcosim.plan import PlanError, make_plan
@@ -111,11 +112,21 @@ def cli_summary(out: Path) -> str:
 def test_a_paced_run_keeps_its_slots_records_the_lag_and_changes_no_result(
     tmp_path, router_endpoint
 ):
-    fast = run_ok(CASE3, tmp_path / "fast", router_endpoint, *ARGS)
     paced = tmp_path / "paced"
-    res = cli("run", CASE3, "--out", paced, "--router", router_endpoint, "--quiet", *ARGS,
-              "--realtime", FACTOR)  # fmt: skip
-    assert res.returncode == 0, res.stderr
+    # The unpaced run while the paced one waits for its slots (15 s, mostly idle).
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pvcosim", "run", str(CASE3), "--out", str(paced), "--router",
+         router_endpoint, "--quiet", *ARGS, "--realtime", FACTOR],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        fast = run_ok(CASE3, tmp_path / "fast", f"tcp/127.0.0.1:{free_port()}", *ARGS)
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, stderr
     assert not (fast / "realtime.csv").exists()
     rows = paced_rows(paced)
     # one row for every recorded step (the warm-up runs unpaced), each within its slot
@@ -132,7 +143,7 @@ def test_a_paced_run_keeps_its_slots_records_the_lag_and_changes_no_result(
     assert metrics["realtime_lag_max_s"] == pytest.approx(worst.lag_s, abs=1e-6)
     t = int(worst.t_s) % 86_400
     at = f"step {int(worst.step)} ({t // 3600:02d}:{t // 60 % 60:02d}:{t % 60:02d})"
-    line = next(ln for ln in res.stdout.splitlines() if "worst lag (paced run)" in ln)
+    line = next(ln for ln in stdout.splitlines() if "worst lag (paced run)" in ln)
     assert at in line and f"{abs(worst.lag_s):.3f} s" in line, (line, at)
     assert "worst lag" not in cli_summary(fast)  # an unpaced run has no lag
     # held to the wall clock: 30 slots of 0.5 s cannot pass in less than 29 of them
