@@ -55,7 +55,7 @@ def recorded_minute(out: Path, day: int) -> int:
 
 
 def aborted_run(out: Path, start: int, minutes: int, kill: tuple[int, int] | None) -> None:
-    """Run ``minutes`` from ``start`` (paced at 300 simulated seconds a second, no warm-up)
+    """Run ``minutes`` from ``start`` (paced at 600 simulated seconds a second, no warm-up)
     and SIGKILL the recorder and the launcher once the recorder's stream of day ``kill[0]``
     holds minute ``kill[1]``; with ``kill`` None, unpaced with the day of warm-up, as soon as
     the services joined (during the warm-up, before any recorded minute). Returns once every
@@ -65,7 +65,7 @@ def aborted_run(out: Path, start: int, minutes: int, kill: tuple[int, int] | Non
            f"run.start_minute={start}", "--router", f"tcp/127.0.0.1:{free_port()}",
            "--quiet"]  # fmt: skip
     if kill is not None:
-        cmd += ["--warmup", "0", "--realtime", "300", "--set", "run.realtime_tolerance_s=60"]
+        cmd += ["--warmup", "0", "--realtime", "600", "--set", "run.realtime_tolerance_s=60"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     pids: list[int] = []
     try:
