@@ -158,9 +158,13 @@ def wait_for(cond, timeout: float, what: str) -> None:
 
 
 def start_and_reach(cleanup, out: Path, router: str, houses: int, minute: int, timeout=10.0,
-                    args=("--minutes", "1440")):  # fmt: skip
-    """Start a run (a full day, or ``args``) and return (launcher, {service: pid}, the router
-    included) once ``minute`` is done."""
+                    args=("--minutes", "1440", "--warmup", "360", "--set",
+                          "houses.prewarm_days=0")):  # fmt: skip
+    """Start a run (a full day recorded after 6 hours of warm-up, not the default day and
+    pre-warm-up: what these tests do to a run needs no warm community, only a launcher that
+    has heard the orchestrator's statuses of the warm-up, a second or more, to name the last
+    step done; or ``args``) and return (launcher, {service: pid}, the router included) once
+    ``minute`` is done."""
     procs, pids = cleanup
     proc = launch(out, router, "--houses", str(houses), *args, timeout=timeout)
     procs.append(proc)
