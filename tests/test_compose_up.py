@@ -62,7 +62,9 @@ def test_two_hosts_from_one_compose_file_equal_a_single_run(tmp_path, router_end
     scenario = variant(
         tmp_path / "short.toml",
         CASE1,
-        ("minutes = 1440", "minutes = 45\nstart_minute = 700"),
+        # an hour of warm-up, not the default day: the recorded minutes start from its
+        # state, so a warm-up step that differed across the hosts would show in them too
+        ("minutes = 1440", "minutes = 45\nstart_minute = 700\nwarmup_min = 60"),
         ("count = 100", "count = 20"),
     )
     out = tmp_path / "compose-out"
