@@ -22,8 +22,11 @@ from pvcosim.control.strategies import StrategyError
 from pvcosim.control.strategies.variants import as_variants, class_spec, parse_variants
 
 DAYS = ["synthetic:2019-07-15", "synthetic:2019-07-16"]
-SHORT = ["--houses", "4", "--minutes", "5", "--set", "run.warmup_min=0", "--peak-share", "0",
-         "--no-figures"]  # fmt: skip
+# 5 minutes of 4 houses, no warm-up nor pre-warm-up: the studies' runs need only run
+SHORT = ["--houses", "4", "--minutes", "5", "--set", "run.warmup_min=0", "--set",
+         "houses.prewarm_days=0", "--peak-share", "0", "--no-figures"]  # fmt: skip
+#: The same in Python.
+SHORT_OVERRIDES = {"run.warmup_min": 0, "houses.prewarm_days": 0}
 
 
 @pytest.fixture
@@ -90,7 +93,7 @@ def test_a_users_strategy_runs_in_the_strategies_study_from_the_cli_and_python(
     study = pvcosim.run_strategies(
         out, strategies=["priority", ("vp", vp, {"gain_c_per_pu": 80})], cases=["case4"],
         seeds=3, days=DAYS,
-        houses=4, minutes=5, overrides={"run.warmup_min": 0}, peak_share=None, jobs=2,
+        houses=4, minutes=5, overrides=SHORT_OVERRIDES, peak_share=None, jobs=2,
         router=router_endpoint, figures=False,
     )  # fmt: skip
     assert "12 runs (12 already done)" in capsys.readouterr().out
@@ -108,7 +111,7 @@ def test_a_users_strategy_runs_in_the_cases_from_python_and_the_cli(
     out = tmp_path / "cases"
     study = pvcosim.run_cases(
         out, cases=["case1", "case4"], seeds=3, days=DAYS, strategies=[vp], houses=4,
-        minutes=5, overrides={"run.warmup_min": 0, "run.start_minute": 1080}, peak_share=None,
+        minutes=5, overrides={**SHORT_OVERRIDES, "run.start_minute": 1080}, peak_share=None,
         jobs=2, router=router_endpoint, figures=False,
     )  # fmt: skip
     runs = study.runs
@@ -125,7 +128,8 @@ def test_a_users_strategy_runs_in_the_cases_from_python_and_the_cli(
     # The command line, the class by name through --pythonpath: every run found done.
     monkeypatch.delitem(sys.modules, "volt_prop")
     res = cli("cases", "--out", out, "--cases", "case1,case4", "--houses", "4", "--minutes", "5",
-              "--set", "run.warmup_min=0", "--set", "run.start_minute=1080", "--peak-share", "0",
+              "--set", "run.warmup_min=0", "--set", "houses.prewarm_days=0", "--set",
+              "run.start_minute=1080", "--peak-share", "0",
               "--seeds", "3", "--days", ",".join(DAYS), "--strategies", "volt_prop:VoltProp",
               "--pythonpath", folder, "--jobs", "2", "--router", router_endpoint,
               "--no-figures")  # fmt: skip
