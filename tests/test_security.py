@@ -174,9 +174,14 @@ def test_a_faulty_owner_stops_the_run_naming_key_sender_and_problem(
 ):
     """What the access control lets through (the owner of a key) is still checked: garbage,
     a NaN power or a second, different message for a minute stop the run with an error that
-    names the key, the sender and the problem; no bystander dies of a KeyError."""
+    names the key, the sender and the problem; no bystander dies of a KeyError.
+
+    The run is paced (a minute in 0.25 s, one step released at a time): the forged message
+    for the step after the newest weather the test saw then reaches the grid before that step
+    is used; unpaced, a day of 20 houses can run past it between the test's read and its put
+    (the grid was at step 50 when one for step 41 came: "already used")."""
     out = tmp_path / "run"
-    proc = launch(out, router_endpoint, *SHORT)
+    proc = launch(out, router_endpoint, *SHORT, "--realtime", "240")
     try:
         with owner_session(proc, "pool-1") as s:
             m = weather_minute(s, "case1", 5)
