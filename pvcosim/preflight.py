@@ -132,14 +132,14 @@ def _opendss_problems(s, plan: Plan, loading, cases) -> list[str]:
     q_peak = peak * np.tan(np.arccos(float(s["grid"]["power_factor"])))
     p_bus, q_bus = loading.bus_loads(peak, q_peak)
     p_house, q_house = setup.nodes.node_loads(peak, q_peak, p_bus, q_bus)
-    for n, (what, p, q) in enumerate(cases):
-        # the loads beside the houses' (the standard loads, the PV) on the houses' phases
-        p_node, q_node = (
-            setup.nodes.node_pv(p - p_bus * (n == 0)),
-            setup.nodes.node_pv(q - q_bus * (n == 0)),
-        )
-        if n == 0:
-            p_node, q_node = p_node + p_house, q_node + q_house
+    nodes = setup.nodes
+    (heavy, _, _), (light, p_light, q_light) = cases
+    # the houses on their phases; the standard loads and the PV on the houses' phases
+    loadings = (
+        (heavy, p_house + nodes.node_pv(feeder.p_kw), q_house + nodes.node_pv(feeder.q_kvar)),
+        (light, nodes.node_pv(p_light), nodes.node_pv(q_light)),
+    )
+    for what, p_node, q_node in loadings:
         try:
             setup.engine.solve(p_node, q_node)
         except OpenDssError as exc:

@@ -37,7 +37,7 @@ def test_case1_on_opendss_gives_the_tables_of_newton_raphson(tmp_path, router_en
         assert np.abs(a[col] - b[col]).max() < 1e-7, col
     for col in ("p_load_kw", "q_load_kvar", "p_pv_kw"):
         assert np.abs(a[col] - b[col]).max() < 1e-9, col
-    assert np.array_equal(b.v_a_pu, b.v_b_pu) or np.abs(b.v_a_pu - b.v_c_pu).max() < 1e-9
+    assert np.abs(b.v_a_pu - b.v_b_pu).max() < 1e-9 and np.abs(b.v_a_pu - b.v_c_pu).max() < 1e-9
     assert np.abs(b.unbalance_pct).max() < 1e-6
     sa, sb = pd.read_parquet(nr / "system.parquet"), pd.read_parquet(dss / "system.parquet")
     assert np.abs(sa.v_control_pu - sb.v_control_pu).max() < 1e-7

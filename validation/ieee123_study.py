@@ -26,14 +26,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pvcosim.cases.run import RunSpec, execute, parse_day, parse_seeds
+from pvcosim.cases.run import RunSpec, execute, parse_day, parse_seeds, plan_runs
 from pvcosim.grid.opendss import dss_script_of, read_network
 from pvcosim.report.axes import legend_below
 from pvcosim.report.feeder_map import bus_coordinates, phase_map
 from pvcosim.report.style import pyplot, save_figure
-from pvcosim.scenario import ScenarioError, load
-
-ROOT = Path(__file__).resolve().parents[1]
+from pvcosim.scenario import ScenarioError
 
 #: The set-ups: scenario (deploy/scenarios/<name>.toml) -> label.
 SETUPS = {
@@ -88,24 +86,6 @@ def _rows():
         ("PV energy", "kWh", pv_kwh),
         ("PV reactive energy (injected +)", "kvarh", pv_kvarh),
     ]
-
-
-def plan(out: Path, seeds, days, overrides) -> list[RunSpec]:
-    """Every (day, seed, set-up) run; every problem of every scenario reported at once."""
-    runs, errors = [], []
-    for day in days:
-        for seed in seeds:
-            for setup in SETUPS:
-                ov = {**overrides, **day.overrides, "run.seed": seed}
-                d = out / "runs" / day.label / f"seed-{seed}" / setup
-                try:
-                    load(ROOT / "deploy" / "scenarios" / f"{setup}.toml", ov)
-                except ScenarioError as exc:
-                    errors += [f"{setup}, seed {seed}, {day.label}: {e}" for e in exc.errors]
-                runs.append(RunSpec(setup, seed, day, d, ov))
-    if errors:
-        raise ScenarioError(sorted(set(errors)), "ieee123_study")
-    return runs
 
 
 def _spread(values) -> str:
@@ -271,7 +251,8 @@ def main(argv=None) -> int:
     seeds = parse_seeds(a.seeds, 2019)
     days = [parse_day(d) for d in a.days.split(",")]
     try:
-        runs = plan(a.out, seeds, days, overrides)
+        # the set-ups are shipped scenarios: the cases' plan runs them in the cases' folders
+        runs = plan_runs(a.out, list(SETUPS), seeds, days, overrides)
     except ScenarioError as exc:
         print(exc, file=sys.stderr)
         return 2
